@@ -1,0 +1,37 @@
+# watermaze-mj: `make run` (the main job) and `make test` (the whole suite) each set up .venv first.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+OUT ?= out
+STAMP := $(VENV)/.installed
+
+.PHONY: run test bench setup system-deps clean
+
+$(STAMP): pyproject.toml
+	@$(MAKE) --no-print-directory system-deps
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev,bench]'
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+# Debian packages for headless OpenGL (EGL, with OSMesa as the fallback); skipped when present or not root.
+system-deps:
+	@if command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+	  missing=""; \
+	  for p in libegl1 libegl-mesa0 libgl1 libosmesa6; do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	  if [ -n "$$missing" ]; then echo "installing:$$missing"; apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; fi; \
+	fi
+
+run: $(STAMP)
+	$(VENV)/bin/watermaze demo --out $(OUT)
+
+test: $(STAMP)
+	$(PY) -m pytest -n 2 tests
+
+bench: $(STAMP)
+	$(PY) -m watermaze_mj.bench
+
+clean:
+	rm -rf $(VENV) $(OUT) .pytest_cache

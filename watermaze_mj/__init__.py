@@ -1,0 +1,8 @@
+"""watermaze-mj: a MuJoCo re-creation of the robot Morris water maze (Busch et al., ICRA 2007)."""
+
+from . import _gl  # noqa: F401  (must run before mujoco is imported)
+from .config import Config, ConfigError, load_config
+from .maze import ACTION_NAMES, MoveResult, Observation, WaterMaze
+
+__version__ = "0.1.0"
+__all__ = ["ACTION_NAMES", "Config", "ConfigError", "MoveResult", "Observation", "WaterMaze", "load_config"]

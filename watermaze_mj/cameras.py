@@ -1,0 +1,93 @@
+"""The one place that owns OpenGL: one offscreen renderer for the robot's three cameras.
+
+Rendering uses the fast settings of NOTES-mujoco.md (no shadows, no
+multisampling, set in ``models/scene.xml``), never draws the range finder's
+rays (they put phantom yellow blobs in the images) and never draws the
+platform (site group 4) in the robot's view.
+"""
+
+from __future__ import annotations
+
+from . import _gl
+import mujoco
+import numpy as np
+
+from .world import CAMERAS, OVERHEAD_GROUP
+
+
+def robot_view_option() -> mujoco.MjvOption:
+    """What the robot's cameras draw: geoms of groups 0-2 only; no rays, no sites, no platform."""
+    opt = mujoco.MjvOption()
+    opt.flags[mujoco.mjtVisFlag.mjVIS_RANGEFINDER] = 0
+    opt.geomgroup[:] = 0
+    opt.geomgroup[:3] = 1
+    opt.sitegroup[:] = 0
+    return opt
+
+
+def overhead_option() -> mujoco.MjvOption:
+    """The top-down view also shows the platform and the panel strips (group 4)."""
+    opt = robot_view_option()
+    opt.sitegroup[OVERHEAD_GROUP] = 1
+    opt.geomgroup[OVERHEAD_GROUP] = 1
+    return opt
+
+
+class CameraRig:
+    """Renders the three robot cameras (left, forward, right) into one (3, H, W, 3) uint8 array.
+
+    Create it in the process that uses it (a renderer does not survive a fork)
+    and close it when done, or use it as a context manager.
+    """
+
+    def __init__(self, model: mujoco.MjModel, width: int, height: int):
+        if _gl.STARTUP_ERROR is not None:
+            raise _gl.STARTUP_ERROR
+        try:
+            self._renderer = mujoco.Renderer(model, height=height, width=width)
+        except Exception as exc:  # MuJoCo's GLFW / X11 / EGL errors
+            raise _gl.render_error(exc) from None
+        self._option = robot_view_option()
+        self._cams = [model.camera(name).id for name in CAMERAS]
+        self._images = np.empty((len(CAMERAS), height, width, 3), np.uint8)
+        self.width, self.height = width, height
+
+    def render(self, data: mujoco.MjData) -> np.ndarray:
+        """The three images of the current state, shape (3, H, W, 3) uint8 (a new array)."""
+        r = self._renderer
+        for i, cam in enumerate(self._cams):
+            r.update_scene(data, camera=cam, scene_option=self._option)
+            r.render(out=self._images[i])
+        return self._images.copy()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __enter__(self) -> "CameraRig":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass
+
+
+def render_overhead(model: mujoco.MjModel, data: mujoco.MjData, width: int = 500, height: int = 400) -> np.ndarray:
+    """A top-down image of the room (H, W, 3) uint8, platform outline included."""
+    if _gl.STARTUP_ERROR is not None:
+        raise _gl.STARTUP_ERROR
+    try:
+        renderer = mujoco.Renderer(model, height=height, width=width)
+    except Exception as exc:
+        raise _gl.render_error(exc) from None
+    try:
+        renderer.update_scene(data, camera="overhead", scene_option=overhead_option())
+        return renderer.render().copy()
+    finally:
+        renderer.close()

@@ -1,0 +1,385 @@
+"""Typed, validated settings: TOML in, frozen dataclasses out.
+
+Every default lives in ``default.toml`` beside this file (the one source of
+truth); a user TOML overrides any subset of its keys. Unknown keys, wrong
+types and impossible set-ups raise :class:`ConfigError`, one line that names
+the key, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import types
+import typing
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+DEFAULT_PATH = Path(__file__).with_name("default.toml")
+
+#: Perception's bins per colour (SPEC section 2): the most panels a colour may have.
+BINS_PER_COLOUR = {"green": 5, "yellow": 4, "blue": 6, "red": 3}
+WALLS = ("north", "east", "south", "west")
+
+
+class ConfigError(ValueError):
+    """A setting that is unknown, mistyped or makes the set-up impossible."""
+
+
+@dataclass(frozen=True)
+class RoomConfig:
+    width: float  # x extent, m
+    depth: float  # y extent, m
+    wall_height: float  # m
+
+
+@dataclass(frozen=True)
+class WallPanels:
+    colour: str  # one of BINS_PER_COLOUR
+    centres: tuple[float, ...]  # along the wall, m
+    widths: tuple[float, ...]  # m
+
+
+@dataclass(frozen=True)
+class PanelsConfig:
+    bottom: float  # z of the lower edge, m
+    top: float  # z of the upper edge, m
+    thickness: float  # m
+    north: WallPanels
+    east: WallPanels
+    south: WallPanels
+    west: WallPanels
+
+    def walls(self) -> dict[str, WallPanels]:
+        """The four walls' panel tables, keyed by wall name."""
+        return {w: getattr(self, w) for w in WALLS}
+
+
+@dataclass(frozen=True)
+class PlatformConfig:
+    x: float  # centre, m
+    y: float  # centre, m
+    radius: float  # m
+
+
+@dataclass(frozen=True)
+class CamerasConfig:
+    height: float  # m above the floor
+    yaws: tuple[float, ...]  # degrees, left / forward / right
+    fov: float  # horizontal, degrees
+    width: int  # pixels
+    height_px: int  # pixels
+
+    @property
+    def fovy(self) -> float:
+        """MuJoCo's VERTICAL field of view (degrees) giving ``fov`` horizontally."""
+        half = math.radians(self.fov) / 2
+        return math.degrees(2 * math.atan(math.tan(half) * self.height_px / self.width))
+
+
+@dataclass(frozen=True)
+class RangefinderConfig:
+    rays: int  # rays in the fan
+    fan: float  # total angle, degrees
+    height: float  # m
+
+    def angles(self) -> tuple[float, ...]:
+        """Ray directions in the robot frame, radians, right (-) to left (+)."""
+        if self.rays == 1:
+            return (0.0,)
+        half = math.radians(self.fan) / 2
+        step = 2 * half / (self.rays - 1)
+        return tuple(-half + i * step for i in range(self.rays))
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    turns: tuple[float, ...]  # degrees per action, CCW positive
+    step: float  # m
+    avoid_distance: float  # m
+    avoid_beyond: float  # degrees
+    timestep: float  # s
+    control_every: int  # physics steps per control update
+    drive_speed: float  # m/s
+    drive_accel: float  # m/s^2
+    turn_rate: float  # rad/s
+    max_move_time: float  # s
+
+
+@dataclass(frozen=True)
+class StartConfig:
+    wall_margin: float  # m
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    max_moves: int
+
+
+@dataclass(frozen=True)
+class Config:
+    room: RoomConfig
+    panels: PanelsConfig
+    platform: PlatformConfig
+    cameras: CamerasConfig
+    rangefinder: RangefinderConfig
+    motion: MotionConfig
+    start: StartConfig
+    episode: EpisodeConfig
+
+    @classmethod
+    def default(cls) -> "Config":
+        """The defaults of ``default.toml``."""
+        return load_config(None)
+
+    def replace(self, **overrides: Mapping[str, Any]) -> "Config":
+        """A new, validated config with some keys changed: ``cfg.replace(platform={"x": 2.5})``."""
+        return from_dict(deep_merge(to_dict(self), overrides))
+
+    def to_dict(self) -> dict[str, Any]:
+        return to_dict(self)
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Config:
+    """The defaults, overlaid by the TOML at ``path`` and then by ``overrides``."""
+    data = _read_toml(DEFAULT_PATH)
+    if path is not None:
+        data = deep_merge(data, _read_toml(Path(path)))
+    if overrides:
+        data = deep_merge(data, overrides)
+    return from_dict(data)
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"config file {str(path)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+
+
+def deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` with the keys of ``over`` replaced, recursively for tables."""
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def from_dict(data: Mapping[str, Any]) -> Config:
+    """Build and validate a :class:`Config` from nested dicts (as TOML gives)."""
+    cfg = _build(Config, data, "")
+    validate(cfg)
+    return cfg
+
+
+def to_dict(obj: Any) -> Any:
+    """Nested plain dicts / lists of a config dataclass (JSON- and TOML-ready)."""
+    if dataclasses.is_dataclass(obj):
+        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, tuple):
+        return [to_dict(v) for v in obj]
+    return obj
+
+
+def _build(cls: type, data: Any, where: str) -> Any:
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"[{where}] must be a table, got {data!r}")
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    for key in data:
+        if key not in names:
+            raise ConfigError(
+                f"unknown config key {_join(where, key)!r}; allowed keys here: {', '.join(names)}"
+            )
+    values = {}
+    for name in names:
+        key = _join(where, name)
+        if name not in data:
+            raise ConfigError(f"missing config key {key!r}")
+        values[name] = _convert(hints[name], data[name], key)
+    return cls(**values)
+
+
+def _convert(hint: Any, value: Any, key: str) -> Any:
+    if dataclasses.is_dataclass(hint):
+        return _build(hint, value, key)
+    origin = typing.get_origin(hint)
+    if origin is tuple:
+        (item,) = {a for a in typing.get_args(hint) if a is not Ellipsis}
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"config key {key!r} must be a list, got {value!r}")
+        return tuple(_convert(item, v, f"{key}[{i}]") for i, v in enumerate(value))
+    if origin in (typing.Union, types.UnionType):
+        raise TypeError(f"unsupported config type {hint}")
+    return _scalar(hint, value, key)
+
+
+def _scalar(hint: type, value: Any, key: str) -> Any:
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ConfigError(f"config key {key!r} must be a finite number, got {value!r}")
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"config key {key!r} must be an integer, got {value!r}")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"config key {key!r} must be a string, got {value!r}")
+        return value
+    raise TypeError(f"unsupported config type {hint}")
+
+
+def _join(where: str, name: str) -> str:
+    return f"{where}.{name}" if where else name
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def validate(cfg: Config) -> None:
+    """Raise :class:`ConfigError` where the set-up is impossible."""
+    _positive(cfg.room.width, "room.width")
+    _positive(cfg.room.depth, "room.depth")
+    _positive(cfg.room.wall_height, "room.wall_height")
+    _validate_panels(cfg)
+    _validate_platform(cfg)
+    _validate_cameras(cfg.cameras, cfg.room)
+    _validate_rangefinder(cfg.rangefinder)
+    _validate_motion(cfg.motion)
+    _validate_start(cfg)
+    if cfg.episode.max_moves < 1:
+        raise ConfigError(f"config key 'episode.max_moves' must be >= 1, got {cfg.episode.max_moves}")
+
+
+def _positive(value: float, key: str) -> None:
+    if value <= 0:
+        raise ConfigError(f"config key {key!r} must be > 0, got {value!r}")
+
+
+def _wall_length(cfg: Config, wall: str) -> float:
+    return cfg.room.width if wall in ("north", "south") else cfg.room.depth
+
+
+def _validate_panels(cfg: Config) -> None:
+    p = cfg.panels
+    _positive(p.thickness, "panels.thickness")
+    if not 0 <= p.bottom < p.top <= cfg.room.wall_height:
+        raise ConfigError(
+            f"config keys 'panels.bottom'/'panels.top' must satisfy 0 <= bottom < top <= room.wall_height "
+            f"({cfg.room.wall_height}), got {p.bottom} / {p.top}"
+        )
+    counts = dict.fromkeys(BINS_PER_COLOUR, 0)
+    for wall, table in p.walls().items():
+        _validate_wall(table, wall, _wall_length(cfg, wall))
+        counts[table.colour] += len(table.centres)
+    for colour, n in counts.items():
+        if n > BINS_PER_COLOUR[colour]:
+            raise ConfigError(
+                f"config key 'panels': {n} {colour} panels, but perception has only "
+                f"{BINS_PER_COLOUR[colour]} {colour} bins per camera"
+            )
+
+
+def _validate_wall(table: WallPanels, wall: str, length: float) -> None:
+    key = f"panels.{wall}"
+    if table.colour not in BINS_PER_COLOUR:
+        raise ConfigError(
+            f"config key '{key}.colour' is {table.colour!r}; choose from {', '.join(map(repr, BINS_PER_COLOUR))}"
+        )
+    if len(table.centres) != len(table.widths):
+        raise ConfigError(
+            f"config keys '{key}.centres' and '{key}.widths' must have the same length, "
+            f"got {len(table.centres)} and {len(table.widths)}"
+        )
+    spans = []
+    for i, (c, w) in enumerate(zip(table.centres, table.widths)):
+        if w <= 0:
+            raise ConfigError(f"config key '{key}.widths[{i}]' must be > 0, got {w}")
+        lo, hi = c - w / 2, c + w / 2
+        if lo < 0 or hi > length:
+            raise ConfigError(
+                f"config key '{key}.centres[{i}]' = {c} with width {w} leaves the wall: "
+                f"the panel must lie within [0, {length}] m"
+            )
+        spans.append((lo, hi, i))
+    spans.sort()
+    for (lo0, hi0, i0), (lo1, _hi1, i1) in zip(spans, spans[1:]):
+        if lo1 < hi0:
+            raise ConfigError(
+                f"config key '{key}.centres': panels {i0} and {i1} overlap "
+                f"({lo0:g}..{hi0:g} m and {lo1:g}.. m); panels must not overlap"
+            )
+
+
+def _validate_platform(cfg: Config) -> None:
+    pl, room = cfg.platform, cfg.room
+    _positive(pl.radius, "platform.radius")
+    if not (pl.radius <= pl.x <= room.width - pl.radius):
+        raise ConfigError(
+            f"config key 'platform.x' = {pl.x} puts the platform outside the room: "
+            f"allowed {pl.radius:g} <= x <= {room.width - pl.radius:g} (radius {pl.radius:g})"
+        )
+    if not (pl.radius <= pl.y <= room.depth - pl.radius):
+        raise ConfigError(
+            f"config key 'platform.y' = {pl.y} puts the platform outside the room: "
+            f"allowed {pl.radius:g} <= y <= {room.depth - pl.radius:g} (radius {pl.radius:g})"
+        )
+
+
+def _validate_cameras(cam: CamerasConfig, room: RoomConfig) -> None:
+    if len(cam.yaws) != 3:
+        raise ConfigError(f"config key 'cameras.yaws' must list 3 yaws (left, forward, right), got {list(cam.yaws)}")
+    if not 0 < cam.fov < 180:
+        raise ConfigError(f"config key 'cameras.fov' must be in (0, 180) degrees, got {cam.fov}")
+    if not 0 < cam.height < room.wall_height:
+        raise ConfigError(f"config key 'cameras.height' must be in (0, room.wall_height), got {cam.height}")
+    for key, value in (("cameras.width", cam.width), ("cameras.height_px", cam.height_px)):
+        if not 8 <= value <= 4096 or value % 2:
+            raise ConfigError(f"config key {key!r} must be an even number of pixels in [8, 4096], got {value}")
+
+
+def _validate_rangefinder(rf: RangefinderConfig) -> None:
+    if rf.rays < 3:
+        raise ConfigError(f"config key 'rangefinder.rays' must be >= 3, got {rf.rays}")
+    if not 0 < rf.fan <= 360:
+        raise ConfigError(f"config key 'rangefinder.fan' must be in (0, 360] degrees, got {rf.fan}")
+    _positive(rf.height, "rangefinder.height")
+
+
+def _validate_motion(m: MotionConfig) -> None:
+    if len(m.turns) != 5:
+        raise ConfigError(f"config key 'motion.turns' must list 5 turns (one per action), got {list(m.turns)}")
+    for i, t in enumerate(m.turns):
+        if abs(t) >= 180:
+            raise ConfigError(f"config key 'motion.turns[{i}]' must be in (-180, 180) degrees, got {t}")
+    for key in ("step", "avoid_distance", "timestep", "drive_speed", "drive_accel", "turn_rate", "max_move_time"):
+        _positive(getattr(m, key), f"motion.{key}")
+    if not 0 <= m.avoid_beyond < 90:
+        raise ConfigError(f"config key 'motion.avoid_beyond' must be in [0, 90) degrees, got {m.avoid_beyond}")
+    if m.control_every < 1:
+        raise ConfigError(f"config key 'motion.control_every' must be >= 1, got {m.control_every}")
+
+
+def _validate_start(cfg: Config) -> None:
+    margin = cfg.start.wall_margin
+    if not 0 <= margin < min(cfg.room.width, cfg.room.depth) / 2:
+        raise ConfigError(
+            f"config key 'start.wall_margin' must be in [0, {min(cfg.room.width, cfg.room.depth) / 2:g}) m, got {margin}"
+        )
+    if margin < cfg.motion.avoid_distance:
+        raise ConfigError(
+            f"config key 'start.wall_margin' = {margin} must be >= motion.avoid_distance "
+            f"({cfg.motion.avoid_distance}): a start may not begin inside obstacle avoidance"
+        )

@@ -1,0 +1,276 @@
+"""Motion primitives through the wheel actuators under MuJoCo physics.
+
+A move is the paper's primitive: turn in place by the action's angle, then
+drive 0.5 m, both closed-loop on the simulated state (the free joint's pose).
+While driving, the robot watches its range finder: when a wall is within
+``avoid_distance`` it brakes, estimates the wall's direction from the range
+readings alone (:func:`estimate_walls`), and turns in place until its forward
+axis points ``avoid_beyond`` degrees beyond parallel with the wall, away from
+it. The platform is checked at every control step: the move ends the moment
+the robot's centre is on it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .config import Config
+from .world import quat_of_yaw, yaw_of_quat
+
+TURN_TOLERANCE = math.radians(0.05)  # rad: a turn ends this close to its target ...
+STILL_RATE = 0.02  # rad/s: ... turning slower than this
+DRIVE_TOLERANCE = 0.001  # m: a drive ends this close to its goal
+WALL_SEGMENT_RESIDUAL = 0.02  # m: points within this of a fitted line belong to its wall
+NEAR_WALL = 1.0  # m: walls this close are considered when choosing the avoidance turn
+
+
+def wrap(angle: float) -> float:
+    """``angle`` wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+@dataclass(frozen=True)
+class Wall:
+    """A wall seen by the range finder, in the robot frame."""
+
+    distance: float  # perpendicular distance from the robot's centre, m
+    normal: float  # direction from the wall towards the robot, radians in the robot frame
+
+
+def estimate_walls(ranges: np.ndarray, angles: np.ndarray, max_range: float = 3.0) -> list[Wall]:
+    """Straight walls in one scan, nearest first.
+
+    ``ranges`` (n,) metres along rays at ``angles`` (n,) radians (robot frame);
+    readings < 0 (no hit) or beyond ``max_range`` are ignored. The scan is split
+    into runs of consecutive points lying on one line (total least squares);
+    each run of at least 3 points is a wall.
+    """
+    ok = (ranges > 0) & (ranges < max_range)
+    pts = np.column_stack([ranges * np.cos(angles), ranges * np.sin(angles)])
+    walls, run = [], []
+    for i in range(len(ranges)):
+        if not ok[i]:
+            walls += _wall_of(pts[run]) if len(run) >= 3 else []
+            run = []
+            continue
+        if len(run) >= 2 and _line_residual(pts[run + [i]]) > WALL_SEGMENT_RESIDUAL:
+            walls += _wall_of(pts[run]) if len(run) >= 3 else []
+            run = [run[-1], i] if _line_residual(pts[[run[-1], i]]) == 0 else [i]
+            continue
+        run.append(i)
+    if len(run) >= 3:
+        walls += _wall_of(pts[run])
+    return sorted(walls, key=lambda w: w.distance)
+
+
+def _line_residual(pts: np.ndarray) -> float:
+    """Largest distance of ``pts`` (m, 2) from their total-least-squares line."""
+    if len(pts) < 3:
+        return 0.0
+    centred = pts - pts.mean(axis=0)
+    _, s, vt = np.linalg.svd(centred, full_matrices=False)
+    return float(np.abs(centred @ vt[1]).max())
+
+
+def _wall_of(pts: np.ndarray) -> list[Wall]:
+    centre = pts.mean(axis=0)
+    _, _, vt = np.linalg.svd(pts - centre, full_matrices=False)
+    n = vt[1]  # unit normal of the line
+    dist = float(centre @ n)
+    if dist < 0:  # orient the normal from the robot to the wall
+        n, dist = -n, -dist
+    return [Wall(distance=dist, normal=math.atan2(-n[1], -n[0]))]
+
+
+def avoidance_heading(walls: list[Wall], beyond: float) -> float | None:
+    """The turn (radians, robot frame) that points ``beyond`` past parallel with the nearest wall.
+
+    Of the two headings at ``beyond`` from the nearest wall's line, turned away
+    from it, choose the smaller turn unless it leads towards another near wall.
+    ``None`` when no wall is seen.
+    """
+    if not walls:
+        return None
+    primary = walls[0]
+    # directions along the wall, tilted away from it by `beyond`
+    candidates = [wrap(primary.normal + s * (math.pi / 2 - beyond)) for s in (1.0, -1.0)]
+    others = [w for w in walls[1:] if w.distance < NEAR_WALL]
+
+    def into_others(heading: float) -> float:
+        # how strongly the heading points at the other walls (positive = towards one)
+        return max([-math.cos(heading - w.normal) for w in others] + [0.0])
+
+    return min(candidates, key=lambda h: (into_others(h) > 0.05, abs(h)))
+
+
+@dataclass
+class MoveOutcome:
+    """What one primitive did (filled in by :class:`Robot`)."""
+
+    on_platform: bool = False
+    avoided: bool = False
+    timed_out: bool = False
+    sim_time: float = 0.0  # s
+    steps: int = 0
+
+
+class Robot:
+    """Drives the robot of ``model``/``data`` with the wheel velocity servos."""
+
+    def __init__(self, cfg: Config, model: mujoco.MjModel, data: mujoco.MjData):
+        self.cfg, self.model, self.data = cfg, model, data
+        mc = cfg.motion
+        self.turns = np.radians(mc.turns)
+        self.step_length = mc.step
+        self.wheel_radius = float(model.geom("left_wheel").size[0])
+        self.half_track = abs(float(model.body("left_wheel").pos[1]))
+        self._qadr = model.jnt_qposadr[model.joint("root").id]
+        self._vadr = model.jnt_dofadr[model.joint("root").id]
+        self._ctrl = [model.actuator("left_wheel").id, model.actuator("right_wheel").id]
+        lasers = [model.sensor(f"laser_{i:02d}") for i in range(cfg.rangefinder.rays)]
+        self._laser_adr = int(lasers[0].adr[0])
+        self.ray_angles = np.array(cfg.rangefinder.angles())
+        self.platform_xy = np.array([cfg.platform.x, cfg.platform.y])
+        self.platform_r2 = cfg.platform.radius**2
+        self._max_steps = int(math.ceil(mc.max_move_time / mc.timestep))
+        self.rest_height = 0.0
+
+    # ------------------------------------------------------------------ read-outs
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """(x m, y m, heading rad) of the chassis from the simulation state."""
+        q = self.data.qpos[self._qadr : self._qadr + 7]
+        return float(q[0]), float(q[1]), yaw_of_quat(q[3:7])
+
+    @property
+    def ranges(self) -> np.ndarray:
+        """The range finder's readings (n,), metres from the robot's centre; -1 for no hit."""
+        n = len(self.ray_angles)
+        return self.data.sensordata[self._laser_adr : self._laser_adr + n].copy()
+
+    def on_platform(self) -> bool:
+        """The infrared sensor: the robot's centre is within the platform's radius."""
+        q = self.data.qpos[self._qadr : self._qadr + 2]
+        d = q - self.platform_xy
+        return float(d @ d) <= self.platform_r2
+
+    # ------------------------------------------------------------------ placing
+    def place(self, x: float, y: float, heading: float) -> None:
+        """Put the robot at rest at a pose (wheels on the floor) and recompute sensors."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[self._qadr : self._qadr + 3] = (x, y, self.rest_height)
+        d.qpos[self._qadr + 3 : self._qadr + 7] = quat_of_yaw(heading)
+        mujoco.mj_forward(m, d)
+
+    def settle(self, seconds: float = 1.0) -> float:
+        """Let the robot rest on the floor; returns the chassis height it settles at (m)."""
+        self.set_wheels(0.0, 0.0)
+        for _ in range(int(seconds / self.model.opt.timestep)):
+            mujoco.mj_step(self.model, self.data)
+        return float(self.data.qpos[self._qadr + 2])
+
+    # ------------------------------------------------------------------ actuation
+    def set_wheels(self, left: float, right: float) -> None:
+        """Wheel angular velocity targets, rad/s."""
+        self.data.ctrl[self._ctrl[0]] = left
+        self.data.ctrl[self._ctrl[1]] = right
+
+    def _command(self, v: float, omega: float) -> None:
+        """Chassis forward speed v (m/s) and turn rate omega (rad/s, CCW)."""
+        r, b = self.wheel_radius, self.half_track
+        self.set_wheels((v - omega * b) / r, (v + omega * b) / r)
+
+    def _step(self, out: MoveOutcome) -> None:
+        k = self.cfg.motion.control_every
+        mujoco.mj_step(self.model, self.data, nstep=k)
+        out.steps += k
+
+    def _yaw_rate(self) -> float:
+        return float(self.data.qvel[self._vadr + 5])
+
+    def _speed(self) -> float:
+        v = self.data.qvel[self._vadr : self._vadr + 2]
+        return float(math.hypot(v[0], v[1]))
+
+    # ------------------------------------------------------------------ primitives
+    def move(self, action: int) -> MoveOutcome:
+        """Turn by the action's angle, then drive ``step`` metres (see the module docstring)."""
+        out = MoveOutcome()
+        self.turn_to(wrap(self.pose[2] + float(self.turns[action])), out)
+        if not out.timed_out:
+            self.drive(self.step_length, out)
+        out.sim_time = out.steps * self.model.opt.timestep
+        return out
+
+    def turn_to(self, target: float, out: MoveOutcome) -> None:
+        """Turn in place to heading ``target`` (rad), closed-loop on the simulated heading."""
+        mc = self.cfg.motion
+        while True:
+            err = wrap(target - self.pose[2])
+            if abs(err) < TURN_TOLERANCE and abs(self._yaw_rate()) < STILL_RATE:
+                break
+            if out.steps >= self._max_steps:
+                out.timed_out = True
+                break
+            # a braking profile: the rate that can still stop within the remaining angle
+            alpha = mc.drive_accel / self.half_track  # rad/s^2 at the wheels' acceleration
+            rate = min(mc.turn_rate, math.sqrt(2 * alpha * abs(err)), 25.0 * abs(err))
+            self._command(0.0, math.copysign(rate, err))
+            self._step(out)
+        self._command(0.0, 0.0)
+
+    def drive(self, distance: float, out: MoveOutcome) -> None:
+        """Drive ``distance`` m straight ahead, stopping for walls and the platform."""
+        mc = self.cfg.motion
+        x0, y0, h0 = self.pose
+        ux, uy = math.cos(h0), math.sin(h0)
+        forward = np.abs(self.ray_angles) <= math.pi / 2 + 1e-9
+        while True:
+            x, y, h = self.pose
+            along = (x - x0) * ux + (y - y0) * uy
+            across = -(x - x0) * uy + (y - y0) * ux
+            remaining = distance - along
+            if self.on_platform():
+                out.on_platform = True
+                break
+            ranges = self.ranges[forward]
+            ranges = ranges[ranges > 0]
+            wall = float(ranges.min()) if len(ranges) else math.inf
+            if wall < mc.avoid_distance:
+                out.avoided = True
+                break
+            if remaining < DRIVE_TOLERANCE:
+                break
+            if out.steps >= self._max_steps:
+                out.timed_out = True
+                break
+            # trapezoidal speed: stop at the goal, and (planned) just inside the avoidance distance
+            room = min(remaining, wall - (mc.avoid_distance - 0.02))
+            v = min(mc.drive_speed, math.sqrt(2 * mc.drive_accel * max(room, 0.0)), 20.0 * remaining + 0.02)
+            omega = 8.0 * wrap(h0 - h) - 20.0 * across * math.copysign(1.0, v)
+            self._command(v, omega)
+            self._step(out)
+        self._brake(out)
+        if out.avoided and not out.on_platform:
+            self._avoid(out)
+
+    def _brake(self, out: MoveOutcome) -> None:
+        """Stop the wheels and wait until the chassis is still."""
+        self._command(0.0, 0.0)
+        while self._speed() > 0.005 and out.steps < self._max_steps:
+            self._step(out)
+            if self.on_platform():
+                out.on_platform = True
+
+    def _avoid(self, out: MoveOutcome) -> None:
+        """Turn away from the wall the range finder sees, from the readings alone."""
+        mujoco.mj_forward(self.model, self.data)  # fresh readings at the stopped pose
+        walls = estimate_walls(self.ranges, self.ray_angles)
+        turn = avoidance_heading(walls, math.radians(self.cfg.motion.avoid_beyond))
+        if turn is not None:
+            self.turn_to(wrap(self.pose[2] + turn), out)
