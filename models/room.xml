@@ -18,7 +18,7 @@
 
   <worldbody>
     <light name="sun" directional="true" pos="5 4 6" dir="0.2 0.3 -1" diffuse="0.5 0.5 0.5" ambient="0.35 0.35 0.35" specular="0 0 0" castshadow="false"/>
-    <geom name="floor" type="plane" pos="5 4 0" size="5 4 5" material="floor" contype="1" conaffinity="1" group="0"/>
+    <geom name="floor" type="plane" pos="5 4 0" size="5 4 10" material="floor" contype="1" conaffinity="1" group="0"/>
 
     <body name="walls">
       <geom name="wall_north" class="wall" pos="5 8.05 0.75" size="5.1 0.05 0.75"/>

@@ -40,18 +40,24 @@ def _loadable(backend: str) -> bool:
     return False
 
 
+def _match_pyopengl(backend: str) -> None:
+    """PyOpenGL must use the same platform as MuJoCo (an inherited mismatch fails at the first renderer)."""
+    if backend in _LIBS:
+        os.environ["PYOPENGL_PLATFORM"] = backend
+
+
 def choose_backend() -> str:
     """Set ``MUJOCO_GL`` if unset and return it; raise :class:`GLError` if unusable."""
     chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
     if chosen:
         if chosen not in ALLOWED:
             raise GLError(f"MUJOCO_GL={chosen!r} is not allowed; choose from {', '.join(ALLOWED)} (headless: egl or osmesa)")
+        _match_pyopengl(chosen)
         return chosen
     for backend in ("egl", "osmesa"):
         if _loadable(backend):
             os.environ["MUJOCO_GL"] = backend
-            if backend == "osmesa":
-                os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+            _match_pyopengl(backend)
             return backend
     raise GLError(f"no headless OpenGL library found (tried EGL, OSMesa): {INSTALL_HINT}")
 

@@ -19,8 +19,8 @@ from typing import Any, Mapping
 
 DEFAULT_PATH = Path(__file__).with_name("default.toml")
 
-#: Perception's bins per colour (SPEC section 2): the most panels a colour may have.
-BINS_PER_COLOUR = {"green": 5, "yellow": 4, "blue": 6, "red": 3}
+from perception.colours import BINS_PER_COLOUR  # the most panels a colour may have
+
 WALLS = ("north", "east", "south", "west")
 
 

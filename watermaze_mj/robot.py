@@ -119,7 +119,11 @@ class MoveOutcome:
 
 
 class Robot:
-    """Drives the robot of ``model``/``data`` with the wheel velocity servos."""
+    """Drives the robot of ``model``/``data`` with the wheel velocity servos.
+
+    The control loops run once per ``motion.control_every`` physics steps and
+    read the state through numpy views of ``data`` (no copies in the loop).
+    """
 
     def __init__(self, cfg: Config, model: mujoco.MjModel, data: mujoco.MjData):
         self.cfg, self.model, self.data = cfg, model, data
@@ -128,13 +132,20 @@ class Robot:
         self.step_length = mc.step
         self.wheel_radius = float(model.geom("left_wheel").size[0])
         self.half_track = abs(float(model.body("left_wheel").pos[1]))
-        self._qadr = model.jnt_qposadr[model.joint("root").id]
-        self._vadr = model.jnt_dofadr[model.joint("root").id]
-        self._ctrl = [model.actuator("left_wheel").id, model.actuator("right_wheel").id]
-        lasers = [model.sensor(f"laser_{i:02d}") for i in range(cfg.rangefinder.rays)]
-        self._laser_adr = int(lasers[0].adr[0])
+        qadr = int(model.jnt_qposadr[model.joint("root").id])
+        vadr = int(model.jnt_dofadr[model.joint("root").id])
+        self._qadr = qadr
+        self._q = data.qpos[qadr : qadr + 7]  # views into the simulation state
+        self._v = data.qvel[vadr : vadr + 6]
+        self._ctrl_l = int(model.actuator("left_wheel").id)
+        self._ctrl_r = int(model.actuator("right_wheel").id)
+        n = cfg.rangefinder.rays
+        adr = int(model.sensor("laser_00").adr[0])
+        self._ranges = data.sensordata[adr : adr + n]
         self.ray_angles = np.array(cfg.rangefinder.angles())
-        self.platform_xy = np.array([cfg.platform.x, cfg.platform.y])
+        fwd = np.flatnonzero(np.abs(self.ray_angles) <= math.pi / 2 + 1e-9)
+        self._fwd = slice(int(fwd[0]), int(fwd[-1]) + 1)  # the forward half of the fan, contiguous
+        self.platform_xy = (cfg.platform.x, cfg.platform.y)
         self.platform_r2 = cfg.platform.radius**2
         self._max_steps = int(math.ceil(mc.max_move_time / mc.timestep))
         self.rest_height = 0.0
@@ -143,28 +154,40 @@ class Robot:
     @property
     def pose(self) -> tuple[float, float, float]:
         """(x m, y m, heading rad) of the chassis from the simulation state."""
-        q = self.data.qpos[self._qadr : self._qadr + 7]
+        q = self._q
         return float(q[0]), float(q[1]), yaw_of_quat(q[3:7])
+
+    def _heading(self) -> float:
+        w, x, y, z = self._q[3:7].tolist()
+        return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
     @property
     def ranges(self) -> np.ndarray:
         """The range finder's readings (n,), metres from the robot's centre; -1 for no hit."""
-        n = len(self.ray_angles)
-        return self.data.sensordata[self._laser_adr : self._laser_adr + n].copy()
+        return self._ranges.copy()
 
     def on_platform(self) -> bool:
         """The infrared sensor: the robot's centre is within the platform's radius."""
-        q = self.data.qpos[self._qadr : self._qadr + 2]
-        d = q - self.platform_xy
-        return float(d @ d) <= self.platform_r2
+        dx = self._q[0] - self.platform_xy[0]
+        dy = self._q[1] - self.platform_xy[1]
+        return dx * dx + dy * dy <= self.platform_r2
+
+    def _wall_ahead(self) -> float:
+        """The nearest reading of the forward half of the fan (m); inf when nothing is hit."""
+        r = self._ranges[self._fwd]
+        nearest = float(r.min())
+        if nearest < 0:  # some ray hit nothing
+            hits = r[r >= 0]
+            nearest = float(hits.min()) if len(hits) else math.inf
+        return nearest
 
     # ------------------------------------------------------------------ placing
     def place(self, x: float, y: float, heading: float) -> None:
         """Put the robot at rest at a pose (wheels on the floor) and recompute sensors."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        d.qpos[self._qadr : self._qadr + 3] = (x, y, self.rest_height)
-        d.qpos[self._qadr + 3 : self._qadr + 7] = quat_of_yaw(heading)
+        self._q[0:3] = (x, y, self.rest_height)
+        self._q[3:7] = quat_of_yaw(heading)
         mujoco.mj_forward(m, d)
 
     def settle(self, seconds: float = 1.0) -> float:
@@ -172,13 +195,14 @@ class Robot:
         self.set_wheels(0.0, 0.0)
         for _ in range(int(seconds / self.model.opt.timestep)):
             mujoco.mj_step(self.model, self.data)
-        return float(self.data.qpos[self._qadr + 2])
+        return float(self._q[2])
 
     # ------------------------------------------------------------------ actuation
     def set_wheels(self, left: float, right: float) -> None:
         """Wheel angular velocity targets, rad/s."""
-        self.data.ctrl[self._ctrl[0]] = left
-        self.data.ctrl[self._ctrl[1]] = right
+        ctrl = self.data.ctrl
+        ctrl[self._ctrl_l] = left
+        ctrl[self._ctrl_r] = right
 
     def _command(self, v: float, omega: float) -> None:
         """Chassis forward speed v (m/s) and turn rate omega (rad/s, CCW)."""
@@ -190,18 +214,15 @@ class Robot:
         mujoco.mj_step(self.model, self.data, nstep=k)
         out.steps += k
 
-    def _yaw_rate(self) -> float:
-        return float(self.data.qvel[self._vadr + 5])
-
     def _speed(self) -> float:
-        v = self.data.qvel[self._vadr : self._vadr + 2]
-        return float(math.hypot(v[0], v[1]))
+        v = self._v
+        return math.hypot(v[0], v[1])
 
     # ------------------------------------------------------------------ primitives
     def move(self, action: int) -> MoveOutcome:
         """Turn by the action's angle, then drive ``step`` metres (see the module docstring)."""
         out = MoveOutcome()
-        self.turn_to(wrap(self.pose[2] + float(self.turns[action])), out)
+        self.turn_to(wrap(self._heading() + float(self.turns[action])), out)
         if not out.timed_out:
             self.drive(self.step_length, out)
         out.sim_time = out.steps * self.model.opt.timestep
@@ -210,15 +231,15 @@ class Robot:
     def turn_to(self, target: float, out: MoveOutcome) -> None:
         """Turn in place to heading ``target`` (rad), closed-loop on the simulated heading."""
         mc = self.cfg.motion
+        alpha = mc.drive_accel / self.half_track  # rad/s^2 at the wheels' planned acceleration
         while True:
-            err = wrap(target - self.pose[2])
-            if abs(err) < TURN_TOLERANCE and abs(self._yaw_rate()) < STILL_RATE:
+            err = wrap(target - self._heading())
+            if abs(err) < TURN_TOLERANCE and abs(self._v[5]) < STILL_RATE:
                 break
             if out.steps >= self._max_steps:
                 out.timed_out = True
                 break
             # a braking profile: the rate that can still stop within the remaining angle
-            alpha = mc.drive_accel / self.half_track  # rad/s^2 at the wheels' acceleration
             rate = min(mc.turn_rate, math.sqrt(2 * alpha * abs(err)), 25.0 * abs(err))
             self._command(0.0, math.copysign(rate, err))
             self._step(out)
@@ -227,20 +248,17 @@ class Robot:
     def drive(self, distance: float, out: MoveOutcome) -> None:
         """Drive ``distance`` m straight ahead, stopping for walls and the platform."""
         mc = self.cfg.motion
-        x0, y0, h0 = self.pose
+        q = self._q
+        x0, y0, h0 = float(q[0]), float(q[1]), self._heading()
         ux, uy = math.cos(h0), math.sin(h0)
-        forward = np.abs(self.ray_angles) <= math.pi / 2 + 1e-9
+        stop_at = mc.avoid_distance - 0.02  # the speed plan stops just inside the avoidance distance
         while True:
-            x, y, h = self.pose
-            along = (x - x0) * ux + (y - y0) * uy
-            across = -(x - x0) * uy + (y - y0) * ux
-            remaining = distance - along
+            dx, dy = q[0] - x0, q[1] - y0
+            remaining = distance - (dx * ux + dy * uy)
             if self.on_platform():
                 out.on_platform = True
                 break
-            ranges = self.ranges[forward]
-            ranges = ranges[ranges > 0]
-            wall = float(ranges.min()) if len(ranges) else math.inf
+            wall = self._wall_ahead()
             if wall < mc.avoid_distance:
                 out.avoided = True
                 break
@@ -250,9 +268,10 @@ class Robot:
                 out.timed_out = True
                 break
             # trapezoidal speed: stop at the goal, and (planned) just inside the avoidance distance
-            room = min(remaining, wall - (mc.avoid_distance - 0.02))
-            v = min(mc.drive_speed, math.sqrt(2 * mc.drive_accel * max(room, 0.0)), 20.0 * remaining + 0.02)
-            omega = 8.0 * wrap(h0 - h) - 20.0 * across * math.copysign(1.0, v)
+            room = max(min(remaining, wall - stop_at), 0.0)
+            v = min(mc.drive_speed, math.sqrt(2 * mc.drive_accel * room), 20.0 * remaining + 0.02)
+            across = -dx * uy + dy * ux
+            omega = 8.0 * wrap(h0 - self._heading()) - 20.0 * across
             self._command(v, omega)
             self._step(out)
         self._brake(out)
@@ -273,4 +292,4 @@ class Robot:
         walls = estimate_walls(self.ranges, self.ray_angles)
         turn = avoidance_heading(walls, math.radians(self.cfg.motion.avoid_beyond))
         if turn is not None:
-            self.turn_to(wrap(self.pose[2] + turn), out)
+            self.turn_to(wrap(self._heading() + turn), out)

@@ -132,7 +132,7 @@ def _set_platform(spec: mujoco.MjSpec, cfg: Config) -> None:
     body = spec.body("platform")
     body.pos = [cfg.platform.x, cfg.platform.y, 0]
     site = spec.site("platform")
-    site.size = [cfg.platform.radius, 0.002, 0]
+    site.size = [cfg.platform.radius, site.size[1], site.size[2]]
 
 
 def _set_cameras(spec: mujoco.MjSpec, cfg: Config) -> None:
@@ -141,6 +141,7 @@ def _set_cameras(spec: mujoco.MjSpec, cfg: Config) -> None:
         a = math.radians(yaw_deg)
         cam.pos = [0, 0, cfg.cameras.height]
         cam.fovy = cfg.cameras.fovy
+        cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT  # the XML's xyaxes would win otherwise
         cam.quat = quat_of_axes([math.sin(a), -math.cos(a), 0], [0, 0, 1])
     spec.visual.global_.offwidth = max(640, cfg.cameras.width)
     spec.visual.global_.offheight = max(480, cfg.cameras.height_px)

@@ -1,0 +1,105 @@
+"""Obstacle avoidance from the range finder, corners included."""
+
+import math
+
+import numpy as np
+import pytest
+
+from watermaze_mj import WaterMaze
+from watermaze_mj.robot import avoidance_heading, estimate_walls, wrap
+
+# wall name -> (inward normal angle, the robot's distance to it from a pose)
+WALLS = {
+    "south": (math.pi / 2, lambda x, y: y),
+    "north": (-math.pi / 2, lambda x, y: 8 - y),
+    "west": (0.0, lambda x, y: x),
+    "east": (math.pi, lambda x, y: 10 - x),
+}
+
+
+def approach(wall, incidence, side):
+    """A pose that reaches `wall` at `incidence` (deg between heading and wall) during one forward move."""
+    normal, _ = WALLS[wall]
+    inc = math.radians(incidence)
+    start = 0.4 + 0.6 * 0.5 * math.sin(inc)  # reaches 0.4 m after 60 % of the move
+    # heading: into the wall (opposite the inward normal), tilted towards one side
+    heading = wrap(normal + math.pi + side * (math.pi / 2 - inc))
+    cx, cy = 5.0, 4.0
+    if wall == "south":
+        return (cx, start, heading)
+    if wall == "north":
+        return (cx, 8 - start, heading)
+    if wall == "west":
+        return (start, cy, heading)
+    return (10 - start, cy, heading)
+
+
+@pytest.mark.parametrize("wall", sorted(WALLS))
+def test_avoidance_at_incidences_10_to_80_degrees(maze, wall):
+    normal, dist = WALLS[wall]
+    for incidence in range(10, 81, 10):
+        for side in (1, -1):
+            pose = approach(wall, incidence, side)
+            maze.reset(pose=pose, observe=False)
+            closest = [dist(*maze.pose[:2])]
+            step = maze.robot._step
+
+            def watched(out, step=step):
+                step(out)
+                closest.append(dist(*maze.pose[:2]))
+
+            maze.robot._step = watched
+            try:
+                res = maze.move(2)
+            finally:
+                maze.robot._step = step
+            assert res.avoided, (wall, incidence, side)
+            assert min(closest) >= 0.35, (wall, incidence, side, min(closest))
+            # the heading's angle from the wall line, positive = pointing away from the wall
+            beyond = math.degrees(math.asin(math.cos(res.pose[2] - normal)))
+            assert beyond == pytest.approx(30, abs=3), (wall, incidence, side, beyond)
+
+
+def test_walls_are_estimated_from_the_readings_alone():
+    angles = np.radians(np.arange(-90, 91, 10))
+    # a wall 0.5 m away, its normal (wall -> robot) pointing at -160 deg in the robot frame
+    n = math.radians(-160)
+    to_wall = n + math.pi
+    cos = np.cos(angles - to_wall)
+    ranges = np.where(cos > 0.05, 0.5 / np.maximum(cos, 1e-9), -1.0)
+    walls = estimate_walls(ranges, angles)
+    assert walls[0].distance == pytest.approx(0.5)
+    assert math.degrees(wrap(walls[0].normal - n)) == pytest.approx(0, abs=1e-6)
+    turn = avoidance_heading(walls, math.radians(30))
+    # 30 degrees beyond parallel, away from the wall: 60 degrees from the normal
+    assert abs(math.degrees(wrap(turn - n))) == pytest.approx(60)
+
+
+@pytest.mark.parametrize("corner", [(0.45, 0.45), (9.55, 0.45), (9.55, 7.55), (0.45, 7.55)])
+def test_corners_release_the_robot(maze, corner):
+    x, y = corner
+    into = math.atan2(4 - y, 5 - x) + math.pi  # facing the corner
+    for offset in (-0.3, 0.0, 0.3):
+        maze.reset(pose=(x, y, into + offset), observe=False)
+        for action in (2, 0, 4, 2, 2):
+            res = maze.move(action)
+            assert not res.timed_out
+            assert 0.17 < res.pose[0] < 9.83 and 0.17 < res.pose[1] < 7.83
+
+
+def test_ten_thousand_random_moves_stay_in_the_room_and_end_in_bounded_time():
+    maze = WaterMaze(seed=7)
+    rng = np.random.default_rng(7)
+    maze.reset(observe=False)
+    worst, clearance = 0.0, math.inf
+    for _ in range(10_000):
+        res = maze.move(int(rng.integers(5)))
+        x, y, _ = res.pose
+        clearance = min(clearance, x, y, 10 - x, 8 - y)
+        worst = max(worst, res.sim_time)
+        assert not res.timed_out
+        if res.on_platform:
+            maze.reset(observe=False)
+    print(f"10,000 random moves: closest approach to a wall {clearance:.3f} m, longest move {worst:.2f} s simulated")
+    assert clearance >= 0.35
+    assert worst < maze.config.motion.max_move_time

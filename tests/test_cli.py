@@ -1,0 +1,53 @@
+"""The `watermaze` command: outputs and one-line errors with exit code 2."""
+
+import subprocess
+import sys
+
+import pytest
+
+from watermaze_mj.cli import main
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "watermaze_mj.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_render_writes_the_three_cameras_and_a_top_down_view(tmp_path):
+    assert main(["render", "--pose", "5", "4", "90", "--out", str(tmp_path)]) == 0
+    for name in ("cam_left", "cam_forward", "cam_right", "cameras", "overhead"):
+        assert (tmp_path / f"{name}.png").stat().st_size > 0
+
+
+def test_help_lists_every_command():
+    res = run("--help")
+    assert res.returncode == 0
+    for name in ("render", "demo"):
+        assert name in res.stdout
+
+
+@pytest.mark.parametrize("args,message", [
+    (["render", "--pose", "5", "4", "x", "--out", "OUT"], "argument --pose: expected a number, got 'x'"),
+    (["render", "--pose", "50", "4", "0", "--out", "OUT"], "is outside the room"),
+    (["render", "--pose", "5", "4", "0", "--out", "/proc/nope/x"], "--out '/proc/nope/x' is not a writable folder"),
+    (["render", "--pose", "5", "4", "0", "--out", "OUT", "--config", "BAD"], "unknown config key 'platform.radus'"),
+    (["render", "--pose", "5", "4", "0", "--out", "OUT", "--seed", "-3"], "argument --seed: expected a non-negative integer, got -3"),
+    (["demo", "--episodes", "0", "--out", "OUT"], "argument --episodes: expected a positive integer, got 0"),
+    (["nosuch"], "invalid choice: 'nosuch'"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[platform]\nradus = 1.0\n")
+    args = [str(tmp_path / "o") if a == "OUT" else str(bad) if a == "BAD" else a for a in args]
+    res = run(*args)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    assert message in lines[0]
+    assert "Traceback" not in res.stderr
+
+
+def test_demo_writes_images_and_a_csv(tmp_path):
+    assert main(["demo", "--episodes", "2", "--out", str(tmp_path), "--seed", "1"]) == 0
+    rows = (tmp_path / "episodes.csv").read_text().splitlines()
+    assert rows[0].startswith("episode,step,x,y,heading,action")
+    assert len(rows) > 3
