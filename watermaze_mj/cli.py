@@ -123,6 +123,35 @@ def cmd_demo(args) -> None:
 
 
 
+def out_file(path: Path, suffix: str) -> Path:
+    """Check that ``path`` ends in ``suffix`` and that its folder can be written (created if missing)."""
+    if path.suffix != suffix:
+        raise UsageError(f"--out {str(path)!r} must end in {suffix}")
+    out_dir(path.parent if str(path.parent) else Path("."))
+    return path
+
+
+def _configure_sample(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--n", type=_pos_int, required=True, metavar="N", help="number of random poses")
+    p.add_argument("--out", type=Path, required=True, metavar="FILE.npz")
+    p.add_argument("--camera", choices=("rendered", "analytic"), default="rendered",
+                   help="rendered (MuJoCo + OpenCV, the default) or analytic (projected panels, fast)")
+    p.add_argument("--workers", type=_pos_int, default=None, metavar="K", help="processes (default: all cores)")
+
+
+@command("sample", "random poses and their 54-vectors, in parallel over all cores (npz)", _configure_sample)
+def cmd_sample(args) -> None:
+    import time
+
+    from .experiments.sampling import sample
+
+    cfg = load_cfg(args)
+    out = out_file(args.out, ".npz")
+    t0 = time.perf_counter()
+    sample(cfg, args.n, out, seed=args.seed, camera=args.camera, workers=args.workers)
+    print(f"wrote {out}: {args.n} poses, {args.camera} vectors, {time.perf_counter() - t0:.1f} s")
+
+
 # --------------------------------------------------------------------------- entry point
 
 

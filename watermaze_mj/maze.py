@@ -18,6 +18,31 @@ from .world import build_model
 ACTION_NAMES = ("hard left", "left", "forward", "right", "hard right")
 
 
+def random_start(cfg: Config, rng: np.random.Generator) -> tuple[float, float, float]:
+    """A uniform start (SPEC section 2): at least ``start.wall_margin`` from every wall,
+    off the platform, uniform heading in [-pi, pi)."""
+    m, pl = cfg.start.wall_margin, cfg.platform
+    while True:
+        x = rng.uniform(m, cfg.room.width - m)
+        y = rng.uniform(m, cfg.room.depth - m)
+        if math.hypot(x - pl.x, y - pl.y) > pl.radius:
+            return (float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+
+
+def random_poses(cfg: Config, rng: np.random.Generator, n: int) -> np.ndarray:
+    """(n, 3) poses drawn as :func:`random_start` draws one, vectorised (rejection in batches)."""
+    m, pl = cfg.start.wall_margin, cfg.platform
+    out = np.empty((0, 3))
+    while len(out) < n:
+        k = max(1024, int((n - len(out)) * 1.1))
+        x = rng.uniform(m, cfg.room.width - m, k)
+        y = rng.uniform(m, cfg.room.depth - m, k)
+        h = rng.uniform(-math.pi, math.pi, k)
+        keep = np.hypot(x - pl.x, y - pl.y) > pl.radius
+        out = np.concatenate([out, np.column_stack([x, y, h])[keep]])
+    return out[:n]
+
+
 @dataclass(frozen=True)
 class Observation:
     """What the robot senses at a pose."""
@@ -85,13 +110,7 @@ class WaterMaze:
     # ------------------------------------------------------------------ episode
     def random_pose(self) -> tuple[float, float, float]:
         """A uniform start: at least ``start.wall_margin`` from every wall, off the platform."""
-        cfg, m = self.config, self.config.start.wall_margin
-        px, py, pr = self.platform
-        while True:
-            x = self.rng.uniform(m, cfg.room.width - m)
-            y = self.rng.uniform(m, cfg.room.depth - m)
-            if math.hypot(x - px, y - py) > pr:
-                return (float(x), float(y), float(self.rng.uniform(-math.pi, math.pi)))
+        return random_start(self.config, self.rng)
 
     def reset(self, pose: tuple[float, float, float] | None = None, observe: bool = True) -> Observation | None:
         """Place the robot at ``pose`` (x, y, heading rad) or a random start; return what it sees."""

@@ -1,0 +1,180 @@
+"""The analytic camera: the 54 panel heights computed from poses, without rendering.
+
+Each panel is a thin vertical box on a wall. Seen from a horizontal pinhole
+camera, its vertical edges stay vertical, so its image is a trapezoid between
+two columns. For every pose, camera and panel this module
+
+1. clips the panel's footprint (its front face and its two 2 mm end faces, as
+   segments in the floor plane) to the camera's horizontal field of view,
+2. takes the pixel columns whose centres lie inside the clipped silhouette,
+3. takes, at the nearer end column, the pixel rows whose centres lie between
+   the panel's top and bottom edges (the bounding-box height the renderer
+   would give: the nearer end is the tallest),
+4. drops what segmentation drops (narrower than ``min_width`` or lower than
+   ``min_height`` pixels), merges panels of one colour whose pixels touch, as
+   8-connected labelling does, and fills each colour's bins left to right,
+
+all vectorised over poses with numpy. It is the test oracle for the rendered
+path (``tests/test_analytic.py`` states how closely they agree) and the fast
+path for large datasets; the rendered path stays the default.
+
+A convex room means no wall hides another; the robot's own body is never in
+its cameras' view.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from perception.colours import BIN_OFFSETS, BINS_PER_COLOUR, N_BINS
+from perception.segment import DEFAULT_PARAMS, SegmentParams
+
+from .config import Config
+from .world import panel_layout
+
+CHUNK = 4096  # poses per vectorised block (bounds the temporary arrays)
+NEAR = 0.05  # m: points nearer than this to the camera plane are clipped (MuJoCo's znear is ~0.06 m here)
+
+
+class AnalyticCamera:
+    """The 54-vector of a pose computed by projecting the panels (see the module docstring)."""
+
+    def __init__(self, cfg: Config, params: SegmentParams = DEFAULT_PARAMS):
+        cam = cfg.cameras
+        self.width, self.height = cam.width, cam.height_px
+        self.focal = (cam.height_px / 2) / math.tan(math.radians(cam.fovy) / 2)  # pixels
+        self.tan_half = math.tan(math.radians(cam.fov) / 2)
+        self.yaws = np.radians(np.array(cam.yaws))
+        self.cam_height = cam.height
+        self.params = params
+        panels = panel_layout(cfg)
+        self.panels = panels
+        front_a = np.array([[p.centre[0] - p.along[0] * p.width / 2, p.centre[1] - p.along[1] * p.width / 2] for p in panels])
+        front_b = np.array([[p.centre[0] + p.along[0] * p.width / 2, p.centre[1] + p.along[1] * p.width / 2] for p in panels])
+        back = np.array([[-p.normal[0] * p.thickness, -p.normal[1] * p.thickness] for p in panels])
+        # the three visible sides of each box footprint: front face, end at a, end at b
+        self._seg_start = np.stack([front_a, front_a, front_b])  # (3 sides, P, 2)
+        self._seg_end = np.stack([front_b, front_a + back, front_b + back])
+        self._dz_top = np.array([p.top - cam.height for p in panels])
+        self._dz_bot = np.array([p.bottom - cam.height for p in panels])
+        self._colour_groups = [
+            (colour, np.array([i for i, p in enumerate(panels) if p.colour == colour]))
+            for colour in BINS_PER_COLOUR
+        ]
+
+    # ------------------------------------------------------------------ public
+    def vectors(self, poses: np.ndarray) -> np.ndarray:
+        """(n, 54) float32 perception vectors of poses (n, 3) = (x m, y m, heading rad)."""
+        poses = np.asarray(poses, float)
+        if poses.ndim != 2 or poses.shape[1] != 3 or not np.all(np.isfinite(poses)):
+            raise ValueError(f"expected finite poses of shape (n, 3), got {poses.dtype} {poses.shape}")
+        out = np.zeros((len(poses), len(self.yaws) * N_BINS), np.float32)
+        for lo in range(0, len(poses), CHUNK):
+            out[lo : lo + CHUNK] = self._vectors(poses[lo : lo + CHUNK])
+        return out
+
+    def boxes(self, poses: np.ndarray) -> dict[str, np.ndarray]:
+        """Per pose, camera and panel (n, 3, P): pixel columns ``c0..c1`` and rows ``r0..r1``
+        (inclusive) covered, and ``visible`` after the sliver rules, before merging."""
+        return self._boxes(np.asarray(poses, float))
+
+    # ------------------------------------------------------------------ steps
+    def _vectors(self, poses: np.ndarray) -> np.ndarray:
+        b = self._boxes(poses)
+        n, n_cams, _ = b["c0"].shape
+        out = np.zeros((n, n_cams, N_BINS), np.float32)
+        for colour, idx in self._colour_groups:
+            if len(idx) == 0:
+                continue
+            heights = _merge_and_order(b["c0"][..., idx], b["c1"][..., idx], b["r0"][..., idx], b["r1"][..., idx],
+                                       b["visible"][..., idx])
+            k = min(heights.shape[-1], BINS_PER_COLOUR[colour])
+            out[..., BIN_OFFSETS[colour] : BIN_OFFSETS[colour] + k] = heights[..., :k]
+        return out.reshape(n, -1)
+
+    def _boxes(self, poses: np.ndarray) -> dict[str, np.ndarray]:
+        W, H, f = self.width, self.height, self.focal
+        heading = poses[:, 2:3] + self.yaws[None, :]  # (n, 3 cams)
+        cos, sin = np.cos(heading)[..., None], np.sin(heading)[..., None]  # (n, cams, 1)
+        cx, cy = poses[:, 0, None, None], poses[:, 1, None, None]
+
+        def to_camera(pts):  # pts (P, 2) -> depth, right (n, cams, P)
+            rx, ry = pts[:, 0] - cx, pts[:, 1] - cy
+            return rx * cos + ry * sin, rx * sin - ry * cos
+
+        u_min = np.full(cos.shape[:2] + (len(self.panels),), np.inf)
+        u_max = np.full_like(u_min, -np.inf)
+        for side in range(3):
+            d0, x0 = to_camera(self._seg_start[side])
+            d1, x1 = to_camera(self._seg_end[side])
+            lo, hi = _clip_to_wedge(d0, x0, d1, x1, self.tan_half)
+            ok = lo <= hi
+            for t in (lo, hi):
+                d, x = d0 + t * (d1 - d0), x0 + t * (x1 - x0)
+                u = W / 2 + f * x / np.where(ok, d, 1.0)
+                u_min = np.where(ok, np.minimum(u_min, u), u_min)
+                u_max = np.where(ok, np.maximum(u_max, u), u_max)
+        seen = np.isfinite(u_min)
+        c0 = np.clip(np.ceil(np.where(seen, u_min, 0) - 0.5), 0, W - 1)
+        c1 = np.clip(np.floor(np.where(seen, u_max, -1) - 0.5), -1, W - 1)
+        # depth of the front face at the two end columns; the nearer one is the tallest
+        da, xa = to_camera(self._seg_start[0])
+        db, xb = to_camera(self._seg_end[0])
+        depth = np.minimum(_depth_at_column(c0, da, xa, db, xb, W, f), _depth_at_column(c1, da, xa, db, xb, W, f))
+        depth = np.maximum(depth, NEAR)
+        r0 = np.clip(np.ceil(H / 2 - f * self._dz_top / depth - 0.5), 0, H)
+        r1 = np.clip(np.floor(H / 2 - f * self._dz_bot / depth - 0.5), -1, H - 1)
+        p = self.params
+        visible = seen & (c1 - c0 + 1 >= p.min_width) & (r1 - r0 + 1 >= p.min_height)
+        return {"c0": c0, "c1": c1, "r0": r0, "r1": r1, "visible": visible}
+
+
+def _clip_to_wedge(d0, x0, d1, x1, tan_half):
+    """The parameter range [lo, hi] of segment (d, x)(t), t in [0, 1], inside the camera's
+    horizontal view: d >= NEAR and |x| <= d tan_half. lo > hi where none is inside."""
+    lo = np.zeros_like(d0)
+    hi = np.ones_like(d0)
+    # each constraint g(t) = g0 + t (g1 - g0) >= 0
+    for g0, g1 in ((d0 - NEAR, d1 - NEAR), (d0 * tan_half - x0, d1 * tan_half - x1), (d0 * tan_half + x0, d1 * tan_half + x1)):
+        slope = g1 - g0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = -g0 / slope
+        rising = slope > 0
+        falling = slope < 0
+        lo = np.where(rising, np.maximum(lo, t), lo)
+        hi = np.where(falling, np.minimum(hi, t), hi)
+        flat_out = (slope == 0) & (g0 < 0)
+        hi = np.where(flat_out, -1.0, hi)
+    return lo, hi
+
+
+def _depth_at_column(col, da, xa, db, xb, W, f):
+    """Depth where the ray through pixel column ``col``'s centre meets the line a-b (camera coordinates)."""
+    s = (col + 0.5 - W / 2) / f
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (s * da - xa) / ((xb - xa) - s * (db - da))
+    t = np.clip(np.nan_to_num(t, nan=0.0, posinf=1.0, neginf=0.0), -0.01, 1.01)
+    return da + t * (db - da)
+
+
+def _merge_and_order(c0, c1, r0, r1, visible) -> np.ndarray:
+    """Heights (..., k) of one colour's blobs, left to right, merging boxes whose pixels touch
+    (8-connected); invisible entries end up last with height 0."""
+    c0 = np.where(visible, c0, np.inf)
+    order = np.argsort(c0, axis=-1, kind="stable")
+    take = lambda a: np.take_along_axis(a, order, axis=-1).copy()  # noqa: E731
+    c0, c1, r0, r1, vis = take(c0), take(c1), take(r0), take(r1), take(visible)
+    for j in range(1, c0.shape[-1]):
+        for i in range(j):  # merge j into an earlier visible box it touches
+            touch = vis[..., i] & vis[..., j] & (c0[..., j] <= c1[..., i] + 1) & \
+                (r0[..., j] <= r1[..., i] + 1) & (r0[..., i] <= r1[..., j] + 1)
+            c1[..., i] = np.where(touch, np.maximum(c1[..., i], c1[..., j]), c1[..., i])
+            r0[..., i] = np.where(touch, np.minimum(r0[..., i], r0[..., j]), r0[..., i])
+            r1[..., i] = np.where(touch, np.maximum(r1[..., i], r1[..., j]), r1[..., i])
+            vis[..., j] &= ~touch
+    heights = np.where(vis, r1 - r0 + 1, 0.0)
+    # re-pack: visible boxes first, still left to right
+    pack = np.argsort(~vis, axis=-1, kind="stable")
+    return np.take_along_axis(heights, pack, axis=-1)
