@@ -34,7 +34,7 @@ from perception.segment import DEFAULT_PARAMS, SegmentParams
 from .config import Config
 from .world import panel_layout
 
-CHUNK = 4096  # poses per vectorised block (bounds the temporary arrays)
+CHUNK = 512  # poses per vectorised block (bounds the temporary arrays)
 NEAR = 0.05  # m: points nearer than this to the camera plane are clipped (MuJoCo's znear is ~0.06 m here)
 
 
@@ -54,9 +54,8 @@ class AnalyticCamera:
         front_a = np.array([[p.centre[0] - p.along[0] * p.width / 2, p.centre[1] - p.along[1] * p.width / 2] for p in panels])
         front_b = np.array([[p.centre[0] + p.along[0] * p.width / 2, p.centre[1] + p.along[1] * p.width / 2] for p in panels])
         back = np.array([[-p.normal[0] * p.thickness, -p.normal[1] * p.thickness] for p in panels])
-        # the three visible sides of each box footprint: front face, end at a, end at b
-        self._seg_start = np.stack([front_a, front_a, front_b])  # (3 sides, P, 2)
-        self._seg_end = np.stack([front_b, front_a + back, front_b + back])
+        # the box footprint: the front face a-b and the back corners behind a and b
+        self._corners = np.stack([front_a, front_b, front_a + back, front_b + back])  # (4, P, 2)
         self._dz_top = np.array([p.top - cam.height for p in panels])
         self._dz_bot = np.array([p.bottom - cam.height for p in panels])
         self._colour_groups = [
@@ -104,24 +103,24 @@ class AnalyticCamera:
             rx, ry = pts[:, 0] - cx, pts[:, 1] - cy
             return rx * cos + ry * sin, rx * sin - ry * cos
 
-        u_min = np.full(cos.shape[:2] + (len(self.panels),), np.inf)
-        u_max = np.full_like(u_min, -np.inf)
-        for side in range(3):
-            d0, x0 = to_camera(self._seg_start[side])
-            d1, x1 = to_camera(self._seg_end[side])
-            lo, hi = _clip_to_wedge(d0, x0, d1, x1, self.tan_half)
-            ok = lo <= hi
-            for t in (lo, hi):
-                d, x = d0 + t * (d1 - d0), x0 + t * (x1 - x0)
-                u = W / 2 + f * x / np.where(ok, d, 1.0)
-                u_min = np.where(ok, np.minimum(u_min, u), u_min)
-                u_max = np.where(ok, np.maximum(u_max, u), u_max)
+        (da, xa), (db, xb), (dA, xA), (dB, xB) = (to_camera(c) for c in self._corners)
+        # the front face, clipped to the view; its end faces add the back corners that are in view
+        lo, hi = _clip_to_wedge(da, xa, db, xb, self.tan_half)
+        front = lo <= hi
+        d_safe = lambda d: np.where(d > NEAR, d, 1.0)  # noqa: E731
+        u_lo = W / 2 + f * (xa + lo * (xb - xa)) / d_safe(da + lo * (db - da))
+        u_hi = W / 2 + f * (xa + hi * (xb - xa)) / d_safe(da + hi * (db - da))
+        u_min = np.where(front, np.minimum(u_lo, u_hi), np.inf)
+        u_max = np.where(front, np.maximum(u_lo, u_hi), -np.inf)
+        for d, x in ((dA, xA), (dB, xB)):
+            inside = (d > NEAR) & (np.abs(x) <= d * self.tan_half)
+            u = W / 2 + f * x / d_safe(d)
+            u_min = np.where(inside, np.minimum(u_min, u), u_min)
+            u_max = np.where(inside, np.maximum(u_max, u), u_max)
         seen = np.isfinite(u_min)
         c0 = np.clip(np.ceil(np.where(seen, u_min, 0) - 0.5), 0, W - 1)
         c1 = np.clip(np.floor(np.where(seen, u_max, -1) - 0.5), -1, W - 1)
         # depth of the front face at the two end columns; the nearer one is the tallest
-        da, xa = to_camera(self._seg_start[0])
-        db, xb = to_camera(self._seg_end[0])
         depth = np.minimum(_depth_at_column(c0, da, xa, db, xb, W, f), _depth_at_column(c1, da, xa, db, xb, W, f))
         depth = np.maximum(depth, NEAR)
         r0 = np.clip(np.ceil(H / 2 - f * self._dz_top / depth - 0.5), 0, H)
@@ -161,20 +160,29 @@ def _depth_at_column(col, da, xa, db, xb, W, f):
 
 def _merge_and_order(c0, c1, r0, r1, visible) -> np.ndarray:
     """Heights (..., k) of one colour's blobs, left to right, merging boxes whose pixels touch
-    (8-connected); invisible entries end up last with height 0."""
-    c0 = np.where(visible, c0, np.inf)
-    order = np.argsort(c0, axis=-1, kind="stable")
-    take = lambda a: np.take_along_axis(a, order, axis=-1).copy()  # noqa: E731
-    c0, c1, r0, r1, vis = take(c0), take(c1), take(r0), take(r1), take(visible)
+    (8-connected); invisible entries end up last with height 0.
+
+    Coplanar panels never overlap in the image, so a box can only touch the last
+    kept box before it in left-to-right order: one pass with a carried box.
+    """
+    order = np.argsort(np.where(visible, c0, np.inf), axis=-1, kind="stable")
+    take = lambda a: np.take_along_axis(a, order, axis=-1)  # noqa: E731
+    c0, c1, r0, r1, vis = take(c0), take(c1).copy(), take(r0).copy(), take(r1).copy(), take(visible).copy()
+    heights = np.zeros(c0.shape)
+    # the carried box (the last kept one) and where its height goes
+    k_c1, k_r0, k_r1, k_at = c1[..., 0], r0[..., 0], r1[..., 0], np.zeros(c0.shape[:-1], int)
+    have = vis[..., 0]
+    slot = have.astype(int)  # next free output slot
+    heights[..., 0] = np.where(have, r1[..., 0] - r0[..., 0] + 1, 0)
     for j in range(1, c0.shape[-1]):
-        for i in range(j):  # merge j into an earlier visible box it touches
-            touch = vis[..., i] & vis[..., j] & (c0[..., j] <= c1[..., i] + 1) & \
-                (r0[..., j] <= r1[..., i] + 1) & (r0[..., i] <= r1[..., j] + 1)
-            c1[..., i] = np.where(touch, np.maximum(c1[..., i], c1[..., j]), c1[..., i])
-            r0[..., i] = np.where(touch, np.minimum(r0[..., i], r0[..., j]), r0[..., i])
-            r1[..., i] = np.where(touch, np.maximum(r1[..., i], r1[..., j]), r1[..., i])
-            vis[..., j] &= ~touch
-    heights = np.where(vis, r1 - r0 + 1, 0.0)
-    # re-pack: visible boxes first, still left to right
-    pack = np.argsort(~vis, axis=-1, kind="stable")
-    return np.take_along_axis(heights, pack, axis=-1)
+        v = vis[..., j]
+        touch = v & have & (c0[..., j] <= k_c1 + 1) & (r0[..., j] <= k_r1 + 1) & (k_r0 <= r1[..., j] + 1)
+        new = v & ~touch
+        k_c1 = np.where(touch, np.maximum(k_c1, c1[..., j]), np.where(new, c1[..., j], k_c1))
+        k_r0 = np.where(touch, np.minimum(k_r0, r0[..., j]), np.where(new, r0[..., j], k_r0))
+        k_r1 = np.where(touch, np.maximum(k_r1, r1[..., j]), np.where(new, r1[..., j], k_r1))
+        k_at = np.where(new, slot, k_at)
+        slot = slot + new
+        have = have | v
+        np.put_along_axis(heights, k_at[..., None], np.where(have, k_r1 - k_r0 + 1, 0)[..., None], axis=-1)
+    return heights
