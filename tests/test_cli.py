@@ -33,11 +33,17 @@ def test_help_lists_every_command():
     (["render", "--pose", "5", "4", "0", "--out", "OUT", "--seed", "-3"], "argument --seed: expected a non-negative integer, got -3"),
     (["demo", "--episodes", "0", "--out", "OUT"], "argument --episodes: expected a positive integer, got 0"),
     (["nosuch"], "invalid choice: 'nosuch'"),
+    (["sample", "--n", "-5", "--out", "OUT.npz"], "argument --n: expected a non-negative integer, got -5"),
+    (["sample", "--n", "ten", "--out", "OUT.npz"], "argument --n: expected a non-negative integer, got 'ten'"),
+    (["sample", "--n", "10", "--out", "/proc/nope/s.npz"], "--out '/proc/nope' is not a writable folder"),
+    (["sample", "--n", "10", "--out", "OUT.csv"], "must end in .npz"),
+    (["sample", "--n", "10", "--out", "OUT.npz", "--camera", "fisheye"], "argument --camera: invalid choice: 'fisheye'"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
     bad = tmp_path / "bad.toml"
     bad.write_text("[platform]\nradus = 1.0\n")
-    args = [str(tmp_path / "o") if a == "OUT" else str(bad) if a == "BAD" else a for a in args]
+    args = [str(tmp_path / "o") if a == "OUT" else str(bad) if a == "BAD" else
+            a.replace("OUT", str(tmp_path / "o")) if a.startswith("OUT.") else a for a in args]
     res = run(*args)
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()

@@ -1,0 +1,179 @@
+"""The navigator protocol, the action set and the argument checks shared by all navigators.
+
+A navigator maps a discrete perceptual state (a SOFM node id, ``0..n_nodes-1``) to one
+of five actions and may learn from the transitions the experiment runner reports.
+The runner owns the loop (episodes, counting, rewards); navigators only answer
+``act`` and listen to ``observe``.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+import operator
+from typing import ClassVar
+
+import numpy as np
+
+GOAL: int = -1
+"""The extra GOAL node: ``next_node`` of a move that ended on the platform.
+
+An ordinary ``int`` (never a valid SOFM node id), so it serialises everywhere.
+"""
+
+N_ACTIONS: int = 5
+"""Actions ``0..4``: hard left, left, forward, right, hard right."""
+
+ACTION_NAMES: tuple[str, ...] = ("hard left", "left", "forward", "right", "hard right")
+
+ACTION_TURNS: tuple[float, ...] = tuple(math.radians(d) for d in (30.0, 15.0, 0.0, -15.0, -30.0))
+"""Turn of each action, radians, counter-clockwise (left) positive, before the step."""
+
+STEP_M: float = 0.5
+"""Forward translation after each turn, metres."""
+
+
+def _as_int(name: str, value: object) -> int:
+    """``value`` as a Python int, or a one-line ValueError naming ``name``."""
+    if isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name} must be an integer, got bool {value!r}")
+    try:
+        return operator.index(value)
+    except TypeError:
+        raise ValueError(
+            f"{name} must be an integer, got {type(value).__name__} {value!r}"
+        ) from None
+
+
+def check_count(name: str, value: object) -> int:
+    """A positive integer such as ``n_nodes``."""
+    n = _as_int(name, value)
+    if n < 1:
+        raise ValueError(f"{name} must be a positive integer, got {n}")
+    return n
+
+
+def check_node(value: object, n_nodes: int | None, name: str = "node") -> int:
+    """A SOFM node id in ``0..n_nodes-1`` (any non-negative int when ``n_nodes`` is None)."""
+    node = _as_int(name, value)
+    upper = "n_nodes-1" if n_nodes is None else str(n_nodes - 1)
+    if node < 0 or (n_nodes is not None and node >= n_nodes):
+        raise ValueError(f"{name} {node} is out of range; allowed 0..{upper}")
+    return node
+
+
+def check_next_node(value: object, n_nodes: int | None) -> int:
+    """A node id in ``0..n_nodes-1`` or ``GOAL``."""
+    node = _as_int("next_node", value)
+    if node == GOAL:
+        return GOAL
+    upper = "n_nodes-1" if n_nodes is None else str(n_nodes - 1)
+    if node < 0 or (n_nodes is not None and node >= n_nodes):
+        raise ValueError(
+            f"next_node {node} is out of range; allowed 0..{upper} or GOAL ({GOAL})"
+        )
+    return node
+
+
+def check_action(value: object, name: str = "action") -> int:
+    """An action id in ``0..4``."""
+    action = _as_int(name, value)
+    if not 0 <= action < N_ACTIONS:
+        raise ValueError(
+            f"{name} {action} is out of range; allowed 0..{N_ACTIONS - 1} "
+            "(0 hard left, 1 left, 2 forward, 3 right, 4 hard right)"
+        )
+    return action
+
+
+def check_reward(value: object) -> float:
+    """A finite float reward."""
+    try:
+        reward = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"reward must be a number, got {type(value).__name__} {value!r}") from None
+    if not math.isfinite(reward):
+        raise ValueError(f"reward must be finite, got {reward}")
+    return reward
+
+
+def check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
+    """A named option looked up in ``choices``; the error lists them."""
+    if value not in choices:
+        listed = ", ".join(f"'{c}'" for c in sorted(choices))
+        raise ValueError(f"unknown {name} {value!r}; choose from {listed}")
+    return str(value)
+
+
+def check_rng(rng: object) -> np.random.Generator:
+    """The generator passed to ``act``; the global ``np.random`` is never used."""
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(
+            f"rng must be a numpy.random.Generator, got {type(rng).__name__}; "
+            "use np.random.default_rng(seed)"
+        )
+    return rng
+
+
+class Navigator(abc.ABC):
+    """What the experiment runner talks to.
+
+    Per episode the runner calls ``reset()``; then, per move, ``act(node, rng)``,
+    performs the action, and reports ``observe(node, action, next_node, reward)``
+    (``next_node`` is ``GOAL`` when the move ended on the platform); finally
+    ``end_episode(success)``.  ``learning`` switches training on (default) and off:
+    with ``learning = False`` ``observe`` changes nothing and learners act greedily.
+    """
+
+    kind: ClassVar[str] = ""
+    """The name stored in saved files; ``load_navigator`` dispatches on it."""
+
+    def __init__(self, n_nodes: int | None) -> None:
+        self.n_nodes: int | None = None if n_nodes is None else check_count("n_nodes", n_nodes)
+        self.learning: bool = True
+
+    @abc.abstractmethod
+    def act(self, node: int, rng: np.random.Generator) -> int:
+        """The action (``0..4``) to take in ``node``; any randomness comes from ``rng``."""
+
+    def observe(self, node: int, action: int, next_node: int, reward: float = 0.0) -> None:
+        """Report one move: ``node --action--> next_node`` with ``reward``.
+
+        Arguments are checked whether or not the navigator is learning.
+        """
+        args = self._check_transition(node, action, next_node, reward)
+        if self.learning:
+            self._learn(*args)
+
+    def reset(self) -> None:
+        """Start of an episode."""
+
+    def end_episode(self, success: bool) -> None:
+        """End of an episode: ``success`` is True when the robot reached the platform."""
+
+    def _learn(self, node: int, action: int, next_node: int, reward: float) -> None:
+        """Learn from one checked transition (learners override)."""
+
+    def _check_transition(
+        self, node: object, action: object, next_node: object, reward: object
+    ) -> tuple[int, int, int, float]:
+        return (
+            check_node(node, self.n_nodes),
+            check_action(action),
+            check_next_node(next_node, self.n_nodes),
+            check_reward(reward),
+        )
+
+    def save(self, path: str) -> None:
+        """Write the navigator to ``path`` (npz with a JSON header; see ``storage``)."""
+        from navigation.storage import write_navigator
+
+        write_navigator(path, self.kind, self._meta(), self._arrays())
+
+    def _meta(self) -> dict:
+        """JSON-serialisable settings written with the arrays."""
+        return {"n_nodes": self.n_nodes}
+
+    def _arrays(self) -> dict[str, np.ndarray]:
+        """Learned state written to the npz."""
+        return {}

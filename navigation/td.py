@@ -1,0 +1,267 @@
+"""Navigator B of Busch et al. (2007): temporal-difference learning, WMtk-style.
+
+One weight per (SOFM node, action) -- a table ``q`` of shape (n_nodes, 5), randomly
+initialised from ``seed`` -- learned by SARSA(lambda) with eligibility traces.
+
+Per move (``t``), with ``Q(GOAL, .) = 0`` and the end of an episode terminal::
+
+    delta = r + gamma * Q(s', a') - Q(s, a)      # a' = the action taken next in s'
+    e(s, a) = 1 (replacing) or e(s, a) + 1 (accumulating)
+    Q += lr * delta * e ;  e *= gamma * lam
+
+``update="episode"`` (the paper): the episode's moves are stored and these updates are
+applied, in time order, when the episode ends (a move onto GOAL, ``end_episode`` or the
+next ``reset``).  ``update="online"``: the update of a move is applied as soon as the
+next action is known (the next ``observe``), or at the end of the episode.
+Rewards come from the runner in ``observe(..., reward)``; ``reward()`` computes them
+from the class defaults ``REWARD_GOAL``, ``PUNISH_TIMEOUT``, ``PUNISH_AVOID``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from navigation import storage
+from navigation.base import (
+    GOAL,
+    N_ACTIONS,
+    Navigator,
+    check_choice,
+    check_node,
+    check_rng,
+)
+
+UPDATES: tuple[str, ...] = ("episode", "online")
+EXPLORATIONS: tuple[str, ...] = ("epsilon", "softmax")
+TRACES: tuple[str, ...] = ("replacing", "accumulating")
+
+WMTK_DEFAULTS = {"gamma": 0.99, "lam": 0.0, "lr": 1e-4}
+"""The Working Memory Toolkit's defaults (they learn little in 100,000 moves)."""
+
+
+def _as_float(name: str, value: object) -> float:
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {type(value).__name__} {value!r}") from None
+
+
+def _check_unit(name: str, value: float, low_open: bool = False) -> float:
+    """A float in [0, 1] (or (0, 1] with ``low_open``)."""
+    value = _as_float(name, value)
+    if not (0.0 < value <= 1.0 if low_open else 0.0 <= value <= 1.0):
+        allowed = "(0, 1]" if low_open else "[0, 1]"
+        raise ValueError(f"{name} must be in {allowed}, got {value}")
+    return value
+
+
+def _check_positive(name: str, value: float, allow_zero: bool = False) -> float:
+    """A finite float > 0 (>= 0 with ``allow_zero``)."""
+    value = _as_float(name, value)
+    if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+        allowed = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{name} must be finite and {allowed}, got {value}")
+    return value
+
+
+def greedy_action(values: np.ndarray, rng: np.random.Generator) -> int:
+    """Index of the largest of ``values`` (5,), ties broken uniformly with ``rng``."""
+    best = np.flatnonzero(values == values.max())
+    return int(best[rng.integers(best.size)])
+
+
+def softmax_action(values: np.ndarray, temperature: float, rng: np.random.Generator) -> int:
+    """An action drawn with probability proportional to ``exp(values / temperature)``."""
+    z = np.exp((values - values.max()) / temperature)
+    return int(rng.choice(values.size, p=z / z.sum()))
+
+
+class TDNavigator(Navigator):
+    """SARSA(lambda) on a (node, action) table; see the module docstring.
+
+    Arguments: ``n_nodes``; ``seed`` (initial weights, uniform in
+    ``[-init_scale, init_scale]``); ``gamma`` discount; ``lam`` trace decay; ``lr``
+    learning rate; ``exploration`` ``"epsilon"`` (random action with probability
+    ``epsilon``) or ``"softmax"`` (``temperature``), used only while ``learning``;
+    ``update`` ``"episode"`` or ``"online"``; ``traces`` ``"replacing"`` or
+    ``"accumulating"``; ``reward_goal``, ``punish_timeout``, ``punish_avoid``: the values
+    ``reward()`` hands the runner.
+    """
+
+    kind = "td"
+    REWARD_GOAL = 1.0
+    """Reward of the move that reaches the platform."""
+    PUNISH_TIMEOUT = -1.0
+    """Added to the reward of the last move of an episode that ends without the platform."""
+    PUNISH_AVOID = -0.1
+    """Added to the reward of a move in which obstacle avoidance engaged."""
+
+    def __init__(
+        self,
+        n_nodes: int,
+        seed: int = 0,
+        gamma: float = 0.99,
+        lam: float = 0.9,
+        lr: float = 0.1,
+        init_scale: float = 0.01,
+        exploration: str = "epsilon",
+        epsilon: float = 0.1,
+        temperature: float = 0.05,
+        update: str = "episode",
+        traces: str = "replacing",
+        reward_goal: float = REWARD_GOAL,
+        punish_timeout: float = PUNISH_TIMEOUT,
+        punish_avoid: float = PUNISH_AVOID,
+    ) -> None:
+        super().__init__(n_nodes)
+        self.seed = int(seed)
+        self.gamma = _check_unit("gamma", gamma)
+        self.lam = _check_unit("lam", lam)
+        self.lr = _check_unit("lr", lr, low_open=True)
+        self.init_scale = _check_positive("init_scale", init_scale, allow_zero=True)
+        self.exploration = check_choice("exploration", exploration, EXPLORATIONS)
+        self.epsilon = _check_unit("epsilon", epsilon)
+        self.temperature = _check_positive("temperature", temperature)
+        self.update = check_choice("update", update, UPDATES)
+        self.traces = check_choice("traces", traces, TRACES)
+        self.reward_goal = _as_float("reward_goal", reward_goal)
+        self.punish_timeout = _as_float("punish_timeout", punish_timeout)
+        self.punish_avoid = _as_float("punish_avoid", punish_avoid)
+        rng = np.random.default_rng(self.seed)
+        self.q = rng.uniform(-self.init_scale, self.init_scale, (self.n_nodes, N_ACTIONS))
+        self._clear_episode()
+
+    # acting
+
+    def act(self, node: int, rng: np.random.Generator) -> int:
+        """Explore while ``learning``; otherwise greedy, ties broken at random."""
+        values = self.q[check_node(node, self.n_nodes)]
+        check_rng(rng)
+        if not self.learning:
+            return greedy_action(values, rng)
+        if self.exploration == "softmax":
+            return softmax_action(values, self.temperature, rng)
+        if rng.random() < self.epsilon:
+            return int(rng.integers(N_ACTIONS))
+        return greedy_action(values, rng)
+
+    def greedy_policy(self) -> np.ndarray:
+        """(n_nodes,) the first best action of each node (ties: smallest action)."""
+        return self.q.argmax(axis=1)
+
+    def reward(self, on_platform: bool, avoided: bool = False, timed_out: bool = False) -> float:
+        """The reward of one move: goal reward, plus the avoidance and timeout punishments."""
+        return (
+            (self.reward_goal if on_platform else 0.0)
+            + (self.punish_avoid if avoided else 0.0)
+            + (self.punish_timeout if timed_out else 0.0)
+        )
+
+    # learning
+
+    def _learn(self, node: int, action: int, next_node: int, reward: float) -> None:
+        self._check_continues(node)
+        self._expect = None if next_node == GOAL else next_node
+        if self.update == "online":
+            self._learn_online(node, action, next_node, reward)
+            return
+        self._episode.append((node, action, reward))
+        if next_node == GOAL:
+            self._finish()
+
+    def _check_continues(self, node: int) -> None:
+        """A move of an episode starts where the previous one ended."""
+        if self._expect is not None and node != self._expect:
+            raise ValueError(
+                f"node {node} does not continue the episode: the last move ended in node "
+                f"{self._expect}; call reset() or end_episode() between episodes"
+            )
+
+    def _learn_online(self, node: int, action: int, next_node: int, reward: float) -> None:
+        """Update the previous move now that its next action is known."""
+        if self._pending is not None:
+            self._td_step(*self._pending, float(self.q[node, action]))
+        self._pending = (node, action, reward)
+        if next_node == GOAL:
+            self._finish()
+
+    def _finish(self) -> None:
+        """Apply what the episode still owes (its end is terminal) and clear it."""
+        if self.update == "episode":
+            self._replay(self._episode)
+        elif self._pending is not None:
+            self._td_step(*self._pending, 0.0)
+        self._clear_episode()
+
+    def _replay(self, moves: list[tuple[int, int, float]]) -> None:
+        """The SARSA(lambda) updates of a stored episode, in time order."""
+        for t, (node, action, reward) in enumerate(moves):
+            nxt = moves[t + 1] if t + 1 < len(moves) else None
+            q_next = 0.0 if nxt is None else float(self.q[nxt[0], nxt[1]])
+            self._td_step(node, action, reward, q_next)
+
+    def _td_step(self, node: int, action: int, reward: float, q_next: float) -> None:
+        """One TD(lambda) update for the move (node, action) with target r + gamma q_next."""
+        delta = reward + self.gamma * q_next - self.q[node, action]
+        flat = node * N_ACTIONS + action
+        if flat not in self._touched:  # the traced (node, action) pairs of this episode
+            self._touched.add(flat)
+            self._trace_idx.append(flat)
+        replace = self.traces == "replacing"
+        self._trace[flat] = 1.0 if replace else self._trace[flat] + 1.0
+        idx = np.array(self._trace_idx)
+        self.q.flat[idx] += self.lr * delta * self._trace[idx]
+        self._trace[idx] *= self.gamma * self.lam
+
+    def _clear_episode(self) -> None:
+        self._episode: list[tuple[int, int, float]] = []
+        self._pending: tuple[int, int, float] | None = None
+        self._expect: int | None = None
+        self._trace = np.zeros(self.n_nodes * N_ACTIONS)
+        self._touched: set[int] = set()
+        self._trace_idx: list[int] = []
+
+    def reset(self) -> None:
+        """Start an episode; an episode left unfinished is finished first (its end terminal)."""
+        self._finish()
+
+    def end_episode(self, success: bool) -> None:
+        """Apply the episode's updates (``"episode"`` mode) or the last one (``"online"``).
+
+        ``success`` is not needed (rewards arrive in ``observe``); it is accepted for the
+        protocol.
+        """
+        self._finish()
+
+    # persistence
+
+    SETTINGS = ("n_nodes", "seed", "gamma", "lam", "lr", "init_scale", "exploration",
+                "epsilon", "temperature", "update", "traces", "reward_goal",
+                "punish_timeout", "punish_avoid")
+    """The constructor arguments, saved with the weights."""
+
+    def _meta(self) -> dict:
+        return {name: getattr(self, name) for name in self.SETTINGS}
+
+    def _arrays(self) -> dict[str, np.ndarray]:
+        return {"q": self.q}
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "TDNavigator":
+        """A navigator saved by ``save`` (weights and settings; not an unfinished episode)."""
+        name = os.fspath(path)
+        header, arrays = storage.read_navigator(name)
+        storage.check_kind(name, header, cls.kind)
+        storage.check_nodes(name, header, expect_nodes)
+        missing = [k for k in cls.SETTINGS if k not in header]
+        if missing:
+            raise ValueError(f"{name!r} lacks the TD settings {', '.join(missing)}")
+        nav = cls(**{k: header[k] for k in cls.SETTINGS})
+        q = storage.check_array(name, arrays, "q", nav.q.shape)
+        if not np.issubdtype(q.dtype, np.floating) or not np.isfinite(q).all():
+            raise ValueError(f"{name!r}: 'q' must be finite floats")
+        nav.q[...] = q
+        return nav
