@@ -1,0 +1,109 @@
+"""Benchmark perception: perceive() on three 160 x 120 camera images.
+
+Run from the repository root::
+
+    .venv/bin/python benchmarks/bench_perception.py
+
+Prints the median time of one ``perceive`` call on three fixture images
+(cameras left, forward, right: panels as a renderer shows them, several of a
+colour, touching colours, shading) and, measured in the same run on the same
+three images, the median of ``cv2.cvtColor(image, cv2.COLOR_RGB2HSV)`` for
+each of the three: the first step of perception and a floor it cannot go
+under. The ratio of the two is what to compare across machines. Also prints
+``segment`` + ``fill_bins`` for the three images, ``perceive_batch`` per pose,
+and ``perceive`` on three noisy fixtures (salt specks everywhere make every
+colour's crop the whole image: a worst case, not a rendered frame).
+Beside the wall-clock median: its 5th percentile and the median thread CPU
+time, the better estimates of the unloaded cost on a shared machine.
+Takes about 5 seconds.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from perception import fill_bins, perceive, perceive_batch, segment  # noqa: E402
+
+FIXTURES = ROOT / "tests" / "fixtures"
+CAMERAS = ("five_green", "touching", "shading")  # left, forward, right
+NOISY = ("mixed", "salt", "too_many_red")
+ROUNDS, CALLS = 10, 60
+
+
+def load(name: str) -> np.ndarray:
+    """A fixture PNG as (120, 160, 3) uint8 RGB."""
+    bgr = cv2.imread(str(FIXTURES / f"{name}.png"), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise FileNotFoundError(f"missing fixture {name}.png; run tests/fixtures/make_fixtures.py")
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def per_call_times(fns: dict[str, Callable[[], object]]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Wall-clock and thread CPU seconds per call of each function.
+
+    Measured in interleaved rounds (round 1: every function, round 2: every
+    function, ...), so that a change of machine load favours none of them.
+    CPU time leaves out the time the thread waited for a core: on a shared
+    machine it is the steadier of the two.
+    """
+    wall: dict[str, list[float]] = {name: [] for name in fns}
+    cpu: dict[str, list[float]] = {name: [] for name in fns}
+    for fn in fns.values():
+        fn()  # warm up
+    for _ in range(ROUNDS):
+        for name, fn in fns.items():
+            for _ in range(CALLS):
+                start, start_cpu = time.perf_counter(), time.thread_time()
+                fn()
+                cpu[name].append(time.thread_time() - start_cpu)
+                wall[name].append(time.perf_counter() - start)
+    return {name: (np.array(wall[name]), np.array(cpu[name])) for name in fns}
+
+
+def main() -> None:
+    """Measure and print."""
+    images = np.stack([load(name) for name in CAMERAS])
+    noisy = np.stack([load(name) for name in NOISY])
+    batch = np.stack([images, noisy, images[::-1], noisy[::-1]])  # 4 poses
+    fns: dict[str, Callable[[], object]] = {
+        "perceive": lambda: perceive(images),
+        "cvtColor x3": lambda: [cv2.cvtColor(image, cv2.COLOR_RGB2HSV) for image in images],
+        "segment+fill_bins x3": lambda: [fill_bins(segment(image)) for image in images],
+        "perceive noisy": lambda: perceive(noisy),
+        "perceive_batch": lambda: perceive_batch(batch),
+    }
+    times = per_call_times(fns)
+    wall, cpu = times["perceive_batch"]
+    times["perceive_batch"] = (wall / len(batch), cpu / len(batch))
+
+    median = {name: float(np.median(w)) * 1e6 for name, (w, _) in times.items()}
+    median_cpu = {name: float(np.median(c)) * 1e6 for name, (_, c) in times.items()}
+    load_avg = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"perception benchmark: 3 images {images.shape[2]}x{images.shape[1]} ({', '.join(CAMERAS)})")
+    print(f"  noisy set: {', '.join(NOISY)}")
+    print(f"  cpus {os.cpu_count()}, load average {load_avg:.2f}, opencv {cv2.__version__}, numpy {np.__version__}")
+    print(f"  {'':22s} {'median':>8s} {'p5':>8s} {'cpu med':>8s}  (us per call, {ROUNDS * CALLS} calls)")
+    for name, (w, _) in times.items():
+        p5 = float(np.percentile(w, 5)) * 1e6
+        print(f"  {name:22s} {median[name]:8.1f} {p5:8.1f} {median_cpu[name]:8.1f}")
+    print(f"  (perceive_batch: per pose, {len(batch)} poses per call, half of them noisy)")
+    ratio = median["perceive"] / median["cvtColor x3"]
+    ratio_cpu = median_cpu["perceive"] / median_cpu["cvtColor x3"]
+    print(f"  ratio perceive / cvtColor x3: {ratio:.2f} (wall), {ratio_cpu:.2f} (cpu)")
+    print(f"  perceive median under 500 us: wall {'yes' if median['perceive'] < 500 else 'NO'}, "
+          f"cpu {'yes' if median_cpu['perceive'] < 500 else 'NO'}")
+
+
+if __name__ == "__main__":
+    main()
