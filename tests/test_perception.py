@@ -496,3 +496,18 @@ def test_perception_imports_neither_mujoco_nor_watermaze_mj():
         "assert 'perception.sofm' not in sys.modules\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+# --------------------------------------------------------------------------- real rendered frames
+
+RENDERED = Path(__file__).resolve().parent / "fixtures" / "rendered"
+_RENDERED_TABLE = json.loads((RENDERED / "rendered.json").read_text())["fixtures"]
+
+
+@pytest.mark.parametrize("name", sorted(_RENDERED_TABLE))
+def test_real_rendered_frames_give_their_expected_bins(name):
+    import imageio.v3 as iio
+
+    entry = _RENDERED_TABLE[name]
+    image = iio.imread(RENDERED / entry["file"])
+    np.testing.assert_array_equal(fill_bins(segment(image)), np.array(entry["bins"], np.float32))
