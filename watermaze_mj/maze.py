@@ -43,6 +43,10 @@ def random_poses(cfg: Config, rng: np.random.Generator, n: int) -> np.ndarray:
     return out[:n]
 
 
+class SimulationError(RuntimeError):
+    """MuJoCo reported an instability (a warning counter went up)."""
+
+
 @dataclass(frozen=True)
 class Observation:
     """What the robot senses at a pose."""
@@ -124,6 +128,7 @@ class WaterMaze:
             raise ValueError(f"action must be an integer in 0..4 ({', '.join(ACTION_NAMES)}), got {action!r}")
         out = self.robot.move(int(action))
         mujoco.mj_forward(self.model, self.data)
+        self._check_stable()
         return MoveResult(self.pose, out.on_platform or self.on_platform, out.avoided, out.sim_time, out.timed_out)
 
     def observe(self) -> Observation:
@@ -146,6 +151,13 @@ class WaterMaze:
         self.close()
 
     # ------------------------------------------------------------------ helpers
+    def _check_stable(self) -> None:
+        """MuJoCo counts instabilities in ``data.warning``; a move that caused one is an error."""
+        bad = [mujoco.mjtWarning(i).name for i, w in enumerate(self.data.warning) if w.number]
+        if bad:
+            raise SimulationError(f"the simulation became unstable ({', '.join(bad)}) at pose {self.pose}; "
+                                  f"try a smaller motion.timestep (now {self.config.motion.timestep} s)")
+
     def _settle(self) -> None:
         cfg = self.config
         self.robot.place(cfg.room.width / 2, cfg.room.depth / 2, 0.0)
