@@ -1,0 +1,90 @@
+"""The command registry and the argument types shared by all ``watermaze`` commands.
+
+A command module in this package defines ``@command(name, help, configure)``
+functions taking the parsed ``args``; :mod:`watermaze_mj.cli` imports every
+module here. Bad input raises :class:`UsageError` (one line, exit code 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Callable
+
+
+
+class UsageError(Exception):
+    """Bad input from the command line: printed as one line, exit code 2."""
+
+
+COMMANDS: dict[str, tuple[str, Callable]] = {}
+
+
+def command(name: str, help: str, configure: Callable[[argparse.ArgumentParser], None] | None = None):
+    """Register ``fn(args)`` as a sub-command; ``configure(parser)`` adds its own arguments."""
+
+    def wrap(fn):
+        fn.configure = configure or (lambda p: None)
+        COMMANDS[name] = (help, fn)
+        return fn
+
+    return wrap
+
+
+def common_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", type=Path, default=None, metavar="FILE.toml", help="a TOML file overriding the defaults")
+    p.add_argument("--seed", type=nonneg_int, default=0, metavar="N", help="the random seed (default 0)")
+
+
+def nonneg_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {value}")
+    return value
+
+
+def pos_int(text: str) -> int:
+    value = nonneg_int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def out_dir(path: Path) -> Path:
+    """Create ``path`` (a folder) or raise UsageError saying why it cannot be written."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise UsageError(f"--out {str(path)!r} is not a writable folder: {exc.strerror or exc}") from None
+    return path
+
+
+def load_cfg(args):
+    from .config import Config, load_config
+
+    return load_config(args.config) if args.config else Config.default()
+
+
+def out_file(path: Path, suffix: str) -> Path:
+    """Check that ``path`` ends in ``suffix`` and that its folder can be written (created if missing)."""
+    if path.suffix != suffix:
+        raise UsageError(f"--out {str(path)!r} must end in {suffix}")
+    out_dir(path.parent if str(path.parent) else Path("."))
+    return path

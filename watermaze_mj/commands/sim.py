@@ -1,0 +1,62 @@
+"""Simulator commands: render a pose, the demo, perception datasets."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from . import command, finite, load_cfg, out_dir, out_file, pos_int
+
+
+def _configure_render(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--pose", nargs=3, type=finite, required=True, metavar=("X", "Y", "HEADING"),
+                   help="x and y in metres, heading in degrees (0 = east, counter-clockwise)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR")
+
+
+@command("render", "render the three camera images and a top-down view at a pose (PNG)", _configure_render)
+def cmd_render(args) -> None:
+    from ..reports.images import write_pose_images
+
+    cfg = load_cfg(args)
+    x, y, heading = args.pose
+    paths = write_pose_images(cfg, (x, y, math.radians(heading)), out_dir(args.out))
+    for path in paths:
+        print(path)
+
+
+
+def _configure_demo(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR")
+    p.add_argument("--episodes", type=pos_int, default=5, metavar="N", help="random-policy episodes (default 5)")
+
+
+@command("demo", "render the cameras at a pose and run a few random-policy episodes (images and a CSV)",
+         _configure_demo)
+def cmd_demo(args) -> None:
+    from ..experiments.demo import run_demo
+
+    run_demo(load_cfg(args), out_dir(args.out), episodes=args.episodes, seed=args.seed)
+
+
+
+def _configure_sample(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--n", type=pos_int, required=True, metavar="N", help="number of random poses")
+    p.add_argument("--out", type=Path, required=True, metavar="FILE.npz")
+    p.add_argument("--camera", choices=("rendered", "analytic"), default="rendered",
+                   help="rendered (MuJoCo + OpenCV, the default) or analytic (projected panels, fast)")
+    p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
+
+
+@command("sample", "random poses and their 54-vectors, in parallel over all cores (npz)", _configure_sample)
+def cmd_sample(args) -> None:
+    import time
+
+    from ..experiments.sampling import sample
+
+    cfg = load_cfg(args)
+    out = out_file(args.out, ".npz")
+    t0 = time.perf_counter()
+    sample(cfg, args.n, out, seed=args.seed, camera=args.camera, workers=args.workers)
+    print(f"wrote {out}: {args.n} poses, {args.camera} vectors, {time.perf_counter() - t0:.1f} s")
