@@ -13,7 +13,6 @@ from pathlib import Path
 from typing import Callable
 
 
-
 class UsageError(Exception):
     """Bad input from the command line: printed as one line, exit code 2."""
 
@@ -77,7 +76,7 @@ def out_dir(path: Path) -> Path:
 
 
 def load_cfg(args):
-    from .config import Config, load_config
+    from ..config import Config, load_config
 
     return load_config(args.config) if args.config else Config.default()
 
