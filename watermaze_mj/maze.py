@@ -12,10 +12,11 @@ import numpy as np
 
 from .cameras import CameraRig
 from .config import Config, load_config
-from .robot import Robot, wrap
+from .robot import KinematicRobot, Robot, wrap
 from .world import build_model
 
 ACTION_NAMES = ("hard left", "left", "forward", "right", "hard right")
+SIMS = {"physics": Robot, "kinematic": KinematicRobot}
 
 
 def random_start(cfg: Config, rng: np.random.Generator) -> tuple[float, float, float]:
@@ -76,22 +77,28 @@ class WaterMaze:
     >>> maze.close()
 
     ``seed`` seeds the random starts (one ``np.random.Generator``).
-    Rendering is lazy: the renderer is made at the first :meth:`observe`.
+    ``sim="physics"`` (the default) drives the wheels under MuJoCo physics;
+    ``sim="kinematic"`` is the fast path that sets poses directly (see
+    :class:`watermaze_mj.robot.KinematicRobot`). Rendering is lazy: the
+    renderer is made at the first :meth:`observe`.
     """
 
-    def __init__(self, config: Config | None = None, seed: int | None = 0):
+    def __init__(self, config: Config | None = None, seed: int | None = 0, sim: str = "physics"):
+        if sim not in SIMS:
+            raise ValueError(f"unknown sim {sim!r}; choose from {', '.join(map(repr, SIMS))}")
         self.config = config if config is not None else Config.default()
+        self.sim = sim
         self.model = build_model(self.config)
         self.data = mujoco.MjData(self.model)
-        self.robot = Robot(self.config, self.model, self.data)
+        self.robot = SIMS[sim](self.config, self.model, self.data)
         self.rng = np.random.default_rng(seed)
         self._rig: CameraRig | None = None
         self._settle()
 
     @classmethod
-    def from_config(cls, path: str | Path, seed: int | None = 0) -> "WaterMaze":
+    def from_config(cls, path: str | Path, seed: int | None = 0, sim: str = "physics") -> "WaterMaze":
         """A maze from a TOML file overriding the defaults."""
-        return cls(load_config(path), seed=seed)
+        return cls(load_config(path), seed=seed, sim=sim)
 
     # ------------------------------------------------------------------ state
     @property

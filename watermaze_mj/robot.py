@@ -289,7 +289,101 @@ class Robot:
     def _avoid(self, out: MoveOutcome) -> None:
         """Turn away from the wall the range finder sees, from the readings alone."""
         mujoco.mj_forward(self.model, self.data)  # fresh readings at the stopped pose
-        walls = estimate_walls(self.ranges, self.ray_angles)
-        turn = avoidance_heading(walls, math.radians(self.cfg.motion.avoid_beyond))
+        turn = self._avoidance_turn()
         if turn is not None:
             self.turn_to(wrap(self._heading() + turn), out)
+
+    def _avoidance_turn(self) -> float | None:
+        walls = estimate_walls(self.ranges, self.ray_angles)
+        return avoidance_heading(walls, math.radians(self.cfg.motion.avoid_beyond))
+
+
+KINEMATIC_STEP = 0.05  # m: the kinematic drive reads the range finder this often (crossings interpolated)
+
+
+class KinematicRobot(Robot):
+    """The fast path: the same primitive with poses set directly instead of driven by physics.
+
+    Turns are exact; the drive advances the pose in ``KINEMATIC_STEP`` steps and,
+    at each, reads the MuJoCo range finder (position-stage sensors only), with
+    the same stopping and avoidance rules as :class:`Robot`; a wall crossing is
+    located by linear interpolation of the readings, the platform's edge
+    exactly (a line meets a circle). No
+    dynamics: no braking distance, no wheel slip. ``sim_time`` is nominal (the
+    time the physics primitive's speed limits would take). ``tests/test_kinematic.py``
+    states how closely it agrees with the physics path.
+    """
+
+    def move(self, action: int) -> MoveOutcome:
+        out = MoveOutcome()
+        x, y, h = self.pose
+        turn = float(self.turns[action])
+        h = wrap(h + turn)
+        self._set(x, y, h)
+        travelled = self.drive(self.step_length, out)
+        mc = self.cfg.motion
+        out.sim_time = abs(turn) / mc.turn_rate + travelled / mc.drive_speed
+        return out
+
+    def _set(self, x: float, y: float, h: float) -> None:
+        self._q[0:3] = (x, y, self.rest_height)
+        self._q[3:7] = quat_of_yaw(h)
+        self._v[:] = 0
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_sensorPos(self.model, self.data)
+
+    def drive(self, distance: float, out: MoveOutcome) -> float:
+        """Advance up to ``distance`` m along the heading; returns the distance travelled.
+
+        Whichever comes first along the path ends the drive: the platform's edge or
+        the avoidance distance (checked in that order at equal distance, as the
+        physics path checks them at each step)."""
+        x0, y0, h = self.pose
+        ux, uy = math.cos(h), math.sin(h)
+        entry = self._platform_entry(x0, y0, ux, uy, distance)
+        stop = self._wall_crossing(x0, y0, ux, uy, h, min(distance, entry))
+        if entry <= min(stop, distance):
+            self._set(x0 + entry * ux, y0 + entry * uy, h)
+            out.on_platform = True
+            return entry
+        if stop <= distance:
+            self._set(x0 + stop * ux, y0 + stop * uy, h)
+            out.avoided = True
+            turn = self._avoidance_turn()
+            if turn is not None:
+                self._set(x0 + stop * ux, y0 + stop * uy, wrap(h + turn))
+            return stop
+        self._set(x0 + distance * ux, y0 + distance * uy, h)
+        return distance
+
+    def _wall_crossing(self, x0: float, y0: float, ux: float, uy: float, h: float, distance: float) -> float:
+        """The first s in [0, distance] where the forward readings fall below the avoidance
+        distance (interpolated between ``KINEMATIC_STEP`` samples), else inf."""
+        limit = self.cfg.motion.avoid_distance
+        prev_s, prev_wall = 0.0, self._wall_ahead()
+        if prev_wall < limit:
+            return 0.0
+        n = int(math.ceil(distance / KINEMATIC_STEP)) if distance > 0 else 0
+        for i in range(1, n + 1):
+            s = distance * i / n
+            self._set(x0 + s * ux, y0 + s * uy, h)
+            wall = self._wall_ahead()
+            if wall < limit:
+                frac = (prev_wall - limit) / max(prev_wall - wall, 1e-12)
+                return prev_s + (s - prev_s) * min(max(frac, 0.0), 1.0)
+            prev_s, prev_wall = s, wall
+        return math.inf
+
+    def _platform_entry(self, x0: float, y0: float, ux: float, uy: float, distance: float) -> float:
+        """The first s in [0, distance] with the centre on the platform (exact), else inf."""
+        cx, cy = self.platform_xy
+        dx, dy = x0 - cx, y0 - cy
+        b = dx * ux + dy * uy
+        c = dx * dx + dy * dy - self.platform_r2
+        if c <= 0:
+            return 0.0
+        disc = b * b - c
+        if disc < 0:
+            return math.inf
+        s = -b - math.sqrt(disc)
+        return s if 0 <= s <= distance else math.inf
