@@ -58,10 +58,22 @@ class AnalyticCamera:
         self._corners = np.stack([front_a, front_b, front_a + back, front_b + back])  # (4, P, 2)
         self._dz_top = np.array([p.top - cam.height for p in panels])
         self._dz_bot = np.array([p.bottom - cam.height for p in panels])
-        self._colour_groups = [
-            (colour, np.array([i for i, p in enumerate(panels) if p.colour == colour]))
-            for colour in BINS_PER_COLOUR
-        ]
+        # after sorting by colour, slot j holds the j-th panel of its colour: the bin it fills
+        ranks = {c: k for k, c in enumerate(BINS_PER_COLOUR)}
+        self._colour_rank = np.array([ranks[p.colour] for p in panels], float)
+        sorted_colours = sorted(p.colour for p in panels)
+        sorted_colours.sort(key=lambda c: ranks[c])
+        self._same_colour_next = np.array([a == b for a, b in zip(sorted_colours, sorted_colours[1:])], bool)
+        slot_bin, self._sorted_groups, lo = [], [], 0
+        for colour in BINS_PER_COLOUR:
+            k = sorted_colours.count(colour)
+            slot_bin += [BIN_OFFSETS[colour] + j if j < BINS_PER_COLOUR[colour] else -1 for j in range(k)]
+            if k:
+                self._sorted_groups.append((colour, lo, lo + k))
+            lo += k
+        slot_bin = np.array(slot_bin)
+        self._slot_has_bin = np.flatnonzero(slot_bin >= 0)
+        self._bin_of_slot = slot_bin[slot_bin >= 0]
 
     # ------------------------------------------------------------------ public
     def vectors(self, poses: np.ndarray) -> np.ndarray:
@@ -82,15 +94,27 @@ class AnalyticCamera:
     # ------------------------------------------------------------------ steps
     def _vectors(self, poses: np.ndarray) -> np.ndarray:
         b = self._boxes(poses)
-        n, n_cams, _ = b["c0"].shape
+        n, n_cams, n_panels = b["c0"].shape
         out = np.zeros((n, n_cams, N_BINS), np.float32)
-        for colour, idx in self._colour_groups:
-            if len(idx) == 0:
-                continue
-            heights = _merge_and_order(b["c0"][..., idx], b["c1"][..., idx], b["r0"][..., idx], b["r1"][..., idx],
-                                       b["visible"][..., idx])
-            k = min(heights.shape[-1], BINS_PER_COLOUR[colour])
-            out[..., BIN_OFFSETS[colour] : BIN_OFFSETS[colour] + k] = heights[..., :k]
+        # one sort for all colours: by colour, then visible boxes left to right, invisible last
+        key = self._colour_rank * 1e4 + np.where(b["visible"], b["c0"], 5e3)
+        order = np.argsort(key, axis=-1, kind="stable")
+        take = lambda a: np.take_along_axis(a, order, axis=-1)  # noqa: E731
+        c0, c1, r0, r1, vis = (take(b[k]) for k in ("c0", "c1", "r0", "r1", "visible"))
+        # neighbours of one colour whose pixels touch merge (8-connected); rare, so checked first
+        same = self._same_colour_next
+        touch = vis[..., :-1] & vis[..., 1:] & same & (c0[..., 1:] <= c1[..., :-1] + 1) & \
+            (r0[..., 1:] <= r1[..., :-1] + 1) & (r0[..., :-1] <= r1[..., 1:] + 1)
+        heights = np.where(vis, r1 - r0 + 1, 0.0)
+        rows = np.flatnonzero(touch.reshape(-1, n_panels - 1).any(axis=1)) if n_panels > 1 else []
+        if len(rows):
+            flat = lambda a: a.reshape(-1, n_panels)  # noqa: E731
+            h = flat(heights)
+            for colour, lo, hi in self._sorted_groups:
+                sl = slice(lo, hi)
+                h[rows, sl] = _merge_and_order(flat(c0)[rows, sl], flat(c1)[rows, sl], flat(r0)[rows, sl],
+                                               flat(r1)[rows, sl], flat(vis)[rows, sl])
+        out[..., self._bin_of_slot] = heights[..., self._slot_has_bin]
         return out.reshape(n, -1)
 
     def _boxes(self, poses: np.ndarray) -> dict[str, np.ndarray]:

@@ -78,16 +78,47 @@ class CameraRig:
             pass
 
 
+class OverheadView:
+    """The top-down camera (orthographic): images and the world -> pixel mapping for overlays."""
+
+    def __init__(self, model: mujoco.MjModel, width: int = 500, height: int = 400):
+        if _gl.STARTUP_ERROR is not None:
+            raise _gl.STARTUP_ERROR
+        try:
+            self._renderer = mujoco.Renderer(model, height=height, width=width)
+        except Exception as exc:
+            raise _gl.render_error(exc) from None
+        self._option = overhead_option()
+        cam = model.camera("overhead")
+        self.centre = (float(cam.pos[0]), float(cam.pos[1]))
+        self.scale = height / float(cam.fovy[0])  # pixels per metre (orthographic fovy is a length)
+        self.width, self.height = width, height
+
+    def render(self, data: mujoco.MjData) -> np.ndarray:
+        """(H, W, 3) uint8 of the current state."""
+        self._renderer.update_scene(data, camera="overhead", scene_option=self._option)
+        return self._renderer.render().copy()
+
+    def to_pixels(self, xy: np.ndarray) -> np.ndarray:
+        """World (..., 2) metres -> image (..., 2) pixel coordinates (column, row)."""
+        xy = np.asarray(xy, float)
+        col = self.width / 2 + (xy[..., 0] - self.centre[0]) * self.scale
+        row = self.height / 2 - (xy[..., 1] - self.centre[1]) * self.scale
+        return np.stack([col, row], axis=-1)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __enter__(self) -> "OverheadView":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def render_overhead(model: mujoco.MjModel, data: mujoco.MjData, width: int = 500, height: int = 400) -> np.ndarray:
     """A top-down image of the room (H, W, 3) uint8, platform outline included."""
-    if _gl.STARTUP_ERROR is not None:
-        raise _gl.STARTUP_ERROR
-    try:
-        renderer = mujoco.Renderer(model, height=height, width=width)
-    except Exception as exc:
-        raise _gl.render_error(exc) from None
-    try:
-        renderer.update_scene(data, camera="overhead", scene_option=overhead_option())
-        return renderer.render().copy()
-    finally:
-        renderer.close()
+    with OverheadView(model, width, height) as view:
+        return view.render(data)

@@ -118,6 +118,49 @@ class EpisodeConfig:
     max_moves: int
 
 
+# --- the experiment layer's settings (SOFM, navigators, test runs); see docs/experiments.md
+
+NORMALISATIONS = ("state", "state-action")  # = navigation.NORMALISATIONS (a test keeps them equal)
+TD_UPDATES = ("episode", "online")  # = navigation.td.UPDATES
+TD_EXPLORATIONS = ("epsilon", "softmax")  # = navigation.td.EXPLORATIONS
+TD_TRACES = ("replacing", "accumulating")  # = navigation.td.TRACES
+
+
+@dataclass(frozen=True)
+class SOFMConfig:
+    rows: int  # map rows (the paper's Experiment 1: 20)
+    cols: int  # map columns (20)
+    train_samples: int  # random poses whose 54-vectors train a map (the paper: 10,000)
+
+
+@dataclass(frozen=True)
+class GraphConfig:
+    normalisation: str  # "state-action": P(B | A, C) = n(A,C,B) / n(A,C) (Fig. 5); "state": / n(A) (the text)
+    walk_block: int  # transitions per independent random walk (the unit of parallel collection)
+
+
+@dataclass(frozen=True)
+class TDConfig:
+    gamma: float  # discount per move, [0, 1]
+    lam: float  # eligibility trace decay, [0, 1]
+    lr: float  # learning rate, (0, 1]
+    init_scale: float  # initial weights uniform in [-init_scale, init_scale], >= 0
+    exploration: str  # "epsilon" or "softmax", while training only
+    epsilon: float  # probability of a uniform random action (epsilon exploration), [0, 1]
+    temperature: float  # softmax temperature, > 0
+    update: str  # "episode" (after each episode, the paper) or "online"
+    traces: str  # "replacing" or "accumulating"
+    reward_goal: float  # reward of the move that reaches the platform
+    punish_timeout: float  # added to the last move of an episode that ends without the platform
+    punish_avoid: float  # added to a move in which obstacle avoidance engaged
+
+
+@dataclass(frozen=True)
+class EvaluationConfig:
+    episodes: int  # test episodes from uniformly random starts, learning off (the paper: 1000)
+    chunk: int  # test episodes per parallel task (the results do not depend on it)
+
+
 @dataclass(frozen=True)
 class Config:
     room: RoomConfig
@@ -128,6 +171,10 @@ class Config:
     motion: MotionConfig
     start: StartConfig
     episode: EpisodeConfig
+    sofm: SOFMConfig
+    graph: GraphConfig
+    td: TDConfig
+    evaluation: EvaluationConfig
 
     @classmethod
     def default(cls) -> "Config":
@@ -261,6 +308,7 @@ def validate(cfg: Config) -> None:
     _validate_start(cfg)
     if cfg.episode.max_moves < 1:
         raise ConfigError(f"config key 'episode.max_moves' must be >= 1, got {cfg.episode.max_moves}")
+    _validate_experiments(cfg)
 
 
 def _positive(value: float, key: str) -> None:
@@ -383,3 +431,31 @@ def _validate_start(cfg: Config) -> None:
             f"config key 'start.wall_margin' = {margin} must be >= motion.avoid_distance "
             f"({cfg.motion.avoid_distance}): a start may not begin inside obstacle avoidance"
         )
+
+
+def _validate_experiments(cfg: Config) -> None:
+    """The [sofm], [graph], [td] and [evaluation] sections."""
+    for key in ("sofm.rows", "sofm.cols", "sofm.train_samples", "graph.walk_block", "evaluation.episodes",
+                "evaluation.chunk"):
+        section, name = key.split(".")
+        value = getattr(getattr(cfg, section), name)
+        if value < 1:
+            raise ConfigError(f"config key {key!r} must be >= 1, got {value}")
+    _choice(cfg.graph.normalisation, "graph.normalisation", NORMALISATIONS)
+    td = cfg.td
+    for name in ("gamma", "lam", "epsilon"):
+        if not 0 <= getattr(td, name) <= 1:
+            raise ConfigError(f"config key 'td.{name}' must be in [0, 1], got {getattr(td, name)}")
+    if not 0 < td.lr <= 1:
+        raise ConfigError(f"config key 'td.lr' must be in (0, 1], got {td.lr}")
+    if td.init_scale < 0:
+        raise ConfigError(f"config key 'td.init_scale' must be >= 0, got {td.init_scale}")
+    _positive(td.temperature, "td.temperature")
+    _choice(td.exploration, "td.exploration", TD_EXPLORATIONS)
+    _choice(td.update, "td.update", TD_UPDATES)
+    _choice(td.traces, "td.traces", TD_TRACES)
+
+
+def _choice(value: str, key: str, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ConfigError(f"config key {key!r} is {value!r}; choose from {', '.join(map(repr, choices))}")

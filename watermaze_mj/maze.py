@@ -12,7 +12,8 @@ import numpy as np
 
 from .cameras import CameraRig
 from .config import Config, load_config
-from .robot import KinematicRobot, Robot, wrap
+from .fastsim import KinematicRobot
+from .robot import Robot, wrap
 from .world import build_model
 
 ACTION_NAMES = ("hard left", "left", "forward", "right", "hard right")

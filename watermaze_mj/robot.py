@@ -46,44 +46,43 @@ def estimate_walls(ranges: np.ndarray, angles: np.ndarray, max_range: float = 3.
 
     ``ranges`` (n,) metres along rays at ``angles`` (n,) radians (robot frame);
     readings < 0 (no hit) or beyond ``max_range`` are ignored. The scan is split
-    into runs of consecutive points lying on one line (total least squares);
-    each run of at least 3 points is a wall.
+    into runs of consecutive points lying on one line: a point further than
+    ``WALL_SEGMENT_RESIDUAL`` from the line through its run's first and last
+    points starts a new run (with the run's last point, the corner). Each run of
+    at least 3 points is a wall, fitted by total least squares.
     """
     ok = (ranges > 0) & (ranges < max_range)
-    pts = np.column_stack([ranges * np.cos(angles), ranges * np.sin(angles)])
-    walls, run = [], []
-    for i in range(len(ranges)):
+    xs, ys = (ranges * np.cos(angles)).tolist(), (ranges * np.sin(angles)).tolist()
+    runs, run = [], []
+    for i in range(len(xs)):
         if not ok[i]:
-            walls += _wall_of(pts[run]) if len(run) >= 3 else []
+            runs.append(run)
             run = []
-            continue
-        if len(run) >= 2 and _line_residual(pts[run + [i]]) > WALL_SEGMENT_RESIDUAL:
-            walls += _wall_of(pts[run]) if len(run) >= 3 else []
-            run = [run[-1], i] if _line_residual(pts[[run[-1], i]]) == 0 else [i]
-            continue
-        run.append(i)
-    if len(run) >= 3:
-        walls += _wall_of(pts[run])
+        elif len(run) >= 2 and _off_line(xs, ys, run[0], run[-1], i) > WALL_SEGMENT_RESIDUAL:
+            runs.append(run)
+            run = [run[-1], i]
+        else:
+            run.append(i)
+    runs.append(run)
+    pts = np.column_stack([xs, ys])
+    walls = [_wall_of(pts[r]) for r in runs if len(r) >= 3]
     return sorted(walls, key=lambda w: w.distance)
 
 
-def _line_residual(pts: np.ndarray) -> float:
-    """Largest distance of ``pts`` (m, 2) from their total-least-squares line."""
-    if len(pts) < 3:
-        return 0.0
-    centred = pts - pts.mean(axis=0)
-    _, s, vt = np.linalg.svd(centred, full_matrices=False)
-    return float(np.abs(centred @ vt[1]).max())
+def _off_line(xs: list, ys: list, a: int, b: int, i: int) -> float:
+    """Distance (m) of point i from the line through points a and b."""
+    dx, dy = xs[b] - xs[a], ys[b] - ys[a]
+    return abs(dx * (ys[i] - ys[a]) - dy * (xs[i] - xs[a])) / math.hypot(dx, dy)
 
 
-def _wall_of(pts: np.ndarray) -> list[Wall]:
+def _wall_of(pts: np.ndarray) -> Wall:
     centre = pts.mean(axis=0)
     _, _, vt = np.linalg.svd(pts - centre, full_matrices=False)
     n = vt[1]  # unit normal of the line
     dist = float(centre @ n)
     if dist < 0:  # orient the normal from the robot to the wall
         n, dist = -n, -dist
-    return [Wall(distance=dist, normal=math.atan2(-n[1], -n[0]))]
+    return Wall(distance=dist, normal=math.atan2(-n[1], -n[0]))
 
 
 def avoidance_heading(walls: list[Wall], beyond: float) -> float | None:
@@ -296,94 +295,3 @@ class Robot:
     def _avoidance_turn(self) -> float | None:
         walls = estimate_walls(self.ranges, self.ray_angles)
         return avoidance_heading(walls, math.radians(self.cfg.motion.avoid_beyond))
-
-
-KINEMATIC_STEP = 0.05  # m: the kinematic drive reads the range finder this often (crossings interpolated)
-
-
-class KinematicRobot(Robot):
-    """The fast path: the same primitive with poses set directly instead of driven by physics.
-
-    Turns are exact; the drive advances the pose in ``KINEMATIC_STEP`` steps and,
-    at each, reads the MuJoCo range finder (position-stage sensors only), with
-    the same stopping and avoidance rules as :class:`Robot`; a wall crossing is
-    located by linear interpolation of the readings, the platform's edge
-    exactly (a line meets a circle). No
-    dynamics: no braking distance, no wheel slip. ``sim_time`` is nominal (the
-    time the physics primitive's speed limits would take). ``tests/test_kinematic.py``
-    states how closely it agrees with the physics path.
-    """
-
-    def move(self, action: int) -> MoveOutcome:
-        out = MoveOutcome()
-        x, y, h = self.pose
-        turn = float(self.turns[action])
-        h = wrap(h + turn)
-        self._set(x, y, h)
-        travelled = self.drive(self.step_length, out)
-        mc = self.cfg.motion
-        out.sim_time = abs(turn) / mc.turn_rate + travelled / mc.drive_speed
-        return out
-
-    def _set(self, x: float, y: float, h: float) -> None:
-        self._q[0:3] = (x, y, self.rest_height)
-        self._q[3:7] = quat_of_yaw(h)
-        self._v[:] = 0
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_sensorPos(self.model, self.data)
-
-    def drive(self, distance: float, out: MoveOutcome) -> float:
-        """Advance up to ``distance`` m along the heading; returns the distance travelled.
-
-        Whichever comes first along the path ends the drive: the platform's edge or
-        the avoidance distance (checked in that order at equal distance, as the
-        physics path checks them at each step)."""
-        x0, y0, h = self.pose
-        ux, uy = math.cos(h), math.sin(h)
-        entry = self._platform_entry(x0, y0, ux, uy, distance)
-        stop = self._wall_crossing(x0, y0, ux, uy, h, min(distance, entry))
-        if entry <= min(stop, distance):
-            self._set(x0 + entry * ux, y0 + entry * uy, h)
-            out.on_platform = True
-            return entry
-        if stop <= distance:
-            self._set(x0 + stop * ux, y0 + stop * uy, h)
-            out.avoided = True
-            turn = self._avoidance_turn()
-            if turn is not None:
-                self._set(x0 + stop * ux, y0 + stop * uy, wrap(h + turn))
-            return stop
-        self._set(x0 + distance * ux, y0 + distance * uy, h)
-        return distance
-
-    def _wall_crossing(self, x0: float, y0: float, ux: float, uy: float, h: float, distance: float) -> float:
-        """The first s in [0, distance] where the forward readings fall below the avoidance
-        distance (interpolated between ``KINEMATIC_STEP`` samples), else inf."""
-        limit = self.cfg.motion.avoid_distance
-        prev_s, prev_wall = 0.0, self._wall_ahead()
-        if prev_wall < limit:
-            return 0.0
-        n = int(math.ceil(distance / KINEMATIC_STEP)) if distance > 0 else 0
-        for i in range(1, n + 1):
-            s = distance * i / n
-            self._set(x0 + s * ux, y0 + s * uy, h)
-            wall = self._wall_ahead()
-            if wall < limit:
-                frac = (prev_wall - limit) / max(prev_wall - wall, 1e-12)
-                return prev_s + (s - prev_s) * min(max(frac, 0.0), 1.0)
-            prev_s, prev_wall = s, wall
-        return math.inf
-
-    def _platform_entry(self, x0: float, y0: float, ux: float, uy: float, distance: float) -> float:
-        """The first s in [0, distance] with the centre on the platform (exact), else inf."""
-        cx, cy = self.platform_xy
-        dx, dy = x0 - cx, y0 - cy
-        b = dx * ux + dy * uy
-        c = dx * dx + dy * dy - self.platform_r2
-        if c <= 0:
-            return 0.0
-        disc = b * b - c
-        if disc < 0:
-            return math.inf
-        s = -b - math.sqrt(disc)
-        return s if 0 <= s <= distance else math.inf

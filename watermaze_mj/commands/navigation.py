@@ -1,0 +1,216 @@
+"""Navigator commands: collect transitions, train TD, evaluate a navigator.
+
+Each takes ``--sim physics|kinematic`` (default physics) and ``--camera
+rendered|analytic`` (default rendered), ``--som FILE.npz`` (a saved SOFM; when
+absent a ``[sofm]`` map is trained from ``--seed`` and saved as ``DIR/som.npz``)
+and ``--out DIR``, shows a progress bar, and writes its artifacts and a tidy
+CSV of episodes (one row per pose). See docs/experiments.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from . import UsageError, command, load_cfg, nonneg_int, out_dir, pos_int
+
+NAVIGATORS = ("graph", "td", "random", "oracle")
+
+
+def _paths(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the outputs (created)")
+    p.add_argument("--som", type=Path, default=None, metavar="FILE.npz",
+                   help="a saved SOFM (default: train a [sofm] map from --seed and save DIR/som.npz)")
+    p.add_argument("--sim", choices=("physics", "kinematic"), default="physics",
+                   help="physics (MuJoCo wheels, the default) or kinematic (poses set directly, fast)")
+    p.add_argument("--camera", choices=("rendered", "analytic"), default="rendered",
+                   help="rendered (MuJoCo + OpenCV, the default) or analytic (projected panels, fast)")
+    p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
+
+
+def _start(args) -> Path:
+    """The output folder, once the input files are known to exist (named before anything is computed)."""
+    for flag in ("som", "transitions", "load"):
+        path = getattr(args, flag, None)
+        if isinstance(path, Path) and not path.is_file():
+            raise UsageError(f"--{flag} {str(path)!r} does not exist")
+    return out_dir(args.out)
+
+
+def _som(args, cfg, out: Path):
+    """The SOFM of ``--som``, or a new ``[sofm]`` map saved in ``out``."""
+    from ..experiments.perceiver import load_sofm, train_sofm
+
+    if args.som is not None:
+        return load_sofm(args.som)
+    som = train_sofm(cfg, args.seed, args.camera, workers=args.workers, progress=True)
+    som.save(out / "som.npz")
+    print(f"wrote {out / 'som.npz'}: a {som.rows}x{som.cols} SOFM from {cfg.sofm.train_samples} "
+          f"{args.camera} vectors (seed {args.seed})")
+    return som
+
+
+def _workers(args) -> int:
+    from ..experiments.training import default_workers
+
+    return args.workers or default_workers()
+
+
+def _write_json(path: Path, data: dict) -> None:
+    path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    print(f"wrote {path}")
+
+
+def _run_info(args, cfg, seconds: float) -> dict:
+    from ..config import to_dict
+
+    return {"seed": args.seed, "sim": args.sim, "camera": args.camera, "wall_s": round(seconds, 3),
+            "som": str(args.som) if args.som else "som.npz", "config": to_dict(cfg)}
+
+
+# --------------------------------------------------------------------------- collect
+
+
+def _configure_collect(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--transitions", type=pos_int, required=True, metavar="N", help="transitions to record")
+    _paths(p)
+
+
+@command("collect", "record transitions of random-action walks for the graph navigator (npz, CSV)",
+         _configure_collect)
+def cmd_collect(args) -> None:
+    from ..experiments.episodes import write_episodes_csv
+    from ..experiments.training import collect_transitions, save_transitions
+
+    cfg, out = load_cfg(args), _start(args)
+    som = _som(args, cfg, out)
+    t0 = time.perf_counter()
+    tr = collect_transitions(cfg, som, args.transitions, args.seed, args.sim, args.camera, _workers(args),
+                             progress=True)
+    seconds = time.perf_counter() - t0
+    save_transitions(out / "transitions.npz", tr)
+    print(f"wrote {out / 'transitions.npz'}: {len(tr)} transitions in {seconds:.1f} s")
+    graph = tr.graph(cfg.graph.normalisation)
+    graph.save(out / "graph.npz")
+    print(f"wrote {out / 'graph.npz'}: the graph navigator of all {len(tr)} transitions")
+    write_episodes_csv(out / "walks.csv", tr.segments())
+    print(f"wrote {out / 'walks.csv'}")
+    _write_json(out / "collect.json", {
+        "transitions": len(tr), "platform_hits": int(tr.on_platform.sum()),
+        "self_transitions": float((tr.nodes == tr.next_nodes).mean()), "avoided": float(tr.avoided.mean()),
+        "reachable_fraction": graph.reachable_fraction(), **_run_info(args, cfg, seconds)})
+
+
+# --------------------------------------------------------------------------- train-td
+
+
+def _checkpoint_list(text: str) -> list[int]:
+    try:
+        values = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated non-negative integers, got {text!r}") from None
+    if not values or min(values) < 0:
+        raise argparse.ArgumentTypeError(f"expected comma-separated non-negative integers, got {text!r}")
+    return values
+
+
+def _configure_train_td(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--moves", type=pos_int, required=True, metavar="N", help="training moves")
+    p.add_argument("--checkpoints", type=_checkpoint_list, default=[], metavar="N,N,...",
+                   help="also save the navigator after these many moves (each <= --moves)")
+    _paths(p)
+
+
+@command("train-td", "train the TD navigator on its own episodes (npz per checkpoint, CSV)", _configure_train_td)
+def cmd_train_td(args) -> None:
+    from ..experiments.episodes import write_episodes_csv
+    from ..experiments.training import train_td
+
+    cfg, out = load_cfg(args), _start(args)
+    if any(c > args.moves for c in args.checkpoints):
+        raise UsageError(f"--checkpoints must be <= --moves ({args.moves}), got {max(args.checkpoints)}")
+    som = _som(args, cfg, out)
+    episodes, t0 = [], time.perf_counter()
+    snaps = train_td(cfg, som, args.moves, args.seed, args.sim, args.camera, args.checkpoints,
+                     on_episode=episodes.append, progress=True)
+    seconds = time.perf_counter() - t0
+    files = {}
+    for moves, nav in snaps.items():
+        nav.save(out / f"td-{moves}.npz")
+        files[moves] = f"td-{moves}.npz"
+        print(f"wrote {out / files[moves]}: TD after {moves} training moves")
+    write_episodes_csv(out / "training.csv", episodes)
+    print(f"wrote {out / 'training.csv'}: {len(episodes)} training episodes in {seconds:.1f} s")
+    _write_json(out / "train-td.json", {
+        "moves": args.moves, "checkpoints": files, "episodes": len(episodes),
+        "platform_reached": int(sum(e.success for e in episodes)), **_run_info(args, cfg, seconds)})
+
+
+# --------------------------------------------------------------------------- evaluate
+
+
+def _configure_evaluate(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--navigator", choices=NAVIGATORS, required=True)
+    p.add_argument("--episodes", type=pos_int, default=None, metavar="N",
+                   help="test episodes (default [evaluation] episodes: 1000)")
+    p.add_argument("--transitions", type=Path, default=None, metavar="FILE.npz",
+                   help="graph: the transitions file of `watermaze collect`")
+    p.add_argument("--size", type=nonneg_int, default=None, metavar="N",
+                   help="graph: use the first N transitions of the file (default all)")
+    p.add_argument("--load", type=Path, default=None, metavar="FILE.npz",
+                   help="td (or graph): a saved navigator, e.g. td-100000.npz of `watermaze train-td`")
+    _paths(p)
+
+
+def _navigator(args, cfg, som):
+    """(navigator, training size or None) for ``--navigator``."""
+    from navigation import GraphNavigator, RandomNavigator, TDNavigator
+
+    from ..experiments.training import load_transitions, oracle_navigator
+
+    kind = args.navigator
+    if kind in ("random", "oracle"):
+        if args.load or args.transitions:
+            raise UsageError(f"--navigator {kind} takes neither --load nor --transitions")
+        return (RandomNavigator(som.n_nodes) if kind == "random" else oracle_navigator(cfg)), None
+    if kind == "graph" and args.transitions is not None:
+        if args.load is not None:
+            raise UsageError("--navigator graph takes --transitions FILE.npz or --load FILE.npz, not both")
+        tr = load_transitions(args.transitions, som)
+        size = len(tr) if args.size is None else args.size
+        return tr.graph(cfg.graph.normalisation, size), size
+    if args.load is None:
+        need = "--transitions FILE.npz (from `watermaze collect`) or --load FILE.npz" if kind == "graph" \
+            else "--load FILE.npz (from `watermaze train-td`)"
+        raise UsageError(f"--navigator {kind} needs {need}")
+    if args.size is not None:
+        raise UsageError("--size goes with --navigator graph --transitions FILE.npz")
+    cls = GraphNavigator if kind == "graph" else TDNavigator
+    nav = cls.load(args.load, expect_nodes=som.n_nodes)
+    return nav, (nav.n_transitions if kind == "graph" else None)
+
+
+@command("evaluate", "test a navigator (learning off) from uniformly random starts (CSV, JSON)", _configure_evaluate)
+def cmd_evaluate(args) -> None:
+    from ..experiments.episodes import summarise, write_episodes_csv
+    from ..experiments.training import evaluate
+
+    cfg, out = load_cfg(args), _start(args)
+    som = _som(args, cfg, out)
+    nav, size = _navigator(args, cfg, som)
+    n = args.episodes or cfg.evaluation.episodes
+    t0 = time.perf_counter()
+    eps = evaluate(cfg, som, nav, n, args.seed, args.sim, args.camera, _workers(args), progress=True)
+    seconds = time.perf_counter() - t0
+    kind = args.navigator
+    write_episodes_csv(out / f"episodes-{kind}.csv", eps)
+    print(f"wrote {out / f'episodes-{kind}.csv'}")
+    s = summarise(eps)
+    _write_json(out / f"evaluate-{kind}.json", {"navigator": kind, "training_size": size,
+                                               **s, **_run_info(args, cfg, seconds)})
+    print(f"{kind}: {n} episodes, mean moves {s['mean_moves']:.2f} (95% CI {s['ci_low']:.2f}..{s['ci_high']:.2f}), "
+          f"{s['success_rate']:.1%} reached the platform; {seconds:.1f} s")
+
+

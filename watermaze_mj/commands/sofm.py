@@ -1,0 +1,175 @@
+"""SOFM commands: train a map (``train-sofm``) and the paper's Table I with Figs. 3, 4, 7 (``table1``)."""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import time
+from pathlib import Path
+
+from . import UsageError, command, load_cfg, nonneg_int, out_dir, out_file, pos_int
+
+CAMERA_CHOICES = ("rendered", "analytic")
+CAMERA_HELP = "rendered (MuJoCo + OpenCV, the default) or analytic (projected panels, fast; chosen explicitly)"
+PAPER_SIZES_TEXT = "4x4,8x8,12x12,14x14,16x16,20x20"
+
+
+def size_arg(text: str) -> tuple[int, int]:
+    """argparse type: ``ROWSxCOLS`` -> (rows, cols)."""
+    from ..experiments.coverage import parse_size
+
+    try:
+        return parse_size(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def sizes_arg(text: str) -> list[tuple[int, int]]:
+    """argparse type: ``ROWSxCOLS,ROWSxCOLS,...`` -> [(rows, cols), ...]."""
+    from ..experiments.coverage import parse_sizes
+
+    try:
+        return parse_sizes(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _folder(path: Path, option: str) -> Path:
+    """``out_dir`` for a folder given by ``option`` (the error names that option)."""
+    try:
+        return out_dir(path)
+    except UsageError as exc:
+        raise UsageError(str(exc).replace("--out", option, 1)) from None
+
+
+# --------------------------------------------------------------------------- train-sofm
+
+
+def _configure_train(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--size", type=size_arg, default=(20, 20), metavar="ROWSxCOLS", help="map size (default 20x20)")
+    p.add_argument("--samples", type=pos_int, default=None, metavar="N",
+                   help="training vectors (default 10000; with --data, all of the file's)")
+    p.add_argument("--out", type=Path, required=True, metavar="FILE.npz")
+    p.add_argument("--camera", choices=CAMERA_CHOICES, default=None, help=CAMERA_HELP)
+    p.add_argument("--data", type=Path, default=None, metavar="FILE.npz",
+                   help="train on the vectors of a `watermaze sample` file instead of sampling")
+    p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="rendering processes (default: all cores)")
+
+
+@command("train-sofm", "train a SOFM on random-pose vectors (or a samples file) and save it (npz)", _configure_train)
+def cmd_train_sofm(args) -> None:
+    from perception.sofm import SOFM
+
+    cfg = load_cfg(args)
+    out = out_file(args.out, ".npz")
+    t0 = time.perf_counter()
+    vectors, camera = _training_vectors(cfg, args, out)
+    t1 = time.perf_counter()
+    som = SOFM(*args.size, seed=args.seed).fit(vectors)
+    t2 = time.perf_counter()
+    som.save(out)
+    qe, te = som.quantization_error(vectors), som.topographic_error(vectors)
+    print(f"wrote {out}: {som.rows}x{som.cols} SOFM on {len(vectors)} {camera} vectors; "
+          f"QE {qe:.3f} px, TE(4) {te:.4f}; vectors {t1 - t0:.1f} s, training {t2 - t1:.2f} s")
+
+
+def _training_vectors(cfg, args, out: Path):
+    """(vectors (n, 54), camera) from --data or freshly sampled with --seed."""
+    from ..experiments.coverage import training_subset
+    from ..experiments.sampling import draw_poses, load_samples, run_key, vectors_of
+
+    if args.data is None:
+        n, camera = args.samples or 10_000, args.camera or "rendered"
+        parts = out.with_name(out.name + f".parts-{run_key(cfg, n, args.seed, camera)}")
+        vectors = vectors_of(cfg, draw_poses(cfg, n, args.seed), camera, args.workers,
+                             parts if camera == "rendered" else None)
+        shutil.rmtree(parts, ignore_errors=True)
+        return vectors, camera
+    _, vectors, meta = load_samples(args.data)
+    if args.camera is not None and args.camera != meta.get("camera"):
+        raise UsageError(f"--camera {args.camera} disagrees with --data {str(args.data)!r}, "
+                         f"which holds {meta.get('camera')} vectors; drop --camera or pick another file")
+    n = args.samples or len(vectors)
+    if n > len(vectors):
+        raise UsageError(f"--samples {n} exceeds the {len(vectors)} vectors of --data {str(args.data)!r}")
+    return training_subset(vectors, n, args.seed), meta.get("camera")
+
+
+# --------------------------------------------------------------------------- table1
+
+
+def _configure_table1(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--vectors", type=pos_int, default=300_000, metavar="N",
+                   help="random poses whose vectors are mapped to nodes (default 300000, the paper)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR")
+    p.add_argument("--camera", choices=CAMERA_CHOICES, default="rendered", help=CAMERA_HELP)
+    p.add_argument("--sizes", type=sizes_arg, default=PAPER_SIZES_TEXT, metavar="ROWSxCOLS,...",
+                   help=f"map sizes, in order (default {PAPER_SIZES_TEXT}, the paper)")
+    p.add_argument("--train", type=pos_int, default=10_000, metavar="N",
+                   help="training vectors per map, a seeded subset of --vectors (default 10000, the paper)")
+    p.add_argument("--cache", type=Path, default=None, metavar="DIR",
+                   help="folder of the cached vectors, vectors-<camera>-<n>-<seed>.npz (default: --out)")
+    p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="rendering processes (default: all cores)")
+    p.add_argument("--fig3-camera", choices=("left", "forward", "right"), default="forward",
+                   help="the camera segment of Fig. 3 (default forward)")
+    p.add_argument("--fig4-node", type=nonneg_int, default=None, metavar="ID",
+                   help="node of the 20x20 map in Fig. 4 (0..399, row-major; default: the one with the most vectors)")
+    p.add_argument("--fig7-node", type=nonneg_int, default=None, metavar="ID",
+                   help="node of the 8x8 map in Fig. 7 (0..63, row-major; default: the one with the most vectors)")
+    p.add_argument("--max-arrows", type=pos_int, default=2000, metavar="N",
+                   help="at most this many arrows in Figs. 4 and 7 (a seeded subset; default 2000)")
+
+
+@command("table1", "the paper's Table I (node coverage vs SOFM size) and Figs. 3, 4, 7 and the U-matrix",
+         _configure_table1)
+def cmd_table1(args) -> None:
+    from ..experiments.coverage import cached_samples, falls_with_size, table1_markdown, table1_rows, train_maps
+    from ..experiments.coverage import write_table1
+
+    _check_table1_args(args)
+    cfg = load_cfg(args)
+    out = out_dir(args.out)
+    cache = _folder(args.cache, "--cache") if args.cache is not None else out
+    clock = [("start", time.perf_counter())]
+    poses, vectors, path = cached_samples(cfg, args.vectors, args.seed, args.camera, cache, args.workers)
+    clock.append(("vectors", time.perf_counter()))
+    maps = train_maps(vectors, args.sizes, args.train, args.seed, progress=True)
+    clock.append(("training", time.perf_counter()))
+    rows = table1_rows(maps, poses, vectors, progress=True)
+    written = write_table1(rows, out)
+    clock.append(("coverage", time.perf_counter()))
+    written += _figures(cfg, args, maps, poses, vectors, out)
+    clock.append(("figures", time.perf_counter()))
+    print(table1_markdown(rows))
+    for key in ("sigma_x", "sigma_y", "area_m2"):
+        print(f"{key} falls as the map grows: {'yes' if falls_with_size(rows, key) else 'NO'}")
+    print("times: " + ", ".join(f"{name} {t - clock[i][1]:.1f} s" for i, (name, t) in enumerate(clock[1:])))
+    print(f"vectors: {path}")
+    for p in written:
+        print(f"wrote {p}")
+
+
+def _check_table1_args(args) -> None:
+    """The argument checks that need no work done first (so nothing is computed in vain)."""
+    if args.train > args.vectors:
+        raise UsageError(f"--train {args.train} exceeds --vectors {args.vectors}; the maps train on a subset "
+                         "of the vectors: choose --train <= --vectors")
+    for option, value, n in (("--fig4-node", args.fig4_node, 400), ("--fig7-node", args.fig7_node, 64)):
+        if value is not None and value >= n:
+            raise UsageError(f"argument {option}: expected a node id in 0..{n - 1}, got {value}")
+
+
+def _figures(cfg, args, maps: dict, poses, vectors, out: Path) -> tuple[Path, ...]:
+    """fig3.png (8x8), fig4.png (20x20), fig7.png (8x8), umatrix.png (20x20); maps not in --sizes are trained."""
+    from ..experiments.coverage import train_maps
+    from ..reports.sofm_figures import node_figure, prototypes_figure, umatrix_figure
+
+    missing = [s for s in ((8, 8), (20, 20)) if s not in maps]
+    maps = {**maps, **train_maps(vectors, missing, args.train, args.seed)}
+    small, big = maps[(8, 8)], maps[(20, 20)]
+    fig4, _ = node_figure(cfg, big, poses, vectors, out / "fig4.png", args.fig4_node,
+                          max_arrows=args.max_arrows, seed=args.seed)
+    fig7, _ = node_figure(cfg, small, poses, vectors, out / "fig7.png", args.fig7_node,
+                          max_arrows=args.max_arrows, seed=args.seed)
+    return (prototypes_figure(small, out / "fig3.png", args.fig3_camera), fig4, fig7,
+            umatrix_figure(big, out / "umatrix.png"))

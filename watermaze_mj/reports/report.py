@@ -1,0 +1,98 @@
+"""report.md and run.json of a reproduction."""
+
+from __future__ import annotations
+
+import importlib.metadata
+import platform
+import subprocess
+import sys
+from pathlib import Path
+
+from .fig6 import Claim, Point
+
+PACKAGES = ("mujoco", "numpy", "scipy", "opencv-python-headless", "networkx", "matplotlib", "imageio",
+            "imageio-ffmpeg", "tqdm", "gymnasium", "ray")
+
+
+def versions() -> dict[str, str]:
+    out = {"python": sys.version.split()[0], "platform": platform.platform()}
+    for name in PACKAGES:
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+def git_commit(root: Path | None = None) -> str | None:
+    """The checkout's commit (with ``-dirty`` when it has local changes), or None outside git."""
+    root = root or Path(__file__).resolve().parents[2]
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
+        if sha.returncode:
+            return None
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return sha.stdout.strip() + ("-dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def fig6_table(points: dict[tuple[str, int], Point]) -> str:
+    sizes = sorted({s for (m, s) in points if m in ("graph", "td", "hybrid")})
+    methods = [m for m in ("graph", "td", "hybrid") if any(k[0] == m for k in points)]
+    lines = ["| training size | " + " | ".join(f"{m}: mean moves [95 % CI]" for m in methods) + " |",
+             "|---|" + "---|" * len(methods)]
+    for s in sizes:
+        cells = [f"{points[(m, s)].mean:.1f} [{points[(m, s)].low:.1f}, {points[(m, s)].high:.1f}]"
+                 if (m, s) in points else "" for m in methods]
+        lines.append(f"| {s:,} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def write_report(out: Path, *, scale: str, seeds: list[int], sim: str, camera: str, episodes: int,
+                 points: dict[tuple[str, int], Point], claim_list: list[Claim], table1_md: str | None,
+                 figures: dict[str, str], timings: dict[str, float]) -> Path:
+    """Write ``out / report.md``; ``figures`` maps a caption to a file name in ``out``."""
+    floor = points.get(("oracle", 0))
+    rand = points.get(("random", 0))
+    lines = [
+        "# Reproduction of Busch et al. (ICRA 2007), *A Robot in a Water Maze*",
+        "",
+        f"Scale `{scale}`, seeds {seeds}, simulation `{sim}`, camera `{camera}`, {episodes} test episodes per point "
+        f"(an episode fails after 50 moves and then counts 50). Wall time {sum(timings.values()) / 60:.1f} min.",
+        "",
+        "Training budgets are nested: for each seed, the graph at size N uses the first N transitions of one "
+        "collection of random-action walks, and TD is checkpointed at each size during one training run, so a "
+        "seed costs its largest size, not the sum. Each seed has its own SOFM (20 x 20, 10,000 random poses), "
+        "its own training data and its own test starts; within a seed every navigator and size meets the same "
+        "test starts.",
+        "",
+        "## Fig. 6: moves per episode against training size",
+        "",
+        "![Fig. 6](fig6.png)",
+        "",
+        fig6_table(points),
+        "",
+    ]
+    if rand:
+        lines.append(f"Random policy: {rand.mean:.1f} [{rand.low:.1f}, {rand.high:.1f}] moves. ")
+    if floor:
+        lines.append(f"Oracle (knows its pose, steers at the platform with the same five actions; the floor): "
+                     f"{floor.mean:.1f} [{floor.low:.1f}, {floor.high:.1f}] moves.")
+    lines += ["", "## The paper's claims", "", "| claim | here | evidence |", "|---|---|---|"]
+    lines += [f"| {c.text} | **{c.held}** | {c.evidence} |" for c in claim_list]
+    if table1_md:
+        lines += ["", "## Table I: SOFM size and node coverage", "", table1_md]
+    if figures:
+        lines += ["", "## Figures", ""]
+        for caption, name in figures.items():
+            target = f"[{caption}]({name})" if name.endswith(".mp4") else f"![{caption}]({name})"
+            lines += [f"**{caption}**", "", target, ""]
+    lines += ["", "## Timings", "", "| stage | seconds |", "|---|---|"]
+    lines += [f"| {k} | {v:.1f} |" for k, v in timings.items()]
+    path = out / "report.md"
+    from ..experiments.executor import atomic_write_text
+
+    atomic_write_text(path, "\n".join(lines) + "\n")
+    return path
