@@ -46,14 +46,17 @@ def _folder(path: Path, option: str) -> Path:
 
 
 def _configure_train(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--size", type=size_arg, default=(20, 20), metavar="ROWSxCOLS", help="map size (default 20x20)")
+    p.add_argument("--size", type=size_arg, default=None, metavar="ROWSxCOLS",
+                   help="map size (default: the config's [sofm] rows x cols, 20x20)")
     p.add_argument("--samples", type=pos_int, default=None, metavar="N",
-                   help="training vectors (default 10000; with --data, all of the file's)")
+                   help="training vectors (default: the config's [sofm] train_samples, 10000; "
+                        "with --data, all of the file's)")
     p.add_argument("--out", type=Path, required=True, metavar="FILE.npz")
     p.add_argument("--camera", choices=CAMERA_CHOICES, default=None, help=CAMERA_HELP)
     p.add_argument("--data", type=Path, default=None, metavar="FILE.npz",
                    help="train on the vectors of a `watermaze sample` file instead of sampling")
-    p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="rendering processes (default: all cores)")
+    p.add_argument("--workers", type=pos_int, default=None, metavar="K",
+                   help="rendering processes (default: all cores)")
 
 
 @command("train-sofm", "train a SOFM on random-pose vectors (or a samples file) and save it (npz)", _configure_train)
@@ -65,7 +68,8 @@ def cmd_train_sofm(args) -> None:
     t0 = time.perf_counter()
     vectors, camera = _training_vectors(cfg, args, out)
     t1 = time.perf_counter()
-    som = SOFM(*args.size, seed=args.seed).fit(vectors)
+    size = args.size or (cfg.sofm.rows, cfg.sofm.cols)
+    som = SOFM(*size, seed=args.seed).fit(vectors)
     t2 = time.perf_counter()
     som.save(out)
     qe, te = som.quantization_error(vectors), som.topographic_error(vectors)
@@ -74,12 +78,12 @@ def cmd_train_sofm(args) -> None:
 
 
 def _training_vectors(cfg, args, out: Path):
-    """(vectors (n, 54), camera) from --data or freshly sampled with --seed."""
+    """(vectors (n, 54), camera) from --data, or sampled with --seed as ``perceiver.train_sofm`` samples."""
     from ..experiments.coverage import training_subset
     from ..experiments.sampling import draw_poses, load_samples, run_key, vectors_of
 
     if args.data is None:
-        n, camera = args.samples or 10_000, args.camera or "rendered"
+        n, camera = args.samples or cfg.sofm.train_samples, args.camera or "rendered"
         parts = out.with_name(out.name + f".parts-{run_key(cfg, n, args.seed, camera)}")
         vectors = vectors_of(cfg, draw_poses(cfg, n, args.seed), camera, args.workers,
                              parts if camera == "rendered" else None)
@@ -109,7 +113,8 @@ def _configure_table1(p: argparse.ArgumentParser) -> None:
                    help="training vectors per map, a seeded subset of --vectors (default 10000, the paper)")
     p.add_argument("--cache", type=Path, default=None, metavar="DIR",
                    help="folder of the cached vectors, vectors-<camera>-<n>-<seed>.npz (default: --out)")
-    p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="rendering processes (default: all cores)")
+    p.add_argument("--workers", type=pos_int, default=None, metavar="K",
+                   help="rendering processes (default: all cores)")
     p.add_argument("--fig3-camera", choices=("left", "forward", "right"), default="forward",
                    help="the camera segment of Fig. 3 (default forward)")
     p.add_argument("--fig4-node", type=nonneg_int, default=None, metavar="ID",
@@ -160,16 +165,11 @@ def _check_table1_args(args) -> None:
 
 
 def _figures(cfg, args, maps: dict, poses, vectors, out: Path) -> tuple[Path, ...]:
-    """fig3.png (8x8), fig4.png (20x20), fig7.png (8x8), umatrix.png (20x20); maps not in --sizes are trained."""
+    """fig3.png, fig4.png, fig7.png, umatrix.png; the 8x8 and 20x20 maps are trained if not in --sizes."""
     from ..experiments.coverage import train_maps
-    from ..reports.sofm_figures import node_figure, prototypes_figure, umatrix_figure
+    from ..reports.sofm_figures import table1_figures
 
     missing = [s for s in ((8, 8), (20, 20)) if s not in maps]
     maps = {**maps, **train_maps(vectors, missing, args.train, args.seed)}
-    small, big = maps[(8, 8)], maps[(20, 20)]
-    fig4, _ = node_figure(cfg, big, poses, vectors, out / "fig4.png", args.fig4_node,
-                          max_arrows=args.max_arrows, seed=args.seed)
-    fig7, _ = node_figure(cfg, small, poses, vectors, out / "fig7.png", args.fig7_node,
-                          max_arrows=args.max_arrows, seed=args.seed)
-    return (prototypes_figure(small, out / "fig3.png", args.fig3_camera), fig4, fig7,
-            umatrix_figure(big, out / "umatrix.png"))
+    return table1_figures(cfg, maps[(8, 8)], maps[(20, 20)], poses, vectors, out, args.fig3_camera,
+                          args.fig4_node, args.fig7_node, args.max_arrows, args.seed)

@@ -48,6 +48,9 @@ COLUMNS = ("rows", "cols", "sigma_x", "sigma_y", "area_m2", "heading_spread_deg"
            "nodes_used", "vectors")
 """The columns of ``table1.csv``; the first five are fixed by SPEC section 3."""
 
+VECTOR_SECTIONS = ("room", "panels", "platform", "cameras", "start")
+"""The config sections that decide the poses and their vectors (a cache must match them)."""
+
 R_FLOOR = 1e-12  # smallest mean resultant length used in the circular standard deviation
 _SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
 _SUBSET_TAG = 0x7AB1E1  # seed stream of the training subset
@@ -274,14 +277,18 @@ def cached_samples(cfg: Config, n: int, seed: int, camera: str, cache_dir: Path,
                    progress: bool = True) -> tuple[np.ndarray, np.ndarray, Path]:
     """(poses (n, 3), vectors (n, 54), path): read from the cache, or sampled and cached.
 
-    A cached file made with another config is an error (it is not overwritten:
-    rendered vectors are expensive); delete it or choose another cache folder.
+    A cached file whose :data:`VECTOR_SECTIONS` of the config, camera or seed
+    differ is an error (it is not overwritten: rendered vectors are
+    expensive); delete it or choose another cache folder.
     """
     path = cache_path(cache_dir, camera, n, seed)
     if not path.exists():
         sample(cfg, n, path, seed=seed, camera=camera, workers=workers, progress=progress)
     poses, vectors, meta = load_samples(path)
-    if meta.get("config") != to_dict(cfg) or meta.get("camera") != camera or meta.get("seed") != seed:
-        raise ValueError(f"cached vectors {str(path)!r} were made with another config, camera or seed; "
+    theirs, ours = meta.get("config", {}), to_dict(cfg)
+    differ = [k for k in VECTOR_SECTIONS if theirs.get(k) != ours[k]]
+    if differ or meta.get("camera") != camera or meta.get("seed") != seed or len(poses) != n:
+        what = f"config sections {', '.join(differ)}" if differ else "camera, seed or size"
+        raise ValueError(f"cached vectors {str(path)!r} were made with another {what}; "
                          "delete the file or choose another --cache folder")
     return poses, vectors, path

@@ -31,7 +31,7 @@ from perception.colours import COLOUR_TABLE, N_BINS
 from perception.sofm import SOFM
 
 from ..config import Config
-from .roommap import PANEL_RGB, draw_room
+from .roommap import draw_room
 
 DPI = 100
 FIG3_SIZE = (10.0, 8.0)  # inches: 1000 x 800 pixels
@@ -200,5 +200,23 @@ def umatrix_figure(som: SOFM, path: Path) -> Path:
     return _save(fig, path)
 
 
-__all__ = ["prototypes_figure", "node_figure", "umatrix_figure", "busiest_node", "closeness_terciles",
-           "draw_prototype_grid", "draw_pose_arrows", "draw_prototype_bars", "camera_index", "PANEL_RGB"]
+# --------------------------------------------------------------------------- the set of Table I
+
+
+def table1_figures(cfg: Config, som8: SOFM, som20: SOFM, poses: np.ndarray, vectors: np.ndarray, out: Path,
+                   fig3_camera: str = "forward", fig4_node: int | None = None, fig7_node: int | None = None,
+                   max_arrows: int = 2000, seed: int = 0) -> tuple[Path, ...]:
+    """Write ``fig3.png`` (8x8), ``fig4.png`` (20x20), ``fig7.png`` (8x8) and ``umatrix.png`` (20x20) into ``out``.
+
+    ``poses`` (n, 3) and ``vectors`` (n, 54) are the evaluation data; nodes
+    default to the busiest. Returns the four paths in that order.
+    """
+    out = Path(out)
+    fig4, _ = node_figure(cfg, som20, poses, vectors, out / "fig4.png", fig4_node, max_arrows=max_arrows, seed=seed)
+    fig7, _ = node_figure(cfg, som8, poses, vectors, out / "fig7.png", fig7_node, max_arrows=max_arrows, seed=seed)
+    fig3 = prototypes_figure(som8, out / "fig3.png", fig3_camera)
+    return fig3, fig4, fig7, umatrix_figure(som20, out / "umatrix.png")
+
+
+__all__ = ["prototypes_figure", "table1_figures", "node_figure", "umatrix_figure", "busiest_node", "closeness_terciles",
+           "draw_prototype_grid", "draw_pose_arrows", "draw_prototype_bars", "camera_index"]
