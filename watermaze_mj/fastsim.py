@@ -197,6 +197,17 @@ class KinematicRobot(Robot):
     def __init__(self, cfg, model, data):
         super().__init__(cfg, model, data)
         self.kinematics = KinematicMoves(cfg)
+        self._exact: tuple[float, float, float] | None = None
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """The pose exactly as the kinematic moves computed it (the MuJoCo state holds it as a
+        quaternion, whose heading can differ in the last bit)."""
+        return self._exact if self._exact is not None else super().pose
+
+    def place(self, x: float, y: float, heading: float) -> None:
+        super().place(x, y, heading)
+        self._exact = (float(x), float(y), float(heading))
 
     def move(self, action: int) -> MoveOutcome:
         pose = np.array([self.pose])
