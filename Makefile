@@ -11,7 +11,7 @@ $(STAMP): pyproject.toml
 	@$(MAKE) --no-print-directory system-deps
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,bench]'
+	$(PY) -m pip install --quiet -e '.[dev,bench,ray]'
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -25,7 +25,7 @@ system-deps:
 	fi
 
 run: $(STAMP)
-	$(VENV)/bin/watermaze demo --out $(OUT)
+	$(VENV)/bin/watermaze reproduce --scale quick --out $(OUT)
 
 test: $(STAMP)
 	$(PY) -m pytest -n 2 tests

@@ -114,3 +114,36 @@ def compose(overhead: np.ndarray, trail_px: np.ndarray, robot_px: np.ndarray, he
     if frame.shape[0] % 2:  # encoders want even sizes
         frame = frame[:-1]
     return frame
+
+
+def record_trials(cfg, som, navigator, episodes: int, seed: int, sim: str, camera: str, path: Path,
+                  label: str = "", fps: float = 4.0) -> int:
+    """Test episodes of ``navigator`` (learning off; the starts and decisions of
+    :func:`~watermaze_mj.experiments.training.evaluate`) written as a video; returns the frames."""
+    import copy
+
+    from navigation import OracleNavigator
+
+    from ..maze import WaterMaze
+    from ..experiments.episodes import run_episode
+    from ..experiments.perceiver import Perceiver
+    from ..experiments.training import DECISIONS, TEST, generator, test_start
+
+    nav = copy.deepcopy(navigator)
+    nav.learning = False
+    state = None if isinstance(nav, OracleNavigator) and som is None else Perceiver(som, camera)
+    with WaterMaze(cfg, seed=seed, sim=sim) as maze, TrialVideo(maze, path, fps=fps) as video:
+        for i in range(episodes):
+            start = test_start(cfg, seed, i)
+            maze.reset(pose=start, observe=False)
+            node = state(maze) if state else -1
+            video.new_episode()
+            video.add(Caption(i, 0, None, node, False, False, label))
+            count = [0]
+
+            def frame(node, action, next_node, info, i=i, count=count):
+                count[0] += 1
+                video.add(Caption(i, count[0], action, next_node, info.avoided, info.on_platform, label))
+
+            run_episode(maze, nav, generator(seed, TEST, i, DECISIONS), state, start=start, on_move=frame)
+        return video.frames

@@ -1,0 +1,64 @@
+"""Reports: the claims of the paper judged on hand-made points, Fig. 6, and trial videos."""
+
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+
+from navigation import RandomNavigator
+from watermaze_mj import Config
+from watermaze_mj.experiments.perceiver import train_sofm
+from watermaze_mj.reports.fig6 import Point, aggregate, claims, plot_fig6
+from watermaze_mj.reports.video import record_trials
+
+
+def P(method, size, mean, half=1.0):
+    return Point(method, size, mean, mean - half, mean + half, 1)
+
+
+def points(**means):
+    out = {}
+    for key, mean in means.items():
+        method, size = key.rsplit("_", 1)
+        out[(method, int(size))] = P(method, int(size), mean)
+    return out
+
+
+def test_all_three_claims_hold():
+    c = claims(points(graph_0=36.0, td_0=37.0, graph_1000=20.0, td_1000=30.0, graph_10000=18.0, td_10000=12.0))
+    assert [x.held for x in c] == ["held", "held", "held"]
+
+
+def test_claims_that_fail_or_cannot_be_told_apart():
+    c = claims(points(graph_0=30.0, td_0=37.0, graph_1000=25.0, td_1000=25.5, graph_10000=10.0, td_10000=15.0))
+    assert [x.held for x in c] == ["not held", "not distinguishable", "not held"]
+    assert "graph 30.0 [29.0, 31.0]" in c[0].evidence
+
+
+def test_no_large_sizes_means_not_measured():
+    c = claims(points(graph_0=36.0, td_0=36.0))
+    assert [x.held for x in c] == ["held", "not measured", "not measured"]
+
+
+def test_aggregate_uses_a_t_interval_across_seeds(tmp_path):
+    rows = [{"method": "graph", "training_size": 10, "seed": s, "mean_moves": m, "success_rate": 0.5,
+             "episodes": 10, "ci_low": m - 1, "ci_high": m + 1} for s, m in enumerate([30.0, 32.0, 34.0])]
+    p = aggregate(rows)[("graph", 10)]
+    assert p.mean == pytest.approx(32.0) and p.seeds == 3
+    assert p.high - p.mean == pytest.approx(4.302653 * 2.0 / np.sqrt(3), rel=1e-5)
+    plot_fig6(aggregate(rows), tmp_path / "f.png")
+    assert (tmp_path / "f.png").stat().st_size > 0
+
+
+def test_trial_video_has_one_frame_per_pose(tmp_path):
+    cfg = Config.default().replace(sofm={"rows": 6, "cols": 6, "train_samples": 600})
+    som = train_sofm(cfg, 0, "analytic")
+    path = tmp_path / "t.mp4"
+    frames = record_trials(cfg, som, RandomNavigator(som.n_nodes), 2, 0, "kinematic", "rendered", path)
+    reader = imageio.get_reader(path)
+    read = [f for f in reader]
+    assert len(read) == frames >= 2
+    assert read[0].shape == (544, 480, 3)
+    gif = tmp_path / "t.gif"
+    assert record_trials(cfg, som, RandomNavigator(som.n_nodes), 1, 0, "kinematic", "analytic", gif) >= 2
+    with pytest.raises(ValueError, match="must end in .mp4 or .gif"):
+        record_trials(cfg, som, RandomNavigator(som.n_nodes), 1, 0, "kinematic", "analytic", tmp_path / "t.avi")

@@ -1,0 +1,99 @@
+"""`watermaze reproduce`: outputs, resume after SIGINT / SIGKILL, and the same results on Ray."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from watermaze_mj import Config
+from watermaze_mj.experiments.reproduce import Scale, reproduce
+
+TINY = Scale(sizes=(0, 30, 300), episodes=8, table1_vectors=1500, table1_sizes=((4, 4), (8, 8), (20, 20)),
+             video_episodes=1)
+OVERRIDES = {"sofm": {"train_samples": 1500}, "graph": {"walk_block": 100}}
+RUN = ("import sys; from pathlib import Path; from watermaze_mj import Config; "
+       "from watermaze_mj.experiments.reproduce import Scale, reproduce; "
+       f"reproduce(Config.default().replace(**{OVERRIDES!r}), Scale(**{{**{TINY.__dict__!r}}}), Path(sys.argv[1]), "
+       "seeds=2, sim='kinematic', camera='analytic', workers=2, video=False, table1=False, progress=False)")
+
+
+def tiny_cfg():
+    return Config.default().replace(**OVERRIDES)
+
+
+def run_tiny(out, **kw):
+    return reproduce(tiny_cfg(), TINY, out, seeds=2, sim="kinematic", camera="analytic", workers=2, progress=False,
+                     **{"video": False, "table1": False, **kw})
+
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory):
+    out = tmp_path_factory.mktemp("clean")
+    run_tiny(out)
+    return out
+
+
+def rows(path):
+    return list(csv.DictReader(open(path)))
+
+
+def test_fig6_csv_has_every_method_size_and_seed(clean):
+    r = rows(clean / "fig6.csv")
+    assert list(r[0]) == ["method", "training_size", "seed", "mean_moves", "success_rate", "episodes", "ci_low", "ci_high"]
+    keys = {(x["method"], int(x["training_size"]), int(x["seed"])) for x in r}
+    want = {(m, n, s) for m in ("graph", "td") for n in TINY.sizes for s in (0, 1)} | \
+        {(m, 0, s) for m in ("random", "oracle") for s in (0, 1)}
+    assert keys == want
+    for x in r:
+        assert 1 <= float(x["mean_moves"]) <= 50 and int(x["episodes"]) == 8
+    report = (clean / "report.md").read_text()
+    assert "The paper's claims" in report and "fig6.png" in report
+    run = json.loads((clean / "run.json").read_text())
+    assert run["seeds"] == [0, 1] and "mujoco" in run["versions"] and "evaluation" in run["timings_s"]
+
+
+def test_rerun_skips_what_is_done(clean, tmp_path):
+    before = {p.name: p.stat().st_mtime_ns for p in (clean / "results").glob("*.json")}
+    run_tiny(clean)
+    after = {p.name: p.stat().st_mtime_ns for p in (clean / "results").glob("*.json")}
+    assert before == after
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
+def test_interrupted_run_resumes_to_the_same_csv(clean, tmp_path, sig):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-c", RUN, str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((out / "results").glob("*.json"))) < 3:
+        time.sleep(0.05)
+    if sig == signal.SIGKILL:
+        os.killpg(proc.pid, sig)  # the whole group: no cleanup anywhere
+    else:
+        proc.send_signal(sig)
+    proc.wait(timeout=60)
+    for f in (out / "results").glob("*.json"):  # whatever is on disk is whole
+        json.loads(f.read_text())
+    assert not (out / "fig6.csv").exists() or proc.returncode == 0
+    subprocess.run([sys.executable, "-c", RUN, str(out)], check=True, capture_output=True, timeout=300)
+    assert (out / "fig6.csv").read_text() == (clean / "fig6.csv").read_text()
+
+
+def test_ray_gives_the_same_results_as_the_local_pool(clean, tmp_path):
+    pytest.importorskip("ray")
+    out = tmp_path / "ray"
+    run_tiny(out, executor="ray")
+    assert (out / "fig6.csv").read_text() == (clean / "fig6.csv").read_text()
+
+
+def test_bad_choices_name_the_argument(tmp_path):
+    with pytest.raises(ValueError, match="unknown scale 'huge'; choose from 'quick', 'paper'"):
+        reproduce(tiny_cfg(), "huge", tmp_path)
+    with pytest.raises(ValueError, match="unknown sim 'warp'"):
+        reproduce(tiny_cfg(), TINY, tmp_path, sim="warp")

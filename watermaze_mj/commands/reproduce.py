@@ -1,0 +1,82 @@
+"""The main job (`watermaze reproduce`) and trial videos (`watermaze video`)."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from . import UsageError, command, load_cfg, out_dir, pos_int
+
+
+def _configure_reproduce(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scale", choices=("quick", "paper"), default="quick",
+                   help="quick: sizes up to 10,000 and 40 test episodes, minutes; paper: up to 100,000 and 1000")
+    p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
+                   help="results folder; rerunning with the same folder resumes")
+    p.add_argument("--seeds", type=pos_int, default=1, metavar="K", help="seeds --seed .. --seed + K - 1")
+    p.add_argument("--sim", choices=("physics", "kinematic"), default="physics",
+                   help="physics (MuJoCo wheels, the default) or kinematic (poses set directly, fast)")
+    p.add_argument("--camera", choices=("rendered", "analytic"), default="rendered",
+                   help="rendered (MuJoCo + OpenCV, the default) or analytic (projected panels, fast)")
+    p.add_argument("--executor", choices=("local", "ray"), default="local",
+                   help="local process pool (default) or a Ray cluster")
+    p.add_argument("--ray-address", default=None, metavar="ADDR", help="Ray cluster address (default: a local Ray)")
+    p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
+    p.add_argument("--no-video", action="store_true", help="skip trial.mp4")
+    p.add_argument("--no-table1", action="store_true", help="skip Table I and Figs. 3, 4, 7")
+
+
+@command("reproduce", "the main job: Fig. 6, Table I, the figures, a trial video and report.md (resumable)",
+         _configure_reproduce)
+def cmd_reproduce(args) -> None:
+    from ..experiments.reproduce import reproduce
+
+    cfg, out = load_cfg(args), out_dir(args.out)
+    t0 = time.perf_counter()
+    summary = reproduce(cfg, args.scale, out, seeds=args.seeds, seed=args.seed, sim=args.sim, camera=args.camera,
+                        executor=args.executor, ray_address=args.ray_address, workers=args.workers,
+                        video=not args.no_video, table1=not args.no_table1)
+    print(f"wrote {out}: fig6.csv, fig6.png, report.md, run.json"
+          + ("" if args.no_table1 else ", table1.csv, fig3.png, fig4.png, fig7.png, umatrix.png")
+          + ("" if args.no_video else ", trial.mp4") + f"; {time.perf_counter() - t0:.0f} s")
+    for claim in summary["claims"]:
+        print(f"  {claim['held']:>20s}: {claim['text']}")
+
+
+def _configure_video(p: argparse.ArgumentParser) -> None:
+    from .navigation import NAVIGATORS, _paths
+
+    p.add_argument("--navigator", choices=NAVIGATORS, required=True)
+    p.add_argument("--episodes", type=pos_int, default=3, metavar="N", help="episodes to film (default 3)")
+    p.add_argument("--transitions", type=Path, default=None, metavar="FILE.npz",
+                   help="graph: the transitions file of `watermaze collect`")
+    p.add_argument("--size", type=int, default=None, metavar="N", help="graph: the first N transitions")
+    p.add_argument("--load", type=Path, default=None, metavar="FILE.npz", help="td (or graph): a saved navigator")
+    p.add_argument("--fps", type=float, default=4.0, help="frames per second (one frame per move)")
+    _paths(p)
+    for action in p._actions:  # --out here is the video file, not a folder
+        if action.dest == "out":
+            action.metavar, action.help = "FILE.mp4|FILE.gif", "the video file (.mp4 or .gif)"
+
+
+@command("video", "a video of test episodes: top-down map, trajectory, the three cameras, one frame per move",
+         _configure_video)
+def cmd_video(args) -> None:
+    from ..reports.video import record_trials
+    from .navigation import _navigator, _som
+
+    if args.out.suffix not in (".mp4", ".gif"):
+        raise UsageError(f"--out {str(args.out)!r} must end in .mp4 or .gif")
+    folder = out_dir(args.out.parent if str(args.out.parent) else Path("."))
+    for flag in ("som", "transitions", "load"):
+        path = getattr(args, flag, None)
+        if isinstance(path, Path) and not path.is_file():
+            raise UsageError(f"--{flag} {str(path)!r} does not exist")
+    cfg = load_cfg(args)
+    som = _som(args, cfg, folder)
+    nav, size = _navigator(args, cfg, som)
+    label = args.navigator + (f", {size:,} transitions" if size else "")
+    t0 = time.perf_counter()
+    frames = record_trials(cfg, som, nav, args.episodes, args.seed, args.sim, args.camera, args.out, label, args.fps)
+    print(f"wrote {args.out}: {args.episodes} episodes, {frames} frames; {time.perf_counter() - t0:.1f} s")

@@ -1,0 +1,254 @@
+"""`watermaze reproduce`: the paper's Fig. 6 and Table I, the figures, a trial video and a report.
+
+Stages (each resumable; results are files written atomically):
+
+1. **maps**: per seed, a 20 x 20 SOFM from 10,000 random poses (``seed-S/som.npz``).
+2. **training**: per seed, one collection of random-walk transitions of the
+   largest training size (``seed-S/transitions.npz``; the graph at size N uses
+   its first N) and one TD training run of that many moves, checkpointed at
+   every size (``seed-S/td/td-N.npz``). Nested budgets: a seed costs its
+   largest size, not the sum.
+3. **evaluation**: per seed, method (graph, td) and size, plus the random and
+   oracle baselines: the test episodes from the seed's starts
+   (``results/METHOD-SIZE-seedS.json``, one row of ``fig6.csv`` each).
+4. **table1**: Table I on its own random poses, and Figs. 3, 4, 7 and the U-matrix.
+5. **report**: ``fig6.csv``, ``fig6.png``, ``trial.mp4``, ``report.md``, ``run.json``.
+
+Tasks of stages 2 and 3 run on a local process pool (spawn) or on Ray, one
+task per process; their results depend only on their arguments, so every
+executor gives the same files. Stages 1 and 4 render in parallel themselves.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..config import Config, from_dict, to_dict
+from .executor import Task, atomic_save_npz, atomic_write_json, run_tasks
+
+SIMS = ("physics", "kinematic")
+CAMERAS = ("rendered", "analytic")
+
+
+@dataclass(frozen=True)
+class Scale:
+    sizes: tuple[int, ...]  # training data sizes of Fig. 6
+    episodes: int  # test episodes per point
+    table1_vectors: int  # random poses of Table I
+    table1_sizes: tuple[tuple[int, int], ...] = ((4, 4), (8, 8), (12, 12), (14, 14), (16, 16), (20, 20))
+    video_episodes: int = 3
+
+
+SCALES = {
+    "quick": Scale(sizes=(0, 10, 100, 1000, 10_000), episodes=40, table1_vectors=10_000),
+    "paper": Scale(sizes=(0, 10, 30, 100, 300, 1000, 3000, 10_000, 30_000, 100_000), episodes=1000,
+                   table1_vectors=300_000),
+}
+
+
+def check_choice(name: str, value: str, choices) -> str:
+    if value not in choices:
+        raise ValueError(f"unknown {name} {value!r}; choose from {', '.join(map(repr, choices))}")
+    return value
+
+
+# --------------------------------------------------------------------------- task functions (run in workers)
+
+
+def task_collect(cfg: dict, seed: int, n: int, sim: str, camera: str, som: str, out: str) -> None:
+    from .perceiver import load_sofm
+    from .training import collect_transitions, save_transitions
+
+    save_transitions(out, collect_transitions(from_dict(cfg), load_sofm(som), n, seed, sim, camera, workers=1))
+
+
+def task_train_td(cfg: dict, seed: int, moves: int, checkpoints: list[int], sim: str, camera: str, som: str,
+                  folder: str, out: str) -> None:
+    from .perceiver import load_sofm
+    from .training import train_td
+
+    snaps = train_td(from_dict(cfg), load_sofm(som), moves, seed, sim, camera, checkpoints=checkpoints)
+    Path(folder).mkdir(parents=True, exist_ok=True)
+    for n, nav in snaps.items():
+        nav.save(Path(folder) / f"td-{n}.npz")
+    atomic_write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps)})
+
+
+def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, sim: str, camera: str,
+                  seed_dir: str, out: str) -> None:
+    from .episodes import summarise
+
+    config = from_dict(cfg)
+    som, nav = _navigator(config, method, size, Path(seed_dir))
+    t0 = time.perf_counter()
+    eps = run_test_episodes(config, som, nav, episodes, seed, sim, camera)
+    row = {"method": method, "training_size": size, "seed": seed, **summarise(eps),
+           "sim": sim, "camera": camera, "seconds": time.perf_counter() - t0}
+    atomic_write_json(out, row)
+
+
+def run_test_episodes(cfg: Config, som, nav, episodes: int, seed: int, sim: str, camera: str):
+    """Test episodes, in lock step on the fast path (bitwise equal; tests/test_lockstep.py)."""
+    if sim == "kinematic" and camera == "analytic":
+        from .lockstep import evaluate_lockstep
+
+        return evaluate_lockstep(cfg, som, nav, episodes, seed)
+    from .training import evaluate
+
+    return evaluate(cfg, som, nav, episodes, seed, sim, camera, workers=1)
+
+
+def _navigator(cfg: Config, method: str, size: int, seed_dir: Path):
+    from navigation import RandomNavigator, load_navigator
+
+    from .perceiver import load_sofm
+    from .training import load_transitions, oracle_navigator
+
+    som = load_sofm(seed_dir / "som.npz")
+    if method == "graph":
+        tr = load_transitions(seed_dir / "transitions.npz", som)
+        return som, tr.graph(cfg.graph.normalisation, n=size)
+    if method == "td":
+        return som, load_navigator(seed_dir / "td" / f"td-{size}.npz", expect_nodes=som.n_nodes)
+    if method == "random":
+        return som, RandomNavigator(som.n_nodes)
+    return som, oracle_navigator(cfg)
+
+
+# --------------------------------------------------------------------------- the run
+
+
+def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed: int = 0, sim: str = "physics",
+              camera: str = "rendered", executor: str = "local", ray_address: str | None = None,
+              workers: int | None = None, video: bool = True, table1: bool = True, progress: bool = True) -> dict:
+    """Run (or resume) a reproduction into ``out``; returns the run summary written to run.json.
+
+    ``scale``: "quick", "paper" or a :class:`Scale` (tests use tiny ones)."""
+    sc = scale if isinstance(scale, Scale) else SCALES[check_choice("scale", scale, SCALES)]
+    scale = scale if isinstance(scale, str) else "custom"
+    check_choice("sim", sim, SIMS), check_choice("camera", camera, CAMERAS)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    seed_list = [seed + k for k in range(seeds)]
+    cfg = cfg.replace(evaluation={"episodes": sc.episodes})
+    timings: dict[str, float] = {}
+    run = dict(executor=executor, workers=workers, ray_address=ray_address, progress=progress)
+
+    t = time.perf_counter()
+    _maps(cfg, out, seed_list, camera, workers, progress)
+    timings["maps"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    run_tasks(_training_tasks(cfg, out, seed_list, sc, sim, camera), desc="training", **run)
+    timings["training"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    run_tasks(_evaluation_tasks(cfg, out, seed_list, sc, sim, camera), desc="evaluation", **run)
+    timings["evaluation"] = time.perf_counter() - t
+
+    rows = [json.loads(p.read_text()) for p in sorted((out / "results").glob("*.json"))]
+    from ..reports.fig6 import aggregate, claims, plot_fig6, write_fig6_csv
+
+    write_fig6_csv(out / "fig6.csv", rows)
+    points = aggregate(rows)
+    plot_fig6(points, out / "fig6.png", title=f"{scale} scale, {len(seed_list)} seed(s), {sim} + {camera}")
+
+    table1_md, figures = None, {"Fig. 6": "fig6.png"}
+    if table1:
+        t = time.perf_counter()
+        table1_md = _table1(cfg, out, seed_list[0], sc, camera, workers, progress)
+        figures.update({"Fig. 3: one camera's segment of an 8 x 8 SOFM": "fig3.png",
+                        "Fig. 4: the poses of one node of a 20 x 20 SOFM": "fig4.png",
+                        "Fig. 7: the poses of one node of an 8 x 8 SOFM": "fig7.png",
+                        "U-matrix of the 20 x 20 SOFM": "umatrix.png"})
+        timings["table1"] = time.perf_counter() - t
+    if video:
+        t = time.perf_counter()
+        _video(cfg, out, seed_list[0], max(sc.sizes), sim, camera, sc.video_episodes)
+        figures["Trial video: the graph navigator after the largest training size"] = "trial.mp4"
+        timings["video"] = time.perf_counter() - t
+
+    from ..reports.report import git_commit, versions, write_report
+
+    write_report(out, scale=scale, seeds=seed_list, sim=sim, camera=camera, episodes=sc.episodes, points=points,
+                 claim_list=claims(points), table1_md=table1_md, figures=figures, timings=timings)
+    summary = {"scale": scale, "scale_settings": {"sizes": list(sc.sizes), "episodes": sc.episodes,
+                                                   "table1_vectors": sc.table1_vectors},
+               "seeds": seed_list, "sim": sim, "camera": camera, "executor": executor, "config": to_dict(cfg),
+               "versions": versions(), "commit": git_commit(), "timings_s": timings,
+               "claims": [c.__dict__ for c in claims(points)]}
+    atomic_write_json(out / "run.json", summary)
+    return summary
+
+
+def _seed_dir(out: Path, seed: int) -> Path:
+    return out / f"seed-{seed}"
+
+
+def _maps(cfg: Config, out: Path, seeds: list[int], camera: str, workers: int | None, progress: bool) -> None:
+    from .perceiver import train_sofm
+
+    for s in seeds:
+        path = _seed_dir(out, s) / "som.npz"
+        if not path.exists():
+            path.parent.mkdir(parents=True, exist_ok=True)
+            train_sofm(cfg, s, camera, workers=workers, progress=progress).save(path)
+
+
+def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: str, camera: str) -> list[Task]:
+    top = max(sc.sizes)
+    tasks = []
+    for s in seeds:
+        d = _seed_dir(out, s)
+        som = str(d / "som.npz")
+        common = {"cfg": to_dict(cfg), "seed": s, "sim": sim, "camera": camera, "som": som}
+        if top > 0:
+            tasks.append(Task(f"collect-{s}", f"{__name__}:task_collect", str(d / "transitions.npz"),
+                              {**common, "n": top, "out": str(d / "transitions.npz")}))
+            tasks.append(Task(f"td-{s}", f"{__name__}:task_train_td", str(d / "td" / "done.json"),
+                              {**common, "moves": top, "checkpoints": list(sc.sizes), "folder": str(d / "td"),
+                               "out": str(d / "td" / "done.json")}))
+    return tasks
+
+
+def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: str, camera: str) -> list[Task]:
+    tasks = []
+    points = [(m, n) for m in ("graph", "td") for n in sc.sizes] + [("random", 0), ("oracle", 0)]
+    # the costliest first (untrained navigators walk the full 50 moves), so the pool ends evenly
+    points.sort(key=lambda p: (p[0] == "oracle", p[1]))
+    for s in seeds:
+        for method, n in points:
+            if method == "td" and n == 0 and max(sc.sizes) == 0:
+                continue
+            path = out / "results" / f"{method}-{n}-seed{s}.json"
+            tasks.append(Task(f"{method}-{n}-{s}", f"{__name__}:task_evaluate", str(path),
+                              {"cfg": to_dict(cfg), "seed": s, "method": method, "size": n,
+                               "episodes": sc.episodes, "sim": sim, "camera": camera,
+                               "seed_dir": str(_seed_dir(out, s)), "out": str(path)}))
+    return tasks
+
+
+def _table1(cfg: Config, out: Path, seed: int, sc: Scale, camera: str, workers: int | None, progress: bool) -> str:
+    from ..reports.sofm_figures import table1_figures
+    from .coverage import cached_samples, table1_markdown, table1_rows, train_maps, write_table1
+
+    poses, vectors, _ = cached_samples(cfg, sc.table1_vectors, seed + 10_000, camera, out / "cache",
+                                       workers=workers, progress=progress)
+    train_n = min(cfg.sofm.train_samples, len(vectors))
+    maps = train_maps(vectors, sc.table1_sizes, train_n, seed, progress=progress)
+    rows = table1_rows(maps, poses, vectors, progress=progress)
+    write_table1(rows, out)
+    table1_figures(cfg, maps[(8, 8)], maps[(20, 20)], poses, vectors, out, seed=seed)
+    return table1_markdown(rows)
+
+
+def _video(cfg: Config, out: Path, seed: int, size: int, sim: str, camera: str, episodes: int) -> None:
+    from ..reports.video import record_trials
+
+    som, nav = _navigator(cfg, "graph", size, _seed_dir(out, seed))
+    record_trials(cfg, som, nav, episodes, seed, sim, camera, out / "trial.mp4", label=f"graph, {size:,} transitions")
