@@ -27,6 +27,10 @@ class GLError(RuntimeError):
     """No headless OpenGL platform could be used."""
 
 
+class NoLibraryError(GLError):
+    """Neither libEGL nor libOSMesa could be loaded."""
+
+
 def _loadable(backend: str) -> bool:
     short, soname = _LIBS[backend]
     for name in (ctypes.util.find_library(short), soname):
@@ -59,7 +63,7 @@ def choose_backend() -> str:
             os.environ["MUJOCO_GL"] = backend
             _match_pyopengl(backend)
             return backend
-    raise GLError(f"no headless OpenGL library found (tried EGL, OSMesa): {INSTALL_HINT}")
+    raise NoLibraryError(f"no headless OpenGL library found (tried EGL, OSMesa): {INSTALL_HINT}")
 
 
 def render_error(exc: BaseException) -> GLError:
@@ -78,12 +82,9 @@ def render_error(exc: BaseException) -> GLError:
 
 os.environ.setdefault("LP_NUM_THREADS", "0")
 if "mujoco" not in sys.modules:
-    _value = os.environ.get("MUJOCO_GL", "").strip().lower()
-    if _value and _value not in ALLOWED:  # `import mujoco` would fail with a cryptic error
-        raise GLError(f"MUJOCO_GL={_value!r} is not allowed; choose from {', '.join(ALLOWED)} (headless: egl or osmesa)")
     try:
-        BACKEND = choose_backend()
-    except GLError as _exc:  # physics still works; rendering will raise this error
+        BACKEND = choose_backend()  # a bogus MUJOCO_GL raises here: `import mujoco` would fail cryptically
+    except NoLibraryError as _exc:  # physics still works; rendering will raise this error
         BACKEND = None
         STARTUP_ERROR: GLError | None = _exc
     else:

@@ -26,13 +26,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from ..config import Config, from_dict, to_dict
-from .executor import Task, atomic_save_npz, atomic_write_json, run_tasks
-
-SIMS = ("physics", "kinematic")
-CAMERAS = ("rendered", "analytic")
+from ..maze import SIMS
+from .executor import Task, atomic_write_json, run_tasks
+from .sampling import CAMERAS
 
 
 @dataclass(frozen=True)
