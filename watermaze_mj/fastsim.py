@@ -206,8 +206,20 @@ class KinematicRobot(Robot):
         return self._exact if self._exact is not None else super().pose
 
     def place(self, x: float, y: float, heading: float) -> None:
-        super().place(x, y, heading)
+        """Record the pose; the MuJoCo state follows lazily (:meth:`sync`), when something reads it."""
         self._exact = (float(x), float(y), float(heading))
+        self._dirty = True
+
+    def sync(self) -> None:
+        """Write the pose into the MuJoCo state and recompute its sensors (cameras, range finder)."""
+        if getattr(self, "_dirty", False):
+            super().place(*self._exact)
+            self._dirty = False
+
+    @property
+    def ranges(self) -> np.ndarray:
+        self.sync()
+        return super().ranges
 
     def move(self, action: int) -> MoveOutcome:
         pose = np.array([self.pose])

@@ -80,8 +80,10 @@ class WaterMaze:
     ``seed`` seeds the random starts (one ``np.random.Generator``).
     ``sim="physics"`` (the default) drives the wheels under MuJoCo physics;
     ``sim="kinematic"`` is the fast path that sets poses directly (see
-    :class:`watermaze_mj.robot.KinematicRobot`). Rendering is lazy: the
-    renderer is made at the first :meth:`observe`.
+    :class:`watermaze_mj.fastsim.KinematicRobot`; it writes poses into
+    ``data`` lazily, when :meth:`observe`, :attr:`on_platform` or the range
+    finder read it). Rendering is lazy: the renderer is made at the first
+    :meth:`observe`.
     """
 
     def __init__(self, config: Config | None = None, seed: int | None = 0, sim: str = "physics"):
@@ -116,6 +118,7 @@ class WaterMaze:
     @property
     def on_platform(self) -> bool:
         """The infrared sensor, read from the ``platform_pos`` sensor."""
+        self.robot.sync()
         xy = self.data.sensor("platform_pos").data[:2]
         return bool(math.hypot(xy[0], xy[1]) <= self.config.platform.radius)
 
@@ -135,15 +138,18 @@ class WaterMaze:
         if isinstance(action, bool) or not isinstance(action, (int, np.integer)) or not 0 <= action <= 4:
             raise ValueError(f"action must be an integer in 0..4 ({', '.join(ACTION_NAMES)}), got {action!r}")
         out = self.robot.move(int(action))
-        mujoco.mj_forward(self.model, self.data)
-        self._check_stable()
-        return MoveResult(self.pose, out.on_platform or self.on_platform, out.avoided, out.sim_time, out.timed_out)
+        if self.sim == "physics":  # the kinematic robot sets its pose and sensors itself
+            mujoco.mj_forward(self.model, self.data)
+            self._check_stable()
+            out.on_platform = out.on_platform or self.on_platform
+        return MoveResult(self.pose, out.on_platform, out.avoided, out.sim_time, out.timed_out)
 
     def observe(self) -> Observation:
         """Render the three cameras and read the range finder and platform sensor."""
         if self._rig is None:
             cam = self.config.cameras
             self._rig = CameraRig(self.model, cam.width, cam.height_px)
+        self.robot.sync()
         return Observation(self._rig.render(self.data), self.robot.ranges, self.on_platform)
 
     def close(self) -> None:
@@ -161,8 +167,9 @@ class WaterMaze:
     # ------------------------------------------------------------------ helpers
     def _check_stable(self) -> None:
         """MuJoCo counts instabilities in ``data.warning``; a move that caused one is an error."""
-        bad = [mujoco.mjtWarning(i).name for i, w in enumerate(self.data.warning) if w.number]
-        if bad:
+        counts = self.data.warning.number
+        if counts.any():
+            bad = [mujoco.mjtWarning(i).name for i in range(len(counts)) if counts[i]]
             raise SimulationError(f"the simulation became unstable ({', '.join(bad)}) at pose {self.pose}; "
                                   f"try a smaller motion.timestep (now {self.config.motion.timestep} s)")
 

@@ -189,6 +189,9 @@ class Robot:
         self._q[3:7] = quat_of_yaw(heading)
         mujoco.mj_forward(m, d)
 
+    def sync(self) -> None:
+        """Bring ``data`` up to date with the robot's pose (physics: always is)."""
+
     def settle(self, seconds: float = 1.0) -> float:
         """Let the robot rest on the floor; returns the chassis height it settles at (m)."""
         self.set_wheels(0.0, 0.0)

@@ -459,12 +459,14 @@ def evaluate(cfg: Config, som: SOFM, navigator: Navigator, episodes: int, seed: 
     Episode ``i`` starts at :func:`test_start` ``(cfg, seed, i)`` and draws its decisions
     (TD's ties, the graph's random actions where it has no path, the random policy)
     from its own stream, so the results do not depend on ``workers`` or on ``chunk``
-    (episodes per task; default ``cfg.evaluation.chunk``). ``navigator`` is not changed.
+    (episodes per task; default ``cfg.evaluation.chunk``). ``navigator`` is not changed:
+    a copy is tested, its episode in progress (TD) ended first, as :func:`snapshot` does.
     """
     episodes = check_count("episodes", episodes)
     chunk = check_count("chunk", chunk if chunk is not None else cfg.evaluation.chunk)
     check_sim(sim), check_camera(camera), check_nodes(navigator, som)
     nav = copy.deepcopy(navigator)
+    nav.end_episode(False)  # a TD episode left in progress is ended (the checkpoint rule), in the copy
     nav.learning = False
     bounds = [(lo, min(lo + chunk, episodes)) for lo in range(0, episodes, chunk)]
     tasks = [(seed, lo, hi) for lo, hi in bounds]

@@ -64,6 +64,7 @@ class TrialVideo:
     def add(self, caption: Caption, images: np.ndarray | None = None) -> np.ndarray:
         """Append the frame of the maze's current state; returns it (H, W, 3) uint8."""
         x, y, h = self.maze.pose
+        self.maze.robot.sync()  # the kinematic robot updates the MuJoCo state lazily
         self.trail.append((x, y))
         if images is None:
             images = self.maze.observe().images
