@@ -5,4 +5,8 @@ from .config import Config, ConfigError, load_config
 from .maze import ACTION_NAMES, MoveResult, Observation, WaterMaze
 
 __version__ = "0.1.0"
+
+from .gym_env import register as _register_gym  # noqa: E402  (WaterMaze-v0)
+
+_register_gym()
 __all__ = ["ACTION_NAMES", "Config", "ConfigError", "MoveResult", "Observation", "WaterMaze", "load_config"]
