@@ -97,3 +97,12 @@ def test_bad_choices_name_the_argument(tmp_path):
         reproduce(tiny_cfg(), "huge", tmp_path)
     with pytest.raises(ValueError, match="unknown sim 'warp'"):
         reproduce(tiny_cfg(), TINY, tmp_path, sim="warp")
+
+
+def test_maps_equal_the_navigation_commands_map(clean):
+    from perception.sofm import SOFM
+    from watermaze_mj.experiments.perceiver import train_sofm
+
+    ours = SOFM.load(clean / "seed-0" / "som.npz")
+    theirs = train_sofm(tiny_cfg(), 0, "analytic")
+    assert (ours.weights == theirs.weights).all()

@@ -39,10 +39,11 @@ class Scale:
     table1_vectors: int  # random poses of Table I
     table1_sizes: tuple[tuple[int, int], ...] = ((4, 4), (8, 8), (12, 12), (14, 14), (16, 16), (20, 20))
     video_episodes: int = 3
+    table1_own_poses: bool = True  # False: Table I reuses the first seed's SOFM training poses (no extra rendering)
 
 
 SCALES = {
-    "quick": Scale(sizes=(0, 10, 100, 1000, 10_000), episodes=40, table1_vectors=10_000),
+    "quick": Scale(sizes=(0, 10, 100, 1000, 10_000), episodes=40, table1_vectors=10_000, table1_own_poses=False),
     "paper": Scale(sizes=(0, 10, 30, 100, 300, 1000, 3000, 10_000, 30_000, 100_000), episodes=1000,
                    table1_vectors=300_000),
 }
@@ -188,13 +189,19 @@ def _seed_dir(out: Path, seed: int) -> Path:
 
 
 def _maps(cfg: Config, out: Path, seeds: list[int], camera: str, workers: int | None, progress: bool) -> None:
-    from .perceiver import train_sofm
+    """Each seed's SOFM, as :func:`~watermaze_mj.experiments.perceiver.train_sofm` makes it, with the
+    vectors cached in ``out/cache`` (a rerun after an interrupt does not render them again)."""
+    from perception.sofm import SOFM
+
+    from .coverage import cached_samples
 
     for s in seeds:
         path = _seed_dir(out, s) / "som.npz"
         if not path.exists():
+            _, vectors, _ = cached_samples(cfg, cfg.sofm.train_samples, s, camera, out / "cache", workers=workers,
+                                           progress=progress)
             path.parent.mkdir(parents=True, exist_ok=True)
-            train_sofm(cfg, s, camera, workers=workers, progress=progress).save(path)
+            SOFM(cfg.sofm.rows, cfg.sofm.cols, seed=s).fit(vectors).save(path)
 
 
 def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: str, camera: str) -> list[Task]:
@@ -234,14 +241,17 @@ def _table1(cfg: Config, out: Path, seed: int, sc: Scale, camera: str, workers: 
     from ..reports.sofm_figures import table1_figures
     from .coverage import cached_samples, table1_markdown, table1_rows, train_maps, write_table1
 
-    poses, vectors, _ = cached_samples(cfg, sc.table1_vectors, seed + 10_000, camera, out / "cache",
-                                       workers=workers, progress=progress)
+    poses, vectors, _ = cached_samples(cfg, sc.table1_vectors, seed + 10_000 if sc.table1_own_poses else seed,
+                                       camera, out / "cache", workers=workers, progress=progress)
     train_n = min(cfg.sofm.train_samples, len(vectors))
     maps = train_maps(vectors, sc.table1_sizes, train_n, seed, progress=progress)
     rows = table1_rows(maps, poses, vectors, progress=progress)
     write_table1(rows, out)
     table1_figures(cfg, maps[(8, 8)], maps[(20, 20)], poses, vectors, out, seed=seed)
-    return table1_markdown(rows)
+    where = (f"{len(poses):,} random poses of their own" if sc.table1_own_poses else
+             f"the {len(poses):,} poses the first seed's SOFM was trained on (no extra rendering at this scale)")
+    return f"Table I maps {where}, {camera} camera; each map trained on {train_n:,} of them.\n\n" + \
+        table1_markdown(rows)
 
 
 def _video(cfg: Config, out: Path, seed: int, size: int, sim: str, camera: str, episodes: int) -> None:

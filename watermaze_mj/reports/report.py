@@ -83,7 +83,10 @@ def write_report(out: Path, *, scale: str, seeds: list[int], sim: str, camera: s
     lines += ["", "## The paper's claims", "", "| claim | here | evidence |", "|---|---|---|"]
     lines += [f"| {c.text} | **{c.held}** | {c.evidence} |" for c in claim_list]
     if table1_md:
-        lines += ["", "## Table I: SOFM size and node coverage", "", table1_md]
+        lines += ["", "## Table I: SOFM size and node coverage", "", table1_md, "",
+                  "Averages over the nodes that received vectors; a node with under 3 distinct (or only collinear) "
+                  "positions has area 0. Areas grow with the number of poses evaluated, so they compare only at "
+                  "equal counts."]
     if figures:
         lines += ["", "## Figures", ""]
         for caption, name in figures.items():
