@@ -39,7 +39,7 @@ from tqdm import tqdm
 from perception.sofm import SOFM
 
 from ..config import Config, to_dict
-from .sampling import load_samples, sample
+from .sampling import VECTOR_SECTIONS, load_samples, sample
 
 PAPER_SIZES: tuple[tuple[int, int], ...] = ((4, 4), (8, 8), (12, 12), (14, 14), (16, 16), (20, 20))
 """The six map sizes of the paper's Table I, (rows, cols)."""
@@ -47,9 +47,6 @@ PAPER_SIZES: tuple[tuple[int, int], ...] = ((4, 4), (8, 8), (12, 12), (14, 14), 
 COLUMNS = ("rows", "cols", "sigma_x", "sigma_y", "area_m2", "heading_spread_deg", "empty_share",
            "nodes_used", "vectors")
 """The columns of ``table1.csv``; the first five are fixed by SPEC section 3."""
-
-VECTOR_SECTIONS = ("room", "panels", "platform", "cameras", "start")
-"""The config sections that decide the poses and their vectors (a cache must match them)."""
 
 R_FLOOR = 1e-12  # smallest mean resultant length used in the circular standard deviation
 _SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")

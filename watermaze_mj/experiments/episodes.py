@@ -99,7 +99,7 @@ def run_episode(
         nav.reset()
     maze.reset(pose=start, observe=False)
     node = state(maze) if state else NO_NODE
-    rec = _Recorder(maze.pose, node)
+    rec = EpisodeRecorder(maze.pose, node)
     res = None
     for t in range(limit):
         if isinstance(policy, OracleNavigator):
@@ -129,7 +129,7 @@ def move_reward(nav: Navigator, res: MoveResult, last: bool) -> float:
     return float(reward(res.on_platform, res.avoided, last and not res.on_platform)) if reward else 0.0
 
 
-class _Recorder:
+class EpisodeRecorder:
     """Collects the per-move records of one episode."""
 
     def __init__(self, pose, node: int):

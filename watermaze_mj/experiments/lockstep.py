@@ -24,7 +24,7 @@ from ..analytic import AnalyticCamera
 from ..config import Config
 from ..fastsim import KinematicMoves
 from ..maze import MoveResult
-from .episodes import Episode, _Recorder
+from .episodes import Episode, EpisodeRecorder
 from .training import DECISIONS, TEST, check_count, check_nodes, generator, test_start
 
 
@@ -43,7 +43,7 @@ def evaluate_lockstep(cfg: Config, som: SOFM, navigator: Navigator, episodes: in
     rngs = [generator(seed, TEST, i, DECISIONS) for i in index]
     poses = np.array([test_start(cfg, seed, i) for i in index], np.float64)
     nodes = som.winner(camera.vectors(poses)).astype(np.int64)
-    rec = [_Recorder(tuple(float(v) for v in poses[k]), int(nodes[k])) for k in range(episodes)]
+    rec = [EpisodeRecorder(tuple(float(v) for v in poses[k]), int(nodes[k])) for k in range(episodes)]
     running = np.arange(episodes)
     oracle = isinstance(nav, OracleNavigator)
     for _ in range(max_moves):

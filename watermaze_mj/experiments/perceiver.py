@@ -22,16 +22,7 @@ import numpy as np
 from perception.sofm import SOFM
 
 from ..config import Config
-
-CAMERAS = ("rendered", "analytic")
-"""The camera paths, the default first."""
-
-
-def check_camera(camera: str) -> str:
-    """``camera`` if it is one of :data:`CAMERAS`, else a one-line ValueError listing them."""
-    if camera not in CAMERAS:
-        raise ValueError(f"unknown camera {camera!r}; choose from {', '.join(map(repr, CAMERAS))}")
-    return camera
+from .sampling import CAMERAS, check_camera  # noqa: F401  (re-exported: the camera paths live in sampling)
 
 
 class Perceiver:

@@ -32,11 +32,21 @@ from ..maze import random_poses
 FORMAT = "watermaze-samples"
 FORMAT_VERSION = 1
 CAMERAS = ("rendered", "analytic")
+"""The camera paths, the default first."""
 CHUNK = 250  # poses per rendered task
+VECTOR_SECTIONS = ("room", "panels", "platform", "cameras", "start")
+"""The config sections that decide the poses and their vectors (what a cached dataset must match)."""
 
 
 class SamplesFileError(ValueError):
     """A samples file that cannot be used: one line saying why."""
+
+
+def check_camera(camera: str) -> str:
+    """``camera`` if it is one of :data:`CAMERAS`, else a one-line ValueError listing them."""
+    if camera not in CAMERAS:
+        raise ValueError(f"unknown camera {camera!r}; choose from {', '.join(map(repr, CAMERAS))}")
+    return camera
 
 
 def draw_poses(cfg: Config, n: int, seed: int) -> np.ndarray:
@@ -48,9 +58,7 @@ def draw_poses(cfg: Config, n: int, seed: int) -> np.ndarray:
 def vectors_of(cfg: Config, poses: np.ndarray, camera: str = "rendered", workers: int | None = None,
                parts: Path | None = None, progress: bool = True) -> np.ndarray:
     """(n, 54) float32 vectors of ``poses`` by the chosen camera path."""
-    if camera not in CAMERAS:
-        raise ValueError(f"unknown camera {camera!r}; choose from {', '.join(map(repr, CAMERAS))}")
-    if camera == "analytic":
+    if check_camera(camera) == "analytic":
         return _analytic(cfg, poses, progress)
     return _rendered(cfg, poses, workers or os.cpu_count() or 1, parts, progress)
 
@@ -139,7 +147,8 @@ def _atomic_save_npy(path: Path, arr: np.ndarray) -> None:
 
 def run_key(cfg: Config, n: int, seed: int, camera: str) -> str:
     """A digest of what determines a dataset (the resume folder must match it)."""
-    blob = json.dumps({"config": to_dict(cfg), "n": n, "seed": seed, "camera": camera}, sort_keys=True)
+    sections = {k: v for k, v in to_dict(cfg).items() if k in VECTOR_SECTIONS}
+    blob = json.dumps({"config": sections, "n": n, "seed": seed, "camera": camera}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
