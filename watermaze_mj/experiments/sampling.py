@@ -166,12 +166,11 @@ def sample(cfg: Config, n: int, out: Path, seed: int = 0, camera: str = "rendere
 
 def save_samples(path: Path, poses: np.ndarray, vectors: np.ndarray, cfg: Config, extra: dict) -> None:
     """Write the samples file atomically (a temporary file, then a rename)."""
+    from .executor import atomic_save_npz
+
     meta = {"format": FORMAT, "version": FORMAT_VERSION, "n": int(len(poses)), "config": to_dict(cfg), **extra}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(tmp, poses=np.asarray(poses, np.float64), vectors=np.asarray(vectors, np.float32),
-             meta=np.array(json.dumps(meta)))
-    os.replace(tmp, path)
+    atomic_save_npz(path, poses=np.asarray(poses, np.float64), vectors=np.asarray(vectors, np.float32),
+                    meta=np.array(json.dumps(meta)))
 
 
 def load_samples(path: str | Path) -> tuple[np.ndarray, np.ndarray, dict]:
