@@ -33,6 +33,16 @@ def overhead_option() -> mujoco.MjvOption:
     return opt
 
 
+def make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+    """An offscreen renderer, or one clear GLError saying what to install or set."""
+    if _gl.STARTUP_ERROR is not None:
+        raise _gl.STARTUP_ERROR
+    try:
+        return mujoco.Renderer(model, height=height, width=width)
+    except Exception as exc:  # MuJoCo's GLFW / X11 / EGL errors
+        raise _gl.render_error(exc) from None
+
+
 class CameraRig:
     """Renders the three robot cameras (left, forward, right) into one (3, H, W, 3) uint8 array.
 
@@ -41,12 +51,7 @@ class CameraRig:
     """
 
     def __init__(self, model: mujoco.MjModel, width: int, height: int):
-        if _gl.STARTUP_ERROR is not None:
-            raise _gl.STARTUP_ERROR
-        try:
-            self._renderer = mujoco.Renderer(model, height=height, width=width)
-        except Exception as exc:  # MuJoCo's GLFW / X11 / EGL errors
-            raise _gl.render_error(exc) from None
+        self._renderer = make_renderer(model, width, height)
         self._option = robot_view_option()
         self._cams = [model.camera(name).id for name in CAMERAS]
         self._images = np.empty((len(CAMERAS), height, width, 3), np.uint8)
@@ -82,12 +87,7 @@ class OverheadView:
     """The top-down camera (orthographic): images and the world -> pixel mapping for overlays."""
 
     def __init__(self, model: mujoco.MjModel, width: int = 500, height: int = 400):
-        if _gl.STARTUP_ERROR is not None:
-            raise _gl.STARTUP_ERROR
-        try:
-            self._renderer = mujoco.Renderer(model, height=height, width=width)
-        except Exception as exc:
-            raise _gl.render_error(exc) from None
+        self._renderer = make_renderer(model, width, height)
         self._option = overhead_option()
         cam = model.camera("overhead")
         self.centre = (float(cam.pos[0]), float(cam.pos[1]))

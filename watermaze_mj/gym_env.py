@@ -78,20 +78,13 @@ class WaterMazeEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        from .reports.video import Caption, compose
         from .cameras import OverheadView
+        from .reports.video import MAP_H, MAP_W, Caption, maze_frame
 
         if self._video is None:
-            self._video = OverheadView(self.maze.model, 480, 384)
-        x, y, h = self.maze.pose
-        self._trail.append((x, y))
-        self.maze.robot.sync()
-        px, py, pr = self.maze.platform
-        view = self._video
+            self._video = OverheadView(self.maze.model, MAP_W, MAP_H)
         caption = Caption(0, self._moves, None, -1, False, self.maze.on_platform, "WaterMaze-v0").text()
-        return compose(view.render(self.maze.data), view.to_pixels(np.array(self._trail)),
-                       view.to_pixels(np.array([x, y])), h, self.maze.observe().images, caption,
-                       (*view.to_pixels(np.array([px, py])), pr * view.scale))
+        return maze_frame(self.maze, self._video, self._trail, caption)
 
     def close(self):
         if self._video is not None:

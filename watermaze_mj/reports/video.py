@@ -63,15 +63,7 @@ class TrialVideo:
 
     def add(self, caption: Caption, images: np.ndarray | None = None) -> np.ndarray:
         """Append the frame of the maze's current state; returns it (H, W, 3) uint8."""
-        x, y, h = self.maze.pose
-        self.maze.robot.sync()  # the kinematic robot updates the MuJoCo state lazily
-        self.trail.append((x, y))
-        if images is None:
-            images = self.maze.observe().images
-        px, py, pr = self.maze.platform
-        platform = (*self.view.to_pixels(np.array([px, py])), pr * self.view.scale)
-        frame = compose(self.view.render(self.maze.data), self.view.to_pixels(np.array(self.trail)),
-                        self.view.to_pixels(np.array([x, y])), h, images, caption.text(), platform)
+        frame = maze_frame(self.maze, self.view, self.trail, caption.text(), images)
         self._writer.append_data(frame)
         self.frames += 1
         return frame
@@ -89,6 +81,19 @@ class TrialVideo:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def maze_frame(maze, view: OverheadView, trail: list, caption: str, images: np.ndarray | None = None) -> np.ndarray:
+    """The frame of ``maze``'s current state; appends its position to ``trail`` (a list of (x, y))."""
+    x, y, h = maze.pose
+    maze.robot.sync()  # the kinematic robot updates the MuJoCo state lazily
+    trail.append((x, y))
+    if images is None:
+        images = maze.observe().images
+    px, py, pr = maze.platform
+    platform = (*view.to_pixels(np.array([px, py])), pr * view.scale)
+    return compose(view.render(maze.data), view.to_pixels(np.array(trail)), view.to_pixels(np.array([x, y])), h,
+                   images, caption, platform)
 
 
 def compose(overhead: np.ndarray, trail_px: np.ndarray, robot_px: np.ndarray, heading: float,
