@@ -39,3 +39,17 @@ def test_a_window_of_episodes_equals_the_same_episodes_of_a_longer_run(setup):
     part = evaluate_lockstep(cfg, som, navs["graph"], 10, seed=4, lo=20)
     for x, y in zip(whole[20:], part):
         np.testing.assert_array_equal(x.poses, y.poses)
+
+
+def test_lockstep_collection_equals_walk_by_walk(setup):
+    """collect_transitions on the fast path moves every walk in lock step: the same arrays as
+    the walk-by-walk runner (three whole walks and a cut one)."""
+    from watermaze_mj.experiments.training import random_walk, run_tasks
+
+    cfg, som, _ = setup
+    cfg = cfg.replace(graph={"walk_block": 200})
+    fast = collect_transitions(cfg, som, 750, seed=5, sim="kinematic", camera="analytic")
+    parts = run_tasks(cfg, som, "kinematic", "analytic", random_walk, [(5, w, n) for w, n in enumerate((200, 200, 200, 150))])
+    for k in fast.ARRAYS:
+        np.testing.assert_array_equal(getattr(fast, k), np.concatenate([p[k] for p in parts]), err_msg=k)
+    assert fast.on_platform.sum() > 0 and fast.avoided.sum() > 0

@@ -55,7 +55,7 @@ def test_fig6_csv_has_every_method_size_and_seed(clean):
     report = (clean / "report.md").read_text()
     assert "The paper's claims" in report and "fig6.png" in report
     run = json.loads((clean / "run.json").read_text())
-    assert run["seeds"] == [0, 1] and "mujoco" in run["versions"] and "evaluation" in run["timings_s"]
+    assert run["seeds"] == [0, 1] and "mujoco" in run["versions"] and "training + evaluation" in run["timings_s"]
 
 
 def test_rerun_skips_what_is_done(clean, tmp_path):

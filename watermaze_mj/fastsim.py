@@ -142,11 +142,13 @@ class KinematicMoves:
         avoided = ~on_platform & (stop <= self.step)
         travelled = np.where(on_platform, entry, np.where(avoided, stop, self.step))
         out = np.column_stack([x0 + travelled * ux, y0 + travelled * uy, h])
-        for i in np.flatnonzero(avoided):  # the turn away from the wall, from the readings at the stop
-            readings = self.ranges(out[i, 0], out[i, 1], out[i, 2])
-            turn = avoidance_heading(estimate_walls(readings, self.ray_angles), self.beyond)
-            if turn is not None:
-                out[i, 2] = _wrap(out[i, 2] + turn)
+        stopped = np.flatnonzero(avoided)  # the turn away from the wall, from the readings at the stop
+        if len(stopped):
+            readings = self.ranges(out[stopped, 0], out[stopped, 1], out[stopped, 2])
+            for i, r in zip(stopped, readings):
+                turn = avoidance_heading(estimate_walls(r, self.ray_angles), self.beyond)
+                if turn is not None:
+                    out[i, 2] = _wrap(out[i, 2] + turn)
         return out, avoided, on_platform, travelled
 
     def _near_walls(self, x0, y0, x1, y1) -> np.ndarray:

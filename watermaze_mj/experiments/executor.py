@@ -7,6 +7,11 @@ on disk is always whole; :func:`run_tasks` skips tasks whose file exists.
 An interrupted run therefore loses at most the tasks in flight, and a rerun
 resumes. Results depend only on each task's arguments (seeds included), so
 every executor and every number of workers gives the same files.
+
+A task may name others it needs (``after``: their keys): it starts once they
+are done, so one call can run a whole pipeline and keep every worker busy
+(an evaluation starts as soon as its navigator is trained, while other
+training runs go on). Tasks start in list order among those ready.
 """
 
 from __future__ import annotations
@@ -29,19 +34,22 @@ EXECUTORS = ("local", "ray")
 
 @dataclass(frozen=True)
 class Task:
-    """``fn`` is ``"package.module:function"``; it is called as ``fn(**kwargs)`` and must write ``out``."""
+    """``fn`` is ``"package.module:function"``; it is called as ``fn(**kwargs)`` and must write ``out``.
+    ``after``: keys of the tasks whose files it reads (it starts once they are done)."""
 
     key: str
     fn: str
     out: str
     kwargs: dict[str, Any] = field(default_factory=dict)
+    after: tuple[str, ...] = ()
 
     def done(self) -> bool:
         return Path(self.out).exists()
 
 
-def call(fn: str, kwargs: dict[str, Any]) -> Any:
-    """Import ``package.module:function`` and call it (what a worker runs)."""
+def call(fn: str, kwargs: dict[str, Any], *_after: Any) -> Any:
+    """Import ``package.module:function`` and call it (what a worker runs; ``_after``: the
+    results of the tasks it waited for, unused: they are files)."""
     module, name = fn.split(":")
     return getattr(importlib.import_module(module), name)(**kwargs)
 
@@ -56,6 +64,7 @@ def run_tasks(tasks: Iterable[Task], executor: str = "local", workers: int | Non
     if executor not in EXECUTORS:
         raise ValueError(f"unknown executor {executor!r}; choose from {', '.join(map(repr, EXECUTORS))}")
     tasks = list(tasks)
+    _check_after(tasks)
     todo = [t for t in tasks if not t.done()]
     if not todo:
         return []
@@ -65,7 +74,7 @@ def run_tasks(tasks: Iterable[Task], executor: str = "local", workers: int | Non
         if executor == "ray":
             _run_ray(todo, workers, ray_address, bar)
         elif workers == 1:
-            for t in todo:
+            for t in _in_dependency_order(todo):
                 call(t.fn, t.kwargs)
                 bar.update()
         else:
@@ -75,15 +84,51 @@ def run_tasks(tasks: Iterable[Task], executor: str = "local", workers: int | Non
     return todo
 
 
+def _check_after(tasks: list[Task]) -> None:
+    keys = [t.key for t in tasks]
+    if len(set(keys)) != len(keys):
+        raise ValueError(f"task keys must be unique, got {sorted(k for k in set(keys) if keys.count(k) > 1)}")
+    for t in tasks:
+        unknown = [k for k in t.after if k not in keys]
+        if unknown:
+            raise ValueError(f"task {t.key!r} waits for {unknown[0]!r}, which is not one of the tasks")
+    _in_dependency_order(tasks)
+
+
+def _in_dependency_order(tasks: list[Task]) -> list[Task]:
+    """The tasks in list order, each moved after the ones it waits for (ValueError on a cycle)."""
+    waiting = {t.key for t in tasks}
+    out: list[Task] = []
+    while len(out) < len(tasks):
+        ready = [t for t in tasks if t.key in waiting and not waiting.intersection(t.after)]
+        if not ready:
+            raise ValueError(f"tasks wait for each other in a cycle: {sorted(waiting)}")
+        waiting.discard(ready[0].key)
+        out.append(ready[0])
+    return out
+
+
 def _run_local(todo: list[Task], workers: int, bar) -> None:
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
+    waiting = list(todo)
+    unfinished = {t.key for t in todo}  # tasks done before this call are not waited for
+    pending: dict = {}
+
+    def submit_ready() -> None:
+        for t in [t for t in waiting if not unfinished.intersection(t.after)]:
+            waiting.remove(t)
+            pending[pool.submit(call, t.fn, t.kwargs)] = t
+
     try:
-        pending = {pool.submit(call, t.fn, t.kwargs) for t in todo}
+        submit_ready()
         while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for f in finished:
+                task = pending.pop(f)
                 f.result()
+                unfinished.discard(task.key)
                 bar.update()
+            submit_ready()
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
         raise
@@ -102,7 +147,10 @@ def _run_ray(todo: list[Task], workers: int, address: str | None, bar) -> None:
     pending: list = []
     try:
         remote = ray.remote(num_cpus=1)(call)
-        pending = [remote.remote(t.fn, t.kwargs) for t in todo]
+        refs: dict = {}
+        for t in _in_dependency_order(todo):  # a task's ObjectRef arguments make Ray wait for them
+            refs[t.key] = remote.remote(t.fn, t.kwargs, *(refs[k] for k in t.after if k in refs))
+        pending = list(refs.values())
         while pending:
             finished, pending = ray.wait(pending, num_returns=1)
             ray.get(finished)

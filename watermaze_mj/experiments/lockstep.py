@@ -68,3 +68,51 @@ def evaluate_lockstep(cfg: Config, som: SOFM, navigator: Navigator, episodes: in
         nodes[running] = next_nodes
         running = running[off]
     return [r.episode(max_moves) for r in rec]
+
+
+def collect_lockstep(cfg: Config, som: SOFM, n: int, seed: int) -> dict[str, np.ndarray]:
+    """The arrays of ``collect_transitions(cfg, som, n, seed, "kinematic", "analytic")``, all random
+    walks moved in lock step (one vectorised move per step for every walk); bit for bit the same.
+
+    Walk ``w`` draws its starts and actions from its own two streams exactly as
+    :func:`~watermaze_mj.experiments.training.random_walk` does, and its nodes are
+    computed per walk, as there.
+    """
+    from navigation import N_ACTIONS
+
+    from ..maze import random_start
+    from .perceiver import Perceiver
+    from .training import STARTS, WALKS, _walk_arrays
+
+    n = check_count("n", n)
+    block = cfg.graph.walk_block
+    lengths = np.array([min(block, n - lo) for lo in range(0, n, block)])
+    walks = len(lengths)
+    moves, mc = KinematicMoves(cfg), cfg.motion
+    starts = [generator(seed, WALKS, w, STARTS) for w in range(walks)]
+    acts = [generator(seed, WALKS, w, DECISIONS) for w in range(walks)]
+    poses = np.array([random_start(cfg, starts[w]) for w in range(walks)], np.float64)
+    keys = ("nodes", "actions", "next_nodes", "poses", "next_poses", "avoided", "sim_time", "on")
+    recs = [{k: [] for k in keys} for _ in range(walks)]
+    for t in range(int(lengths.max())):
+        running = np.flatnonzero(lengths > t)
+        actions = np.array([int(acts[w].integers(N_ACTIONS)) for w in running], np.int64)
+        new, avoided, on, travelled = moves.move(poses[running], actions)
+        for j, w in enumerate(running):
+            turn = abs(float(moves.turns[actions[j]]))
+            sim_time = turn / mc.turn_rate + float(travelled[j]) / mc.drive_speed
+            rec = recs[w]
+            for k, v in zip(keys, (-1, int(actions[j]), -1, tuple(float(x) for x in poses[w]),
+                                   tuple(float(x) for x in new[j]), bool(avoided[j]), sim_time, bool(on[j]))):
+                rec[k].append(v)
+            poses[w] = random_start(cfg, starts[w]) if on[j] else new[j]
+    ctx = _Batch(cfg, Perceiver(som, "analytic"))
+    parts = [_walk_arrays(ctx, recs[w], w, True) for w in range(walks)]
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+class _Batch:
+    """What :func:`~watermaze_mj.experiments.training._walk_arrays` reads of a worker context."""
+
+    def __init__(self, cfg: Config, state):
+        self.cfg, self.state = cfg, state

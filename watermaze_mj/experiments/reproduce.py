@@ -14,8 +14,9 @@ Stages (each resumable; results are files written atomically):
 4. **table1**: Table I on its own random poses, and Figs. 3, 4, 7 and the U-matrix.
 5. **report**: ``fig6.csv``, ``fig6.png``, ``trial.mp4``, ``report.md``, ``run.json``.
 
-Tasks of stages 2 and 3 run on a local process pool (spawn) or on Ray, one
-task per process; their results depend only on their arguments, so every
+Stages 2 and 3 are one pipeline of tasks on a local process pool (spawn) or on
+Ray, one task per process: an evaluation starts as soon as the training task
+it needs is done, while other seeds' TD runs go on; their results depend only on their arguments, so every
 executor gives the same files. Stages 1 and 4 render in parallel themselves.
 """
 
@@ -70,11 +71,13 @@ def task_train_td(cfg: dict, seed: int, moves: int, checkpoints: list[int], sim:
     from .perceiver import load_sofm
     from .training import train_td
 
+    t0 = time.perf_counter()
     snaps = train_td(from_dict(cfg), load_sofm(som), moves, seed, sim, camera, checkpoints=checkpoints)
     Path(folder).mkdir(parents=True, exist_ok=True)
     for n, nav in snaps.items():
         nav.save(Path(folder) / f"td-{n}.npz")
-    atomic_write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps)})
+    atomic_write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps),
+                            "seconds": time.perf_counter() - t0})
 
 
 def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, sim: str, camera: str,
@@ -141,13 +144,11 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
     _maps(cfg, out, seed_list, camera, workers, progress)
     timings["maps"] = time.perf_counter() - t
 
+    # one pipeline: an evaluation starts as soon as its navigator's training task is done
     t = time.perf_counter()
-    run_tasks(_training_tasks(cfg, out, seed_list, sc, sim, camera), desc="training", **run)
-    timings["training"] = time.perf_counter() - t
-
-    t = time.perf_counter()
-    run_tasks(_evaluation_tasks(cfg, out, seed_list, sc, sim, camera), desc="evaluation", **run)
-    timings["evaluation"] = time.perf_counter() - t
+    run_tasks(_training_tasks(cfg, out, seed_list, sc, sim, camera) +
+              _evaluation_tasks(cfg, out, seed_list, sc, sim, camera), desc="training + evaluation", **run)
+    timings["training + evaluation"] = time.perf_counter() - t
 
     rows = [json.loads(p.read_text()) for p in sorted((out / "results").glob("*.json"))]
     from ..reports.fig6 import aggregate, claims, plot_fig6, write_fig6_csv
@@ -179,9 +180,17 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
                                                    "table1_vectors": sc.table1_vectors},
                "seeds": seed_list, "sim": sim, "camera": camera, "executor": executor, "config": to_dict(cfg),
                "versions": versions(), "commit": git_commit(), "timings_s": timings,
+               "task_seconds": _task_seconds(out, seed_list, rows),
                "claims": [c.__dict__ for c in claims(points)]}
     atomic_write_json(out / "run.json", summary)
     return summary
+
+
+def _task_seconds(out: Path, seeds: list[int], rows: list[dict]) -> dict[str, float]:
+    """Busy seconds summed over tasks: each seed's TD training run and all test episodes."""
+    td = [json.loads(p.read_text()).get("seconds", 0.0) for s in seeds
+          if (p := _seed_dir(out, s) / "td" / "done.json").exists()]
+    return {"td_training": float(sum(td)), "evaluation": float(sum(r.get("seconds", 0.0) for r in rows))}
 
 
 def _seed_dir(out: Path, seed: int) -> Path:
@@ -217,7 +226,8 @@ def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: st
             tasks.append(Task(f"td-{s}", f"{__name__}:task_train_td", str(d / "td" / "done.json"),
                               {**common, "moves": top, "checkpoints": list(sc.sizes), "folder": str(d / "td"),
                                "out": str(d / "td" / "done.json")}))
-    return tasks
+    # the long sequential TD runs first, so that the rest fills the workers around them
+    return sorted(tasks, key=lambda t: not t.key.startswith("td-"))
 
 
 def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: str, camera: str) -> list[Task]:
@@ -230,10 +240,11 @@ def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: 
             if method == "td" and n == 0 and max(sc.sizes) == 0:
                 continue
             path = out / "results" / f"{method}-{n}-seed{s}.json"
+            needs = {"graph": (f"collect-{s}",), "td": (f"td-{s}",)}.get(method, ()) if max(sc.sizes) > 0 else ()
             tasks.append(Task(f"{method}-{n}-{s}", f"{__name__}:task_evaluate", str(path),
                               {"cfg": to_dict(cfg), "seed": s, "method": method, "size": n,
                                "episodes": sc.episodes, "sim": sim, "camera": camera,
-                               "seed_dir": str(_seed_dir(out, s)), "out": str(path)}))
+                               "seed_dir": str(_seed_dir(out, s)), "out": str(path)}, after=needs))
     return tasks
 
 

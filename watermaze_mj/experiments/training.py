@@ -260,7 +260,9 @@ def collect_transitions(cfg: Config, som: SOFM, n: int, seed: int, sim: str = "p
     """``n`` transitions of random-action walks (order: module docstring), nodes from ``som``.
 
     ``sim``: ``"physics"`` or ``"kinematic"``; ``camera``: ``"rendered"`` or ``"analytic"``;
-    ``workers``: processes (the result does not depend on it).
+    ``workers``: processes (the result does not depend on it). On the fast path
+    (kinematic + analytic) all walks move in lock step in this process
+    (:func:`~watermaze_mj.experiments.lockstep.collect_lockstep`, the same arrays).
     """
     n = check_count("n", n)
     check_sim(sim), check_camera(camera)
@@ -268,8 +270,14 @@ def collect_transitions(cfg: Config, som: SOFM, n: int, seed: int, sim: str = "p
     lengths = [min(block, n - lo) for lo in range(0, n, block)]
     tasks = [(seed, w, length) for w, length in enumerate(lengths)]
     with tqdm(total=n, desc="random walks", unit="move", disable=not progress) as bar:
-        parts = run_tasks(cfg, som, sim, camera, random_walk, tasks, workers, bar=bar, sizes=lengths)
-    arrays = {k: np.concatenate([p[k] for p in parts]) for k in Transitions.ARRAYS}
+        if sim == "kinematic" and camera == "analytic":  # every walk in lock step: the same arrays, faster
+            from .lockstep import collect_lockstep
+
+            arrays = collect_lockstep(cfg, som, n, seed)
+            bar.update(n)
+        else:
+            parts = run_tasks(cfg, som, sim, camera, random_walk, tasks, workers, bar=bar, sizes=lengths)
+            arrays = {k: np.concatenate([p[k] for p in parts]) for k in Transitions.ARRAYS}
     meta = {"n": n, "seed": seed, "sim": sim, "camera": camera, "walk_block": block, "sofm": sofm_id(som),
             "config": to_dict(cfg)}
     return Transitions(**arrays, meta=meta)

@@ -1,0 +1,62 @@
+"""The task executor: dependencies between tasks, on every executor, and bad task lists."""
+
+import json
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+from watermaze_mj.experiments.executor import Task, atomic_write_json, run_tasks
+
+
+def stamp(out: str, reads: list[str], pause: float = 0.0) -> None:
+    """A task: fails unless the files it reads exist; writes its finish time and what it read."""
+    time.sleep(pause)
+    seen = [json.loads(Path(p).read_text())["key"] for p in reads]  # FileNotFoundError if run too early
+    atomic_write_json(out, {"key": Path(out).stem, "read": seen, "t": time.time()})
+
+
+def chain(tmp_path, n=4):
+    """a0 <- a1 <- ... (each waits for the one before, the first is slow) and a free task b."""
+    tasks = []
+    for i in range(n):
+        out = str(tmp_path / f"a{i}.json")
+        reads = [str(tmp_path / f"a{i - 1}.json")] if i else []
+        tasks.append(Task(f"a{i}", f"{__name__}:stamp", out, {"out": out, "reads": reads, "pause": 0.3 if i == 0 else 0},
+                          after=(f"a{i - 1}",) if i else ()))
+    # listed first but waiting for the last: runs last
+    out = str(tmp_path / "z.json")
+    tasks.insert(0, Task("z", f"{__name__}:stamp", out, {"out": out, "reads": [str(tmp_path / f"a{n - 1}.json")]},
+                         after=(f"a{n - 1}",)))
+    return tasks
+
+
+@pytest.mark.parametrize("executor,workers", [("local", 1), ("local", 2), ("ray", 2)])
+def test_a_task_starts_only_after_the_tasks_it_waits_for(tmp_path, monkeypatch, executor, workers):
+    if executor == "ray":
+        pytest.importorskip("ray")  # its workers import this module from PYTHONPATH
+        monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
+    tasks = chain(tmp_path)
+    ran = run_tasks(tasks, executor=executor, workers=workers, progress=False)
+    assert {t.key for t in ran} == {"z", "a0", "a1", "a2", "a3"}
+    t = {k: json.loads((tmp_path / f"{k}.json").read_text())["t"] for k in ("a0", "a1", "a2", "a3", "z")}
+    assert t["a0"] <= t["a1"] <= t["a2"] <= t["a3"] <= t["z"]
+
+
+def test_a_dependency_done_earlier_is_not_waited_for(tmp_path):
+    tasks = chain(tmp_path)
+    run_tasks([t for t in tasks if t.key in ("a0", "a1")], workers=1, progress=False)
+    ran = run_tasks(tasks, workers=2, progress=False)
+    assert {t.key for t in ran} == {"z", "a2", "a3"}
+
+
+def test_bad_task_lists_say_what_is_wrong(tmp_path):
+    a = Task("a", f"{__name__}:stamp", str(tmp_path / "a.json"), after=("b",))
+    b = Task("b", f"{__name__}:stamp", str(tmp_path / "b.json"), after=("a",))
+    with pytest.raises(ValueError, match="task 'a' waits for 'c', which is not one of the tasks"):
+        run_tasks([Task("a", "m:f", "x", after=("c",))], progress=False)
+    with pytest.raises(ValueError, match=r"tasks wait for each other in a cycle: \['a', 'b'\]"):
+        run_tasks([a, b], progress=False)
+    with pytest.raises(ValueError, match=r"task keys must be unique, got \['a'\]"):
+        run_tasks([a, a], progress=False)
