@@ -53,3 +53,19 @@ def test_lockstep_collection_equals_walk_by_walk(setup):
     for k in fast.ARRAYS:
         np.testing.assert_array_equal(getattr(fast, k), np.concatenate([p[k] for p in parts]), err_msg=k)
     assert fast.on_platform.sum() > 0 and fast.avoided.sum() > 0
+
+
+def test_lockstep_td_training_equals_one_run_per_seed(setup):
+    """Three seeds' TD runs moved in lock step: every checkpoint equals that seed's own train_td."""
+    from watermaze_mj.experiments.lockstep import train_td_lockstep
+
+    cfg, som, _ = setup
+    soms = [som, train_sofm(cfg, seed=1, camera="analytic"), som]
+    seeds, marks = [0, 1, 7], (0, 10, 333, 900)
+    together = train_td_lockstep(cfg, soms, 900, seeds, marks)
+    for s, m, got in zip(seeds, soms, together):
+        alone = train_td(cfg, m, 900, s, "kinematic", "analytic", checkpoints=marks)
+        assert sorted(got) == sorted(alone) == list(marks)
+        for n in marks:
+            np.testing.assert_array_equal(got[n].q, alone[n].q, err_msg=f"seed {s} checkpoint {n}")
+    assert not np.array_equal(together[0][900].q, together[2][900].q)  # the seeds differ

@@ -99,8 +99,9 @@ class AnalyticCamera:
         # one sort for all colours: by colour, then visible boxes left to right, invisible last
         key = self._colour_rank * 1e4 + np.where(b["visible"], b["c0"], 5e3)
         order = np.argsort(key, axis=-1, kind="stable")
-        take = lambda a: np.take_along_axis(a, order, axis=-1)  # noqa: E731
-        c0, c1, r0, r1, vis = (take(b[k]) for k in ("c0", "c1", "r0", "r1", "visible"))
+        stacked = np.stack([b["c0"], b["c1"], b["r0"], b["r1"], b["visible"]])  # one gather for all five
+        c0, c1, r0, r1, vis = np.take_along_axis(stacked, np.broadcast_to(order, stacked.shape), axis=-1)
+        vis = vis != 0
         # neighbours of one colour whose pixels touch merge (8-connected); rare, so checked first
         same = self._same_colour_next
         touch = vis[..., :-1] & vis[..., 1:] & same & (c0[..., 1:] <= c1[..., :-1] + 1) & \
@@ -118,37 +119,39 @@ class AnalyticCamera:
         return out.reshape(n, -1)
 
     def _boxes(self, poses: np.ndarray) -> dict[str, np.ndarray]:
+        # Few, large numpy operations (one pose costs their overhead, not their arithmetic):
+        # the four footprint corners, the two clip ends and the two end columns each go
+        # through one stacked expression. Every value is the same elementwise arithmetic.
         W, H, f = self.width, self.height, self.focal
-        heading = poses[:, 2:3] + self.yaws[None, :]  # (n, 3 cams)
-        cos, sin = np.cos(heading)[..., None], np.sin(heading)[..., None]  # (n, cams, 1)
-        cx, cy = poses[:, 0, None, None], poses[:, 1, None, None]
-
-        def to_camera(pts):  # pts (P, 2) -> depth, right (n, cams, P)
-            rx, ry = pts[:, 0] - cx, pts[:, 1] - cy
-            return rx * cos + ry * sin, rx * sin - ry * cos
-
-        (da, xa), (db, xb), (dA, xA), (dB, xB) = (to_camera(c) for c in self._corners)
-        # the front face, clipped to the view; its end faces add the back corners that are in view
-        lo, hi = _clip_to_wedge(da, xa, db, xb, self.tan_half)
-        front = lo <= hi
-        d_safe = lambda d: np.where(d > NEAR, d, 1.0)  # noqa: E731
-        u_lo = W / 2 + f * (xa + lo * (xb - xa)) / d_safe(da + lo * (db - da))
-        u_hi = W / 2 + f * (xa + hi * (xb - xa)) / d_safe(da + hi * (db - da))
-        u_min = np.where(front, np.minimum(u_lo, u_hi), np.inf)
-        u_max = np.where(front, np.maximum(u_lo, u_hi), -np.inf)
-        for d, x in ((dA, xA), (dB, xB)):
-            inside = (d > NEAR) & (np.abs(x) <= d * self.tan_half)
-            u = W / 2 + f * x / d_safe(d)
-            u_min = np.where(inside, np.minimum(u_min, u), u_min)
-            u_max = np.where(inside, np.maximum(u_max, u), u_max)
-        seen = np.isfinite(u_min)
-        c0 = np.clip(np.ceil(np.where(seen, u_min, 0) - 0.5), 0, W - 1)
-        c1 = np.clip(np.floor(np.where(seen, u_max, -1) - 0.5), -1, W - 1)
-        # depth of the front face at the two end columns; the nearer one is the tallest
-        depth = np.minimum(_depth_at_column(c0, da, xa, db, xb, W, f), _depth_at_column(c1, da, xa, db, xb, W, f))
-        depth = np.maximum(depth, NEAR)
-        r0 = np.clip(np.ceil(H / 2 - f * self._dz_top / depth - 0.5), 0, H)
-        r1 = np.clip(np.floor(H / 2 - f * self._dz_bot / depth - 0.5), -1, H - 1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            heading = poses[:, 2:3] + self.yaws[None, :]  # (n, 3 cams)
+            cos, sin = np.cos(heading)[..., None, None], np.sin(heading)[..., None, None]  # (n, cams, 1, 1)
+            rx = self._corners[..., 0] - poses[:, 0, None, None, None]  # (n, 1, 4, P)
+            ry = self._corners[..., 1] - poses[:, 1, None, None, None]
+            depth, right = rx * cos + ry * sin, rx * sin - ry * cos  # (n, cams, 4 corners, P)
+            da, db, xa, xb = depth[:, :, 0], depth[:, :, 1], right[:, :, 0], right[:, :, 1]
+            # the front face a-b, clipped to the view: its parameter range [lo, hi]
+            lo, hi = _clip_to_wedge(da, xa, db, xb, self.tan_half)
+            front = lo <= hi
+            ends = np.stack([lo, hi])
+            d_end = da + ends * (db - da)
+            u_ends = W / 2 + f * (xa + ends * (xb - xa)) / np.where(d_end > NEAR, d_end, 1.0)
+            u_min = np.where(front, np.minimum(u_ends[0], u_ends[1]), np.inf)
+            u_max = np.where(front, np.maximum(u_ends[0], u_ends[1]), -np.inf)
+            # its end faces add the back corners that are in view
+            dk, xk = depth[:, :, 2:], right[:, :, 2:]
+            inside = (dk > NEAR) & (np.abs(xk) <= dk * self.tan_half)
+            u = W / 2 + f * xk / np.where(dk > NEAR, dk, 1.0)
+            u_min = np.minimum(u_min, np.where(inside, u, np.inf).min(axis=2))
+            u_max = np.maximum(u_max, np.where(inside, u, -np.inf).max(axis=2))
+            seen = np.isfinite(u_min)
+            c0 = np.clip(np.ceil(np.where(seen, u_min, 0) - 0.5), 0, W - 1)
+            c1 = np.clip(np.floor(np.where(seen, u_max, -1) - 0.5), -1, W - 1)
+            # depth of the front face at the two end columns; the nearer one is the tallest
+            col_depth = _depth_at_column(np.stack([c0, c1]), da, xa, db, xb, W, f)
+            depth_min = np.maximum(np.minimum(col_depth[0], col_depth[1]), NEAR)
+            r0 = np.clip(np.ceil(H / 2 - f * self._dz_top / depth_min - 0.5), 0, H)
+            r1 = np.clip(np.floor(H / 2 - f * self._dz_bot / depth_min - 0.5), -1, H - 1)
         p = self.params
         visible = seen & (c1 - c0 + 1 >= p.min_width) & (r1 - r0 + 1 >= p.min_height)
         return {"c0": c0, "c1": c1, "r0": r0, "r1": r1, "visible": visible}
@@ -156,28 +159,22 @@ class AnalyticCamera:
 
 def _clip_to_wedge(d0, x0, d1, x1, tan_half):
     """The parameter range [lo, hi] of segment (d, x)(t), t in [0, 1], inside the camera's
-    horizontal view: d >= NEAR and |x| <= d tan_half. lo > hi where none is inside."""
-    lo = np.zeros_like(d0)
-    hi = np.ones_like(d0)
-    # each constraint g(t) = g0 + t (g1 - g0) >= 0
-    for g0, g1 in ((d0 - NEAR, d1 - NEAR), (d0 * tan_half - x0, d1 * tan_half - x1), (d0 * tan_half + x0, d1 * tan_half + x1)):
-        slope = g1 - g0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = -g0 / slope
-        rising = slope > 0
-        falling = slope < 0
-        lo = np.where(rising, np.maximum(lo, t), lo)
-        hi = np.where(falling, np.minimum(hi, t), hi)
-        flat_out = (slope == 0) & (g0 < 0)
-        hi = np.where(flat_out, -1.0, hi)
-    return lo, hi
+    horizontal view: d >= NEAR and |x| <= d tan_half. lo > hi where none is inside.
+
+    Each constraint is g(t) = g0 + t (g1 - g0) >= 0; the three are stacked."""
+    g0 = np.stack([d0 - NEAR, d0 * tan_half - x0, d0 * tan_half + x0])
+    g1 = np.stack([d1 - NEAR, d1 * tan_half - x1, d1 * tan_half + x1])
+    slope = g1 - g0
+    t = -g0 / slope
+    lo = np.maximum(0.0, np.where(slope > 0, t, 0.0).max(axis=0))
+    hi = np.minimum(1.0, np.where(slope < 0, t, 1.0).min(axis=0))
+    return lo, np.where(((slope == 0) & (g0 < 0)).any(axis=0), -1.0, hi)
 
 
 def _depth_at_column(col, da, xa, db, xb, W, f):
     """Depth where the ray through pixel column ``col``'s centre meets the line a-b (camera coordinates)."""
     s = (col + 0.5 - W / 2) / f
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (s * da - xa) / ((xb - xa) - s * (db - da))
+    t = (s * da - xa) / ((xb - xa) - s * (db - da))
     t = np.clip(np.nan_to_num(t, nan=0.0, posinf=1.0, neginf=0.0), -0.01, 1.01)
     return da + t * (db - da)
 

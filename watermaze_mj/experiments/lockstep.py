@@ -116,3 +116,70 @@ class _Batch:
 
     def __init__(self, cfg: Config, state):
         self.cfg, self.state = cfg, state
+
+
+def train_td_lockstep(cfg: Config, soms: list[SOFM], moves: int, seeds: list[int],
+                      checkpoints=()) -> list[dict[int, "TDNavigator"]]:
+    """``[train_td(cfg, som, moves, seed, "kinematic", "analytic", checkpoints) for som, seed in
+    zip(soms, seeds)]``, bit for bit, with the seeds' robots moved in lock step.
+
+    Each seed keeps its own navigator, map, start and exploration streams and episode
+    (a TD run is sequential, but runs of different seeds are independent); every global
+    step makes one training move of every seed, so all reach each checkpoint together.
+    One vectorised move and one camera call serve all seeds: on the fast path a move of
+    one robot costs the numpy calls' overhead, not their arithmetic.
+    """
+    from ..maze import random_start
+    from .episodes import move_reward
+    from .training import STARTS, TD_TRAINING, _checkpoints, check_nodes, snapshot, td_navigator
+
+    moves = check_count("moves", moves)
+    if len(soms) != len(seeds) or not seeds:
+        raise ValueError(f"give one SOFM per seed, got {len(soms)} for {len(seeds)} seeds")
+    marks = _checkpoints(checkpoints, moves)
+    navs = [td_navigator(cfg, som.n_nodes, s) for som, s in zip(soms, seeds)]
+    for nav, som in zip(navs, soms):
+        check_nodes(nav, som)
+        nav.learning = True
+    starts = [generator(s, TD_TRAINING, STARTS) for s in seeds]
+    explore = [generator(s, TD_TRAINING, DECISIONS) for s in seeds]
+    snaps = [{0: snapshot(nav)} if 0 in marks else {} for nav in navs]
+    k_all = np.arange(len(seeds))
+    moves_of, camera, max_moves = KinematicMoves(cfg), AnalyticCamera(cfg), cfg.episode.max_moves
+    poses = np.zeros((len(seeds), 3))
+    nodes = np.zeros(len(seeds), np.int64)
+    t_in = np.zeros(len(seeds), np.int64)  # moves made in each seed's current episode
+    fresh = np.ones(len(seeds), bool)  # a new episode starts before the next move
+
+    def node_of(k, vector):
+        return int(soms[k].winner(vector[None])[0])
+
+    for done in range(1, moves + 1):
+        new_eps = k_all[fresh]
+        if len(new_eps):
+            for k in new_eps:
+                navs[k].reset()
+                poses[k] = random_start(cfg, starts[k])
+            vecs = camera.vectors(poses[new_eps])
+            for j, k in enumerate(new_eps):
+                nodes[k], t_in[k] = node_of(k, vecs[j]), 0
+        actions = np.array([int(navs[k].act(int(nodes[k]), explore[k])) for k in k_all], np.int64)
+        new, avoided, on, _ = moves_of.move(poses, actions)
+        off = np.flatnonzero(~on)
+        vecs = camera.vectors(new[off]) if len(off) else None
+        next_nodes = np.full(len(seeds), GOAL, np.int64)
+        for j, k in enumerate(off):
+            next_nodes[k] = node_of(k, vecs[j])
+        for k in k_all:
+            last = t_in[k] == max_moves - 1
+            res = MoveResult(tuple(float(v) for v in new[k]), bool(on[k]), bool(avoided[k]), 0.0)
+            navs[k].observe(int(nodes[k]), int(actions[k]), int(next_nodes[k]), move_reward(navs[k], res, bool(last)))
+            if done in marks:
+                snaps[k][done] = snapshot(navs[k])
+            t_in[k] += 1
+            ended = bool(on[k]) or t_in[k] == max_moves or done == moves
+            if ended:
+                navs[k].end_episode(bool(on[k]))
+            fresh[k] = ended
+        poses, nodes = new, next_nodes
+    return [dict(sorted(s.items())) for s in snaps]

@@ -7,7 +7,9 @@ Stages (each resumable; results are files written atomically):
    largest training size (``seed-S/transitions.npz``; the graph at size N uses
    its first N) and one TD training run of that many moves, checkpointed at
    every size (``seed-S/td/td-N.npz``). Nested budgets: a seed costs its
-   largest size, not the sum.
+   largest size, not the sum. On the fast path the seeds' TD runs move in lock
+   step in one task (:func:`~watermaze_mj.experiments.lockstep.train_td_lockstep`,
+   the same navigators as one run per seed).
 3. **evaluation**: per seed, method (graph, td) and size, plus the random and
    oracle baselines: the test episodes from the seed's starts
    (``results/METHOD-SIZE-seedS.json``, one row of ``fig6.csv`` each).
@@ -78,6 +80,23 @@ def task_train_td(cfg: dict, seed: int, moves: int, checkpoints: list[int], sim:
         nav.save(Path(folder) / f"td-{n}.npz")
     atomic_write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps),
                             "seconds": time.perf_counter() - t0})
+
+
+def task_train_td_lockstep(cfg: dict, seeds: list[int], moves: int, checkpoints: list[int], soms: list[str],
+                           folders: list[str], outs: list[str]) -> None:
+    """The fast path's TD runs of all seeds in lock step (the same navigators as one run per seed)."""
+    from .lockstep import train_td_lockstep
+    from .perceiver import load_sofm
+
+    t0 = time.perf_counter()
+    runs = train_td_lockstep(from_dict(cfg), [load_sofm(p) for p in soms], moves, seeds, checkpoints)
+    seconds = time.perf_counter() - t0
+    for seed, snaps, folder, out in zip(seeds, runs, folders, outs):  # the last seed's done.json is the task's file
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        for n, nav in snaps.items():
+            nav.save(Path(folder) / f"td-{n}.npz")
+        atomic_write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps),
+                                "seconds": seconds / len(seeds), "lockstep_seeds": seeds})
 
 
 def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, sim: str, camera: str,
@@ -213,19 +232,36 @@ def _maps(cfg: Config, out: Path, seeds: list[int], camera: str, workers: int | 
             SOFM(cfg.sofm.rows, cfg.sofm.cols, seed=s).fit(vectors).save(path)
 
 
+TD_LOCKSTEP = "td-lockstep"  # the key of the fast path's one TD task for all seeds
+
+
+def _td_key(seed: int, seeds: list[int], sim: str, camera: str) -> str:
+    """The training task a seed's TD checkpoints come from."""
+    return TD_LOCKSTEP if sim == "kinematic" and camera == "analytic" and len(seeds) > 1 else f"td-{seed}"
+
+
 def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: str, camera: str) -> list[Task]:
     top = max(sc.sizes)
     tasks = []
+    if top == 0:
+        return tasks
     for s in seeds:
         d = _seed_dir(out, s)
         som = str(d / "som.npz")
         common = {"cfg": to_dict(cfg), "seed": s, "sim": sim, "camera": camera, "som": som}
-        if top > 0:
-            tasks.append(Task(f"collect-{s}", f"{__name__}:task_collect", str(d / "transitions.npz"),
-                              {**common, "n": top, "out": str(d / "transitions.npz")}))
+        tasks.append(Task(f"collect-{s}", f"{__name__}:task_collect", str(d / "transitions.npz"),
+                          {**common, "n": top, "out": str(d / "transitions.npz")}))
+        if _td_key(s, seeds, sim, camera) != TD_LOCKSTEP:
             tasks.append(Task(f"td-{s}", f"{__name__}:task_train_td", str(d / "td" / "done.json"),
                               {**common, "moves": top, "checkpoints": list(sc.sizes), "folder": str(d / "td"),
                                "out": str(d / "td" / "done.json")}))
+    if _td_key(seeds[0], seeds, sim, camera) == TD_LOCKSTEP:
+        dirs = [_seed_dir(out, s) for s in seeds]
+        outs = [str(d / "td" / "done.json") for d in dirs]
+        tasks.append(Task(TD_LOCKSTEP, f"{__name__}:task_train_td_lockstep", outs[-1],
+                          {"cfg": to_dict(cfg), "seeds": seeds, "moves": top, "checkpoints": list(sc.sizes),
+                           "soms": [str(d / "som.npz") for d in dirs], "folders": [str(d / "td") for d in dirs],
+                           "outs": outs}))
     # the long sequential TD runs first, so that the rest fills the workers around them
     return sorted(tasks, key=lambda t: not t.key.startswith("td-"))
 
@@ -240,7 +276,8 @@ def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: 
             if method == "td" and n == 0 and max(sc.sizes) == 0:
                 continue
             path = out / "results" / f"{method}-{n}-seed{s}.json"
-            needs = {"graph": (f"collect-{s}",), "td": (f"td-{s}",)}.get(method, ()) if max(sc.sizes) > 0 else ()
+            needs = {"graph": (f"collect-{s}",), "td": (_td_key(s, seeds, sim, camera),)}.get(method, ()) \
+                if max(sc.sizes) > 0 else ()
             tasks.append(Task(f"{method}-{n}-{s}", f"{__name__}:task_evaluate", str(path),
                               {"cfg": to_dict(cfg), "seed": s, "method": method, "size": n,
                                "episodes": sc.episodes, "sim": sim, "camera": camera,
