@@ -55,5 +55,5 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
 def test_demo_writes_images_and_a_csv(tmp_path):
     assert main(["demo", "--episodes", "2", "--out", str(tmp_path), "--seed", "1"]) == 0
     rows = (tmp_path / "episodes.csv").read_text().splitlines()
-    assert rows[0].startswith("episode,step,x,y,heading,action")
+    assert rows[0].startswith("episode,step,t,x,y,heading,action,node,on_platform")
     assert len(rows) > 3

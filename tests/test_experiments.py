@@ -342,3 +342,26 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, made, capsys, args, message)
     assert main(args) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], lines
+
+
+def test_trajectory_csv_reloads_to_the_same_arrays(tmp_path, cfg, som, transitions):
+    from watermaze_mj.experiments.episodes import EPISODE_COLUMNS, episodes_from_csv, read_episodes_csv
+
+    eps = evaluate(cfg, som, transitions.graph(), 5, seed=6, **FAST)
+    path = tmp_path / "t.csv"
+    write_episodes_csv(path, eps)
+    assert path.read_text().splitlines()[0] == ",".join(EPISODE_COLUMNS)
+    back = episodes_from_csv(path, max_moves=cfg.episode.max_moves)
+    assert len(back) == len(eps)
+    for x, y in zip(eps, back):
+        for f in ("poses", "nodes", "actions", "avoided", "on_platform", "sim_time"):
+            np.testing.assert_array_equal(getattr(x, f), getattr(y, f), err_msg=f)
+            assert getattr(x, f).dtype == getattr(y, f).dtype, f
+        assert x.moves == y.moves and x.success == y.success
+    cols = read_episodes_csv(path)
+    first = cols["episode"] == 0
+    np.testing.assert_array_equal(cols["t"][first], np.concatenate([[0.0], np.cumsum(eps[0].sim_time)]))
+    assert cols["action"][first][0] == -1 and cols["step"][first][-1] == len(eps[0].actions)
+    (tmp_path / "bad.csv").write_text("episode,step,x\n0,0,1.0\n")
+    with pytest.raises(ValueError, match="is not a trajectory CSV: it has no 't' column"):
+        read_episodes_csv(tmp_path / "bad.csv")

@@ -161,25 +161,68 @@ class UniformRandom:
         return int(rng.integers(5))
 
 
-EPISODE_COLUMNS = ("episode", "step", "x", "y", "heading", "action", "node", "avoided", "on_platform", "sim_time")
+EPISODE_COLUMNS = ("episode", "step", "t", "x", "y", "heading", "action", "node", "on_platform", "avoided", "move_time")
+"""The trajectory CSV's columns: the generic (x, y, time) track that Pathfinder and Rtrack read, and ours."""
 
 
 def write_episodes_csv(path: Path, episodes: Iterable[Episode]) -> None:
-    """A tidy CSV, one row per pose: step 0 is the start (no action); :data:`EPISODE_COLUMNS`.
+    """A tidy trajectory CSV, one row per pose (:data:`EPISODE_COLUMNS`).
 
-    Metres, radians, seconds; ``node`` is the state at that pose (-1 after the move onto
-    the platform, or when no state is computed). Floats are written exactly (``repr``).
+    ``step`` 0 is the start (``action`` -1, ``move_time`` 0); then one row after each
+    move. ``t`` is the simulated time since the episode's start (the sum of the moves'
+    ``move_time``), s; ``x``, ``y`` m; ``heading`` rad; ``node`` is the state at that pose
+    (-1 on the platform or when no state is computed); ``on_platform`` and ``avoided``
+    are 0/1 for the move that ended there. Floats are written exactly (``repr``), so
+    :func:`read_episodes_csv` gives back the same arrays.
     """
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(EPISODE_COLUMNS)
         for e, ep in enumerate(episodes):
+            t = np.concatenate([[0.0], np.cumsum(ep.sim_time)])
             for s, (x, y, h) in enumerate(ep.poses):
-                if s == 0:
-                    w.writerow([e, 0, repr(float(x)), repr(float(y)), repr(float(h)), "", int(ep.nodes[0]), "", "", ""])
-                else:
-                    w.writerow([e, s, repr(float(x)), repr(float(y)), repr(float(h)), int(ep.actions[s - 1]), int(ep.nodes[s]),
-                                int(ep.avoided[s - 1]), int(ep.on_platform[s - 1]), repr(float(ep.sim_time[s - 1]))])
+                move = s - 1
+                w.writerow([e, s, repr(float(t[s])), repr(float(x)), repr(float(y)), repr(float(h)),
+                            int(ep.actions[move]) if s else -1, int(ep.nodes[s]),
+                            int(ep.on_platform[move]) if s else 0, int(ep.avoided[move]) if s else 0,
+                            repr(float(ep.sim_time[move])) if s else "0.0"])
+
+
+def read_episodes_csv(path: Path) -> dict[str, np.ndarray]:
+    """The columns of a trajectory CSV (:func:`write_episodes_csv`) as arrays: int64 for
+    ``episode, step, action, node``, bool for ``on_platform, avoided``, float64 for the rest.
+    A file without these columns is a one-line ValueError naming the first one missing."""
+    ints, bools = {"episode", "step", "action", "node"}, {"on_platform", "avoided"}
+    with open(path, newline="") as fh:
+        reader = csv.reader(fh)
+        header = next(reader, [])
+        missing = [c for c in EPISODE_COLUMNS if c not in header]
+        if missing:
+            raise ValueError(f"{str(path)!r} is not a trajectory CSV: it has no {missing[0]!r} column")
+        rows = list(reader)
+    cols = {c: [r[header.index(c)] for r in rows] for c in EPISODE_COLUMNS}
+    out = {}
+    for c, v in cols.items():
+        try:
+            out[c] = (np.array([int(x) for x in v], np.int64) if c in ints else
+                      np.array([bool(int(x)) for x in v], bool) if c in bools else np.array([float(x) for x in v]))
+        except ValueError as exc:
+            raise ValueError(f"{str(path)!r} column {c!r}: {exc}") from None
+    return out
+
+
+def episodes_from_csv(path: Path, max_moves: int = 50) -> list[Episode]:
+    """The episodes of a trajectory CSV (``truncated`` is not stored: False)."""
+    a = read_episodes_csv(path)
+    out = []
+    for e in np.unique(a["episode"]):
+        rows = np.flatnonzero(a["episode"] == e)
+        rows = rows[np.argsort(a["step"][rows], kind="stable")]
+        moves = rows[1:]
+        out.append(Episode(np.column_stack([a["x"][rows], a["y"][rows], a["heading"][rows]]), a["node"][rows],
+                           a["action"][moves], a["avoided"][moves], a["on_platform"][moves], a["move_time"][moves],
+                           max_moves))
+    return out
 
 
 def mean_interval(values: np.ndarray, z: float = 1.96) -> tuple[float, float, float]:
