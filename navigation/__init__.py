@@ -13,6 +13,7 @@ See docs/navigation.md.
 
 from navigation.base import ACTION_NAMES, ACTION_TURNS, GOAL, N_ACTIONS, STEP_M, Navigator
 from navigation.graph import NORMALISATIONS, GraphNavigator, Plan
+from navigation.hybrid import HybridNavigator
 from navigation.oracle import OracleNavigator
 from navigation.random_nav import RandomNavigator
 from navigation.storage import load_navigator
@@ -26,6 +27,7 @@ __all__ = [
     "NORMALISATIONS",
     "STEP_M",
     "GraphNavigator",
+    "HybridNavigator",
     "Navigator",
     "OracleNavigator",
     "Plan",

@@ -47,13 +47,20 @@ def test_fig6_csv_has_every_method_size_and_seed(clean):
     r = rows(clean / "fig6.csv")
     assert list(r[0]) == ["method", "training_size", "seed", "mean_moves", "success_rate", "episodes", "ci_low", "ci_high"]
     keys = {(x["method"], int(x["training_size"]), int(x["seed"])) for x in r}
-    want = {(m, n, s) for m in ("graph", "td") for n in TINY.sizes for s in (0, 1)} | \
+    want = {(m, n, s) for m in ("graph", "td", "hybrid") for n in TINY.sizes for s in (0, 1)} | \
         {(m, 0, s) for m in ("random", "oracle") for s in (0, 1)}
     assert keys == want
     for x in r:
         assert 1 <= float(x["mean_moves"]) <= 50 and int(x["episodes"]) == 8
     report = (clean / "report.md").read_text()
     assert "The paper's claims" in report and "fig6.png" in report
+    assert "## The hybrid navigator" in report and "## Search strategies by training size" in report
+    shares = {}
+    for x in rows(clean / "strategies.csv"):
+        key = (x["method"], int(x["training_size"]), int(x["seed"]))
+        shares[key] = shares.get(key, 0.0) + float(x["share"])
+        assert int(x["episodes"]) == 8
+    assert set(shares) == keys and all(abs(v - 1) < 1e-6 for v in shares.values())
     run = json.loads((clean / "run.json").read_text())
     assert run["seeds"] == [0, 1] and "mujoco" in run["versions"] and "training + evaluation" in run["timings_s"]
 

@@ -137,6 +137,7 @@ class SOFMConfig:
 class GraphConfig:
     normalisation: str  # "state-action": P(B | A, C) = n(A,C,B) / n(A,C) (Fig. 5); "state": / n(A) (the text)
     walk_block: int  # transitions per independent random walk (the unit of parallel collection)
+    hybrid_min_count: int  # the hybrid follows the graph's plan where its first move was seen this often
 
 
 @dataclass(frozen=True)
@@ -159,6 +160,7 @@ class TDConfig:
 class EvaluationConfig:
     episodes: int  # test episodes from uniformly random starts, learning off (the paper: 1000)
     chunk: int  # test episodes per parallel task (the results do not depend on it)
+    strategy_episodes: int  # the first this many test episodes of each point get a search-strategy label
 
 
 @dataclass(frozen=True)
@@ -435,7 +437,8 @@ def _validate_start(cfg: Config) -> None:
 
 def _validate_experiments(cfg: Config) -> None:
     """The [sofm], [graph], [td] and [evaluation] sections."""
-    for key in ("sofm.rows", "sofm.cols", "sofm.train_samples", "graph.walk_block", "evaluation.episodes",
+    for key in ("sofm.rows", "sofm.cols", "sofm.train_samples", "graph.walk_block", "graph.hybrid_min_count",
+                "evaluation.episodes", "evaluation.strategy_episodes",
                 "evaluation.chunk"):
         section, name = key.split(".")
         value = getattr(getattr(cfg, section), name)

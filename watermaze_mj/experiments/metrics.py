@@ -185,19 +185,19 @@ class MetricSettings:
 
 
 def _dense(track: Track, step: float = 0.02) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Points every ``step`` metres along the polyline, and each point's share of the length."""
+    """Points every ``step`` metres along the polyline (the midpoints of equal pieces of each
+    segment), and each point's share of the length."""
     dx, dy = np.diff(track.x), np.diff(track.y)
     seg = np.hypot(dx, dy)
-    moving = seg > 0
-    if not moving.any():
+    moving = np.flatnonzero(seg > 0)
+    if not len(moving):
         return track.x[:1], track.y[:1], np.ones(1)
-    xs, ys, ws = [], [], []
-    for i in np.flatnonzero(moving):
-        k = max(1, int(math.ceil(seg[i] / step)))
-        f = (np.arange(k) + 0.5) / k  # segment midpoints: each stands for seg / k of the length
-        xs.append(track.x[i] + f * dx[i]), ys.append(track.y[i] + f * dy[i]), ws.append(np.full(k, seg[i] / k))
-    w = np.concatenate(ws)
-    return np.concatenate(xs), np.concatenate(ys), w / w.sum()
+    k = np.maximum(1, np.ceil(seg[moving] / step).astype(int))
+    i = np.repeat(moving, k)  # the segment of each point
+    j = np.arange(k.sum()) - np.repeat(np.cumsum(k) - k, k)  # its index within the segment
+    f = (j + 0.5) / np.repeat(k, k)
+    w = np.repeat(seg[moving] / k, k)
+    return track.x[i] + f * dx[i], track.y[i] + f * dy[i], w / w.sum()
 
 
 def track_metrics(track: Track, arena: Arena, settings: MetricSettings = MetricSettings()) -> dict:

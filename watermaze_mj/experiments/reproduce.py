@@ -29,6 +29,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ..config import Config, from_dict, to_dict
 from ..maze import SIMS
 from .executor import Task, atomic_write_json, run_tasks
@@ -108,8 +110,23 @@ def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, s
     t0 = time.perf_counter()
     eps = run_test_episodes(config, som, nav, episodes, seed, sim, camera)
     row = {"method": method, "training_size": size, "seed": seed, **summarise(eps),
-           "sim": sim, "camera": camera, "seconds": time.perf_counter() - t0}
+           "sim": sim, "camera": camera, **strategy_summary(config, eps[: config.evaluation.strategy_episodes]),
+           "seconds": time.perf_counter() - t0}
     atomic_write_json(out, row)
+
+
+def strategy_summary(cfg: Config, episodes) -> dict:
+    """Search-strategy shares and the mean water-maze measures of ``episodes`` (metrics.py)."""
+    from .metrics import STRATEGIES, episode_metrics
+
+    ms = [episode_metrics(e, cfg) for e in episodes]
+    if not ms:
+        return {}
+    keys = ("proximity", "cumulative_search_error", "path_length", "latency_s", "corridor_share", "heading_error",
+            "target_share", "wall_share")
+    mean = {k: float(np.nanmean([m[k] for m in ms])) for k in keys}
+    return {"strategies": {s: sum(m["strategy"] == s for m in ms) / len(ms) for s in STRATEGIES},
+            "strategy_episodes": len(ms), "measures": mean}
 
 
 def run_test_episodes(cfg: Config, som, nav, episodes: int, seed: int, sim: str, camera: str):
@@ -135,6 +152,15 @@ def _navigator(cfg: Config, method: str, size: int, seed_dir: Path):
         return som, tr.graph(cfg.graph.normalisation, n=size)
     if method == "td":
         return som, load_navigator(seed_dir / "td" / f"td-{size}.npz", expect_nodes=som.n_nodes)
+    if method == "hybrid":
+        from navigation import HybridNavigator
+
+        from .training import td_navigator
+
+        graph = load_transitions(seed_dir / "transitions.npz", som).graph(cfg.graph.normalisation, n=size)
+        td = load_navigator(seed_dir / "td" / f"td-{size}.npz", expect_nodes=som.n_nodes)
+        initial = td_navigator(cfg, som.n_nodes, _seed_of(seed_dir)).q
+        return som, HybridNavigator.from_parts(graph, td, initial, cfg.graph.hybrid_min_count)
     if method == "random":
         return som, RandomNavigator(som.n_nodes)
     return som, oracle_navigator(cfg)
@@ -173,6 +199,9 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
     from ..reports.fig6 import aggregate, claims, plot_fig6, write_fig6_csv
 
     write_fig6_csv(out / "fig6.csv", rows)
+    from ..reports.fig6 import write_strategies_csv
+
+    write_strategies_csv(out / "strategies.csv", rows)
     points = aggregate(rows)
     plot_fig6(points, out / "fig6.png", title=f"{scale} scale, {len(seed_list)} seed(s), {sim} + {camera}")
 
@@ -194,7 +223,7 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
     from ..reports.report import git_commit, versions, write_report
 
     write_report(out, scale=scale, seeds=seed_list, sim=sim, camera=camera, episodes=sc.episodes, points=points,
-                 claim_list=claims(points), table1_md=table1_md, figures=figures, timings=timings)
+                 claim_list=claims(points), table1_md=table1_md, figures=figures, timings=timings, rows=rows)
     summary = {"scale": scale, "scale_settings": {"sizes": list(sc.sizes), "episodes": sc.episodes,
                                                    "table1_vectors": sc.table1_vectors},
                "seeds": seed_list, "sim": sim, "camera": camera, "executor": executor, "config": to_dict(cfg),
@@ -214,6 +243,10 @@ def _task_seconds(out: Path, seeds: list[int], rows: list[dict]) -> dict[str, fl
 
 def _seed_dir(out: Path, seed: int) -> Path:
     return out / f"seed-{seed}"
+
+
+def _seed_of(seed_dir: Path) -> int:
+    return int(Path(seed_dir).name.removeprefix("seed-"))
 
 
 def _maps(cfg: Config, out: Path, seeds: list[int], camera: str, workers: int | None, progress: bool) -> None:
@@ -268,15 +301,16 @@ def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: st
 
 def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: str, camera: str) -> list[Task]:
     tasks = []
-    points = [(m, n) for m in ("graph", "td") for n in sc.sizes] + [("random", 0), ("oracle", 0)]
+    points = [(m, n) for m in ("graph", "td", "hybrid") for n in sc.sizes] + [("random", 0), ("oracle", 0)]
     # the costliest first (untrained navigators walk the full 50 moves), so the pool ends evenly
     points.sort(key=lambda p: (p[0] == "oracle", p[1]))
     for s in seeds:
         for method, n in points:
-            if method == "td" and n == 0 and max(sc.sizes) == 0:
+            if method in ("td", "hybrid") and n == 0 and max(sc.sizes) == 0:
                 continue
             path = out / "results" / f"{method}-{n}-seed{s}.json"
-            needs = {"graph": (f"collect-{s}",), "td": (_td_key(s, seeds, sim, camera),)}.get(method, ()) \
+            td_key = _td_key(s, seeds, sim, camera)
+            needs = {"graph": (f"collect-{s}",), "td": (td_key,), "hybrid": (f"collect-{s}", td_key)}.get(method, ()) \
                 if max(sc.sizes) > 0 else ()
             tasks.append(Task(f"{method}-{n}-{s}", f"{__name__}:task_evaluate", str(path),
                               {"cfg": to_dict(cfg), "seed": s, "method": method, "size": n,

@@ -40,6 +40,43 @@ def write_fig6_csv(path: Path, rows: list[dict]) -> None:
             w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
 
 
+STRATEGY_COLUMNS = ("method", "training_size", "seed", "strategy", "share", "episodes")
+
+
+def write_strategies_csv(path: Path, rows: list[dict]) -> None:
+    """One row per (method, size, seed, strategy): the share of the classified test episodes."""
+    rows = sorted((r for r in rows if "strategies" in r), key=lambda r: (r["method"], r["training_size"], r["seed"]))
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(STRATEGY_COLUMNS)
+        for r in rows:
+            for name, share in r["strategies"].items():
+                w.writerow([r["method"], r["training_size"], r["seed"], name, f"{share:.6g}", r["strategy_episodes"]])
+
+
+def strategy_shares(rows: list[dict]) -> dict[tuple[str, int], dict[str, float]]:
+    """Mean share of each strategy per (method, training size), across seeds."""
+    groups: dict = {}
+    for r in rows:
+        if "strategies" in r:
+            groups.setdefault((r["method"], r["training_size"]), []).append(r["strategies"])
+    return {k: {s: float(np.mean([v[s] for v in vs])) for s in vs[0]} for k, vs in sorted(groups.items())}
+
+
+def hybrid_check(points: dict[tuple[str, int], Point]) -> list[tuple[int, str, str]]:
+    """Per training size: is the hybrid at or below the better of graph and TD, within the intervals?
+    (held: its mean is lower, or its interval reaches the better one's)."""
+    out = []
+    for (m, s), h in sorted(points.items(), key=lambda kv: kv[0][1]):
+        if m != "hybrid" or ("graph", s) not in points or ("td", s) not in points:
+            continue
+        g, t = points[("graph", s)], points[("td", s)]
+        best_name, best = ("graph", g) if g.mean <= t.mean else ("TD", t)
+        ok = h.mean <= best.mean or h.low <= best.high
+        out.append((s, "held" if ok else "not held", f"hybrid {_fmt(h)}, better: {best_name} {_fmt(best)}"))
+    return out
+
+
 def read_fig6_csv(path: Path) -> list[dict]:
     with open(path, newline="") as fh:
         return [{"method": r["method"], "training_size": int(r["training_size"]), "seed": int(r["seed"]),
@@ -101,7 +138,7 @@ def _logx(size: int) -> float:
 
 
 def _label(method: str) -> str:
-    return {"graph": "graph search", "td": "TD learning"}.get(method, method)
+    return {"graph": "graph search", "td": "TD learning", "hybrid": "hybrid (graph + TD)"}.get(method, method)
 
 
 # --------------------------------------------------------------------------- the paper's claims

@@ -52,7 +52,7 @@ def fig6_table(points: dict[tuple[str, int], Point]) -> str:
 
 def write_report(out: Path, *, scale: str, seeds: list[int], sim: str, camera: str, episodes: int,
                  points: dict[tuple[str, int], Point], claim_list: list[Claim], table1_md: str | None,
-                 figures: dict[str, str], timings: dict[str, float]) -> Path:
+                 figures: dict[str, str], timings: dict[str, float], rows: list[dict] | None = None) -> Path:
     """Write ``out / report.md``; ``figures`` maps a caption to a file name in ``out``."""
     floor = points.get(("oracle", 0))
     rand = points.get(("random", 0))
@@ -82,6 +82,7 @@ def write_report(out: Path, *, scale: str, seeds: list[int], sim: str, camera: s
                      f"{floor.mean:.1f} [{floor.low:.1f}, {floor.high:.1f}] moves.")
     lines += ["", "## The paper's claims", "", "| claim | here | evidence |", "|---|---|---|"]
     lines += [f"| {c.text} | **{c.held}** | {c.evidence} |" for c in claim_list]
+    lines += _hybrid_section(points) + _strategy_section(rows or [])
     if table1_md:
         lines += ["", "## Table I: SOFM size and node coverage", "", table1_md, "",
                   "Averages over the nodes that received vectors; a node with under 3 distinct (or only collinear) "
@@ -99,3 +100,39 @@ def write_report(out: Path, *, scale: str, seeds: list[int], sim: str, camera: s
 
     atomic_write_text(path, "\n".join(lines) + "\n")
     return path
+
+
+def _hybrid_section(points) -> list[str]:
+    from .fig6 import hybrid_check
+
+    checks = hybrid_check(points)
+    if not checks:
+        return []
+    lines = ["", "## The hybrid navigator", "",
+             "The graph's plan where its first move was seen at least `graph.hybrid_min_count` times, TD's greedy "
+             "action where TD's values were updated in training, a random action elsewhere (navigation/hybrid.py); "
+             "at size N its graph has the first N random-walk transitions and its TD the N-move checkpoint. Is it "
+             "at or below the better of the two (its mean lower, or its 95 % interval reaching the better one's)?",
+             "", "| training size | here | evidence |", "|---|---|---|"]
+    lines += [f"| {s:,} | **{v}** | {ev} |" for s, v, ev in checks]
+    held = sum(v == "held" for _, v, _ in checks)
+    lines += ["", f"Held at {held} of {len(checks)} training sizes."]
+    return lines
+
+
+def _strategy_section(rows: list[dict]) -> list[str]:
+    from ..experiments.metrics import STRATEGIES
+    from .fig6 import strategy_shares
+
+    shares = strategy_shares(rows)
+    if not shares:
+        return []
+    n = max((r.get("strategy_episodes", 0) for r in rows), default=0)
+    lines = ["", "## Search strategies by training size", "",
+             f"The first {n} test episodes of each point and seed, classified by the Pathfinder-style rules of "
+             "watermaze_mj/experiments/metrics.py (percent of episodes, mean over seeds; `strategies.csv` has "
+             "every seed).", "",
+             "| method | size | " + " | ".join(STRATEGIES) + " |", "|---|---|" + "---|" * len(STRATEGIES)]
+    for (m, size), sh in shares.items():
+        lines.append(f"| {m} | {size:,} | " + " | ".join(f"{100 * sh.get(s, 0):.0f}" for s in STRATEGIES) + " |")
+    return lines
