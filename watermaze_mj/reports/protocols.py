@@ -1,0 +1,213 @@
+"""CSVs, figures and report.md of ``watermaze experiment reversal|probe|dmp``."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from ..experiments.executor import atomic_write_text
+
+
+def interval(values) -> tuple[float, float, float, int]:
+    """Mean and 95 % t-interval across seeds (NaN bounds with one value); n."""
+    v = np.asarray([x for x in values if x is not None and not (isinstance(x, float) and math.isnan(x))], float)
+    if len(v) == 0:
+        return float("nan"), float("nan"), float("nan"), 0
+    m = float(v.mean())
+    if len(v) < 2:
+        return m, float("nan"), float("nan"), 1
+    half = float(stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
+    return m, m - half, m + half, len(v)
+
+
+def _fmt(t) -> str:
+    m, lo, hi, n = t
+    if n == 0:
+        return "n/a"
+    return f"{m:.2f}" if n < 2 else f"{m:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    if not rows:
+        return
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+
+
+def write_protocol_outputs(name: str, results: list[dict], out: Path, settings) -> dict:
+    return {"reversal": _reversal, "probe": _probe, "dmp": _dmp}[name](results, Path(out), settings)
+
+
+def _plot(path: Path, draw) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=110)
+    draw(ax)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _report(out: Path, title: str, lines: list[str]) -> None:
+    atomic_write_text(out / "report.md", "\n".join([f"# {title}", "", *lines]) + "\n")
+
+
+# --------------------------------------------------------------------------- reversal
+
+
+def _reversal(results: list[dict], out: Path, st) -> dict:
+    rows = [{"seed": r["seed"], **rec} for r in results for rec in r["records"]]
+    _write_csv(out / "reversal.csv", rows)
+    order = ["td", "graph (old + new)", "graph (new only)"]
+    navs = sorted(results[0]["episodes_to_reacquire"], key=lambda n: order.index(n) if n in order else len(order))
+    reacq = [{"seed": r["seed"], "navigator": n, "pre_move_mean": r["pre_move_mean"][n],
+              "episodes_to_reacquire": r["episodes_to_reacquire"][n]} for r in results for n in navs]
+    _write_csv(out / "reacquisition.csv", reacq)
+    summary = {}
+    for n in navs:
+        e = [r["episodes_to_reacquire"][n] for r in results]
+        summary[n] = {"episodes_to_reacquire": interval(e), "not_reacquired": sum(x is None for x in e),
+                      "pre_move_mean": interval([r["pre_move_mean"][n] for r in results])}
+    after = {n: np.array([[rec["moves"] for rec in r["records"] if rec["navigator"] == n and rec["phase"] == "after"]
+                          for r in results], float) for n in navs}
+    colours = {"td": "#d62728", "graph (old + new)": "#1f77b4", "graph (new only)": "#17becf"}
+
+    def draw(ax):
+        w = st.window
+        for n in navs:
+            m = after[n]
+            smooth = np.array([np.convolve(row, np.ones(w) / w, mode="valid") for row in m])
+            x = np.arange(1, smooth.shape[1] + 1)
+            mean = smooth.mean(axis=0)
+            ax.plot(x, mean, color=colours.get(n), label=n)
+            if len(m) > 1:
+                half = stats.t.ppf(0.975, len(m) - 1) * smooth.std(axis=0, ddof=1) / math.sqrt(len(m))
+                ax.fill_between(x, mean - half, mean + half, color=colours.get(n), alpha=0.2)
+            pre = summary[n]["pre_move_mean"][0]
+            ax.axhline(st.criterion * pre, color=colours.get(n), ls=":", lw=1)
+        ax.set_xlabel(f"episode after the move (mean of {w} from here)")
+        ax.set_ylabel("moves per episode")
+        ax.set_title(f"Reversal: platform moved to the opposite quadrant ({len(results)} seeds)")
+        ax.legend(fontsize=8)
+
+    _plot(out / "reversal.png", draw)
+    p0, p1 = results[0]["platforms"]
+    lines = [f"{len(results)} seeds; navigators trained on {st.train:,} samples; platform at ({p0[0]:g}, {p0[1]:g}), "
+             f"then {st.baseline} episodes (learning on), then moved to ({p1[0]:g}, {p1[1]:g}) for {st.after} "
+             f"episodes. Re-acquired: the first episode after which {st.window} episodes average at most "
+             f"{st.criterion} x the pre-move mean (dotted lines).", "", "![reversal](reversal.png)", "",
+             "| navigator | pre-move mean moves [95 % CI] | episodes to re-acquire [95 % CI] | seeds not re-acquired |",
+             "|---|---|---|---|"]
+    for n in navs:
+        s = summary[n]
+        lines.append(f"| {n} | {_fmt(s['pre_move_mean'])} | {_fmt(s['episodes_to_reacquire'])} | "
+                     f"{s['not_reacquired']} of {len(results)} |")
+    lines += ["", "The rebuilt graph is held to the old graph's pre-move mean. Seeds that never re-acquire within "
+              f"{st.after} episodes are left out of the interval and counted in the last column.",
+              "", "Files: `reversal.csv` (every episode), `reacquisition.csv`, `seed-S/trajectories-*.csv`."]
+    _report(out, "Reversal learning", lines)
+    return summary
+
+
+# --------------------------------------------------------------------------- probe
+
+
+def _probe(results: list[dict], out: Path, st) -> dict:
+    rows = [{"seed": r["seed"], **rec} for r in results for rec in r["records"]]
+    _write_csv(out / "probe.csv", rows)
+    navs = list(dict.fromkeys(rec["navigator"] for rec in rows))
+    summary = {}
+    for n in navs:
+        per_seed = {k: [float(np.mean([rec[k] for rec in r["records"] if rec["navigator"] == n])) for r in results]
+                    for k in ("target_share", "crossings", "proximity")}
+        summary[n] = {k: interval(v) for k, v in per_seed.items()}
+
+    def draw(ax):
+        x = np.arange(len(navs))
+        means = [summary[n]["target_share"][0] * 100 for n in navs]
+        err = [[(summary[n]["target_share"][0] - summary[n]["target_share"][1]) * 100 for n in navs],
+               [(summary[n]["target_share"][2] - summary[n]["target_share"][0]) * 100 for n in navs]]
+        ax.bar(x, means, yerr=np.nan_to_num(err), capsize=6, color=["#1f77b4", "#d62728", "#7f7f7f"][: len(navs)])
+        ax.axhline(25, color="black", ls=":", lw=1, label="chance (25 %)")
+        ax.set_xticks(x, navs)
+        ax.set_ylabel("time in the target quadrant, %")
+        ax.set_title(f"Probe trials: platform removed, N/E/S/W starts ({len(results)} seeds)")
+        ax.legend()
+
+    _plot(out / "probe.png", draw)
+    gx, gy, gr = results[0]["former_platform"]
+    lines = [f"{len(results)} seeds; navigators trained on {st.train:,} samples, learning off; the platform at "
+             f"({gx:g}, {gy:g}) removed; one {st.probe_moves}-move trial from the middle of each wall (N, E, S, W), "
+             "facing the centre. Per seed the mean of its four trials; 95 % t-intervals across seeds.", "",
+             "![probe](probe.png)", "",
+             "| navigator | time in target quadrant [95 % CI] | crossings of the former platform | "
+             "mean distance to it, m |", "|---|---|---|---|"]
+    for n in navs:
+        s = summary[n]
+        ts = s["target_share"]
+        pct = f"{ts[0]:.1%}" if ts[3] < 2 else f"{ts[0]:.1%} [{ts[1]:.1%}, {ts[2]:.1%}]"
+        lines.append(f"| {n} | {pct} | {_fmt(s['crossings'])} | "
+                     f"{_fmt(s['proximity'])} |")
+    lines += ["", "Files: `probe.csv` (every trial, with its quadrant shares and strategy), "
+              "`seed-S/trajectories-*.csv`."]
+    _report(out, "Probe trials", lines)
+    return summary
+
+
+# --------------------------------------------------------------------------- dmp
+
+
+def _dmp(results: list[dict], out: Path, st) -> dict:
+    rows = [{"seed": r["seed"], **rec} for r in results for rec in r["records"]]
+    _write_csv(out / "dmp.csv", rows)
+    navs = list(dict.fromkeys(rec["navigator"] for rec in rows))
+    summary = {}
+    by_trial = {}
+    for n in navs:
+        savings, trials = [], []
+        for r in results:
+            recs = [rec for rec in r["records"] if rec["navigator"] == n]
+            days = sorted({rec["day"] for rec in recs})
+            m = np.array([[next(rec["moves"] for rec in recs if rec["day"] == d and rec["trial"] == t)
+                           for t in range(1, st.trials + 1)] for d in days], float)
+            savings.append(float(np.mean(m[:, 0] - m[:, -1])))
+            trials.append(m.mean(axis=0))
+        summary[n] = {"savings": interval(savings),
+                      "trial_means": [interval([t[k] for t in trials]) for k in range(st.trials)]}
+        by_trial[n] = np.array(trials)
+    colours = {"td": "#d62728", "graph": "#1f77b4", "random": "#7f7f7f"}
+
+    def draw(ax):
+        x = np.arange(1, st.trials + 1)
+        for n in navs:
+            t = summary[n]["trial_means"]
+            ax.errorbar(x, [v[0] for v in t], yerr=np.nan_to_num([[v[0] - v[1] for v in t], [v[2] - v[0] for v in t]]),
+                        marker="o", capsize=4, color=colours.get(n), label=n)
+        ax.set_xticks(x)
+        ax.set_xlabel("trial of the day")
+        ax.set_ylabel("moves per episode")
+        ax.set_title(f"Delayed matching-to-place: a new platform every day ({len(results)} seeds)")
+        ax.legend()
+
+    _plot(out / "dmp.png", draw)
+    lines = [f"{len(results)} seeds; navigators trained on {st.train:,} samples at the config's platform, then "
+             f"{st.days} days of {st.trials} trials (learning on), the platform at a new place each day. Savings: "
+             f"trial 1 minus trial {st.trials} moves, mean over days; 95 % t-intervals across seeds.", "",
+             "![dmp](dmp.png)", "", "| navigator | " + " | ".join(f"trial {k + 1}" for k in range(st.trials)) +
+             " | savings [95 % CI] |", "|---|" + "---|" * (st.trials + 1)]
+    for n in navs:
+        s = summary[n]
+        lines.append(f"| {n} | " + " | ".join(f"{v[0]:.1f}" for v in s["trial_means"]) + f" | {_fmt(s['savings'])} |")
+    lines += ["", "Files: `dmp.csv` (every trial with its day's platform), `seed-S/trajectories-*.csv`."]
+    _report(out, "Delayed matching-to-place", lines)
+    return summary
