@@ -103,3 +103,23 @@ def test_ten_thousand_random_moves_stay_in_the_room_and_end_in_bounded_time():
     print(f"10,000 random moves: closest approach to a wall {clearance:.3f} m, longest move {worst:.2f} s simulated")
     assert clearance >= 0.35
     assert worst < maze.config.motion.max_move_time
+
+
+def test_batched_wall_fits_equal_one_scan_at_a_time():
+    """estimate_walls_many (the fast path's batch) gives exactly estimate_walls's walls, scan by scan."""
+    import numpy as np
+
+    from watermaze_mj import Config
+    from watermaze_mj.fastsim import KinematicMoves
+    from watermaze_mj.robot import estimate_walls, estimate_walls_many
+
+    km = KinematicMoves(Config.default())
+    rng = np.random.default_rng(0)
+    n = 3000  # near walls and corners, where avoidance fires, and anywhere
+    x = np.where(rng.random(n) < 0.5, rng.choice([0.4, 9.6], n) + rng.normal(0, 0.05, n), rng.uniform(0.3, 9.7, n))
+    y = np.where(rng.random(n) < 0.5, rng.choice([0.4, 7.6], n) + rng.normal(0, 0.05, n), rng.uniform(0.3, 7.7, n))
+    scans = km.ranges(np.clip(x, 0.2, 9.8), np.clip(y, 0.2, 7.8), rng.uniform(-np.pi, np.pi, n))
+    batch = estimate_walls_many(scans, km.ray_angles)
+    assert sum(len(w) for w in batch) > n  # most scans see one wall or two
+    for scan, walls in zip(scans, batch):
+        assert walls == estimate_walls(scan, km.ray_angles)  # dataclass equality: exact floats

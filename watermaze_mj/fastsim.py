@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from .config import Config
-from .robot import MoveOutcome, Robot, avoidance_heading, estimate_walls
+from .robot import MoveOutcome, Robot, avoidance_heading, estimate_walls_many
 from .world import panel_layout
 
 KINEMATIC_STEP = 0.05  # m: the range finder is read this often along a drive
@@ -145,8 +145,8 @@ class KinematicMoves:
         stopped = np.flatnonzero(avoided)  # the turn away from the wall, from the readings at the stop
         if len(stopped):
             readings = self.ranges(out[stopped, 0], out[stopped, 1], out[stopped, 2])
-            for i, r in zip(stopped, readings):
-                turn = avoidance_heading(estimate_walls(r, self.ray_angles), self.beyond)
+            for i, walls in zip(stopped, estimate_walls_many(readings, self.ray_angles)):
+                turn = avoidance_heading(walls, self.beyond)
                 if turn is not None:
                     out[i, 2] = _wrap(out[i, 2] + turn)
         return out, avoided, on_platform, travelled

@@ -51,8 +51,36 @@ def estimate_walls(ranges: np.ndarray, angles: np.ndarray, max_range: float = 3.
     points starts a new run (with the run's last point, the corner). Each run of
     at least 3 points is a wall, fitted by total least squares.
     """
-    ok = (ranges > 0) & (ranges < max_range)
-    xs, ys = (ranges * np.cos(angles)).tolist(), (ranges * np.sin(angles)).tolist()
+    ok = ((ranges > 0) & (ranges < max_range)).tolist()
+    pts, runs = _runs((ranges * np.cos(angles)).tolist(), (ranges * np.sin(angles)).tolist(), ok)
+    walls = [_wall_of(pts[r]) for r in runs]
+    return sorted(walls, key=lambda w: w.distance)
+
+
+def estimate_walls_many(scans: np.ndarray, angles: np.ndarray, max_range: float = 3.0) -> list[list[Wall]]:
+    """:func:`estimate_walls` of each scan (m, n), the same walls bit for bit: the line fits of all
+    runs of one length go through one batched SVD (numpy's gufunc fits each matrix as a single
+    call does; ``tests/test_avoidance.py`` compares the two)."""
+    scans = np.asarray(scans, float)
+    oks = ((scans > 0) & (scans < max_range)).tolist()
+    xs, ys = (scans * np.cos(angles)).tolist(), (scans * np.sin(angles)).tolist()  # elementwise: the same bits
+    found = [_runs(x, y, ok) for x, y, ok in zip(xs, ys, oks)]
+    groups: dict[int, list[tuple[int, int, np.ndarray]]] = {}
+    for i, (pts, runs) in enumerate(found):
+        for j, r in enumerate(runs):
+            groups.setdefault(len(r), []).append((i, j, pts[r]))
+    walls: list[list] = [[None] * len(runs) for _, runs in found]
+    for items in groups.values():
+        stack = np.stack([p for _, _, p in items])  # (g, k, 2)
+        centre = stack.mean(axis=1)
+        _, _, vt = np.linalg.svd(stack - centre[:, None, :], full_matrices=False)
+        for (i, j, _), c, v in zip(items, centre, vt):
+            walls[i][j] = _wall_from(c, v[1])
+    return [sorted(w, key=lambda w: w.distance) for w in walls]
+
+
+def _runs(xs: list, ys: list, ok: list) -> tuple[np.ndarray, list[list[int]]]:
+    """A scan's points (n, 2) and its runs of at least 3 collinear points (estimate_walls)."""
     runs, run = [], []
     for i in range(len(xs)):
         if not ok[i]:
@@ -64,9 +92,7 @@ def estimate_walls(ranges: np.ndarray, angles: np.ndarray, max_range: float = 3.
         else:
             run.append(i)
     runs.append(run)
-    pts = np.column_stack([xs, ys])
-    walls = [_wall_of(pts[r]) for r in runs if len(r) >= 3]
-    return sorted(walls, key=lambda w: w.distance)
+    return np.column_stack([xs, ys]), [r for r in runs if len(r) >= 3]
 
 
 def _off_line(xs: list, ys: list, a: int, b: int, i: int) -> float:
@@ -78,7 +104,11 @@ def _off_line(xs: list, ys: list, a: int, b: int, i: int) -> float:
 def _wall_of(pts: np.ndarray) -> Wall:
     centre = pts.mean(axis=0)
     _, _, vt = np.linalg.svd(pts - centre, full_matrices=False)
-    n = vt[1]  # unit normal of the line
+    return _wall_from(centre, vt[1])
+
+
+def _wall_from(centre: np.ndarray, n: np.ndarray) -> Wall:
+    """The wall through ``centre`` with unit normal ``n`` (the second right singular vector)."""
     dist = float(centre @ n)
     if dist < 0:  # orient the normal from the robot to the wall
         n, dist = -n, -dist

@@ -49,21 +49,26 @@ def evaluate_lockstep(cfg: Config, som: SOFM, navigator: Navigator, episodes: in
     for _ in range(max_moves):
         if len(running) == 0:
             break
-        actions = np.empty(len(running), np.int64)
-        for j, k in enumerate(running):
-            if oracle:
+        if oracle:
+            actions = np.empty(len(running), np.int64)
+            for j, k in enumerate(running):
                 nav.set_pose(tuple(float(v) for v in poses[k]))
-            actions[j] = int(nav.act(int(nodes[k]), rngs[k]))
+                actions[j] = int(nav.act(int(nodes[k]), rngs[k]))
+        else:
+            actions = np.array([int(nav.act(n, rngs[k])) for k, n in zip(running.tolist(), nodes[running].tolist())],
+                               np.int64)
         new, avoided, on, travelled = moves.move(poses[running], actions)
         next_nodes = np.full(len(running), GOAL, np.int64)
         off = ~on
         if off.any():
             next_nodes[off] = som.winner(camera.vectors(new[off]))
-        for j, k in enumerate(running):
-            turn = abs(float(moves.turns[actions[j]]))
-            sim_time = turn / mc.turn_rate + float(travelled[j]) / mc.drive_speed
-            pose = tuple(float(v) for v in new[j])
-            rec[k].add(MoveResult(pose, bool(on[j]), bool(avoided[j]), sim_time), int(actions[j]), int(next_nodes[j]))
+        # the same float64 arithmetic as the one-robot path, elementwise: the same bits
+        sim_time = np.abs(moves.turns[actions]) / mc.turn_rate + travelled / mc.drive_speed
+        for k, pose, o, a, t, act, nxt in zip(running.tolist(), new.tolist(), on.tolist(), avoided.tolist(),
+                                               sim_time.tolist(), actions.tolist(), next_nodes.tolist()):
+            r = rec[k]
+            r.poses.append(tuple(pose)), r.nodes.append(nxt), r.actions.append(act)
+            r.avoided.append(a), r.on.append(o), r.times.append(t)
         poses[running] = new
         nodes[running] = next_nodes
         running = running[off]
