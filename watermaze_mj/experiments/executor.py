@@ -54,6 +54,18 @@ def call(fn: str, kwargs: dict[str, Any], *_after: Any) -> Any:
     return getattr(importlib.import_module(module), name)(**kwargs)
 
 
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_blas_thread_per_worker() -> dict[str, str]:
+    """Make worker processes started from now on use one BLAS thread each (unless the user set
+    these variables): a pool already has a process per core, and OpenBLAS threads that spin
+    between calls would steal the other workers' cores. Returns the variables, for Ray."""
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
+    return {name: os.environ[name] for name in BLAS_THREAD_VARIABLES}
+
+
 def _ignore_sigint() -> None:  # workers leave Ctrl-C to the parent
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
@@ -109,6 +121,7 @@ def _in_dependency_order(tasks: list[Task]) -> list[Task]:
 
 
 def _run_local(todo: list[Task], workers: int, bar) -> None:
+    one_blas_thread_per_worker()
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
     waiting = list(todo)
     unfinished = {t.key for t in todo}  # tasks done before this call are not waited for
@@ -143,7 +156,8 @@ def _run_ray(todo: list[Task], workers: int, address: str | None, bar) -> None:
     started = not ray.is_initialized()
     if started:
         kwargs = {"address": address} if address else {"num_cpus": workers}
-        ray.init(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True, **kwargs)
+        ray.init(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True,
+                 runtime_env={"env_vars": one_blas_thread_per_worker()}, **kwargs)
     pending: list = []
     try:
         remote = ray.remote(num_cpus=1)(call)

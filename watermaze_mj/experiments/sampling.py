@@ -119,6 +119,9 @@ def _rendered(cfg: Config, poses: np.ndarray, workers: int, parts: Path | None, 
     todo = [i for i in range(len(chunks)) if i not in done]
     bar = tqdm(total=len(poses), initial=sum(len(chunks[i]) for i in done), desc="rendered vectors",
                unit="pose", disable=not progress)
+    from .executor import one_blas_thread_per_worker
+
+    one_blas_thread_per_worker()
     pool = ProcessPoolExecutor(max_workers=max(1, min(workers, len(todo) or 1)), mp_context=mp.get_context("spawn"),
                                initializer=_init_worker, initargs=(to_dict(cfg),))
     try:

@@ -165,6 +165,9 @@ def run_tasks(cfg: Config, som: SOFM, sim: str, camera: str, fn: Callable, tasks
     sizes = sizes if sizes is not None else [1] * len(tasks)
     if workers <= 1 or len(tasks) <= 1:
         return _run_here(cfg, som, sim, camera, fn, tasks, navigator, bar, sizes)
+    from .executor import one_blas_thread_per_worker
+
+    one_blas_thread_per_worker()
     pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=mp.get_context("spawn"),
                                initializer=_init_worker, initargs=(cfg, som, sim, camera, navigator))
     try:
