@@ -12,7 +12,8 @@ Then, with the platform of the config at first:
     moves to the opposite quadrant (``(W - x, D - y)``) for ``after``
     episodes of three navigators: TD (learning on), the graph with its old
     transitions plus those of its own new episodes, and a graph rebuilt from
-    its new episodes only. Re-acquisition: the first episode ``e`` after the
+    its new episodes only. A learning graph adds an episode's transitions
+    when the episode ends (it plans on a fixed map during a trial). Re-acquisition: the first episode ``e`` after the
     move such that episodes ``e .. e + window - 1`` average at most
     ``criterion`` (1.2) times the navigator's pre-move mean (the rebuilt
     graph is held to the old graph's).
@@ -55,7 +56,7 @@ STARTS, DECISIONS, PLACES = 0, 1, 2
 class ProtocolSettings:
     train: int = 30_000  # graph transitions and TD training moves before the protocol
     baseline: int = 50  # reversal: learning-on episodes at the first platform
-    after: int = 150  # reversal: episodes after the move
+    after: int = 1000  # reversal: episodes after the move
     window: int = 10  # reversal: episodes averaged for the re-acquisition test
     criterion: float = 1.2  # reversal: re-acquired within this factor of the pre-move mean
     probe_moves: int = 50  # probe: moves per trial
@@ -124,12 +125,24 @@ class _Runner:
         return random_start(cfg, generator(self.seed, PROTOCOL_KEY, self.protocol, STARTS, index))
 
     def episode(self, cfg: Config, nav, index: int, stream: int, start=None, max_moves=None):
+        """One episode; a learning graph adds the episode's transitions when it ends (it plans on a
+        fixed map during a trial: one new plan per trial, not per move)."""
+        from navigation import GraphNavigator
+
         from .episodes import run_episode
         from .training import generator
 
         rng = generator(self.seed, PROTOCOL_KEY, self.protocol, DECISIONS, stream, index)
-        return run_episode(self.maze(cfg), nav, rng, self.state, start=start or self.start(cfg, index),
-                           max_moves=max_moves)
+        between = isinstance(nav, GraphNavigator) and nav.learning
+        nav.learning = nav.learning and not between
+        try:
+            ep = run_episode(self.maze(cfg), nav, rng, self.state, start=start or self.start(cfg, index),
+                             max_moves=max_moves)
+        finally:
+            nav.learning = nav.learning or between
+        if between:
+            nav.add_transitions(ep.nodes[:-1], ep.actions, ep.nodes[1:])
+        return ep
 
     def close(self):
         for m in self._mazes.values():
