@@ -294,7 +294,7 @@ def test_commands_end_to_end(tmp_path, tiny_toml):
     som = c / "som.npz"
     assert cli("train-td", "--moves", 90, "--checkpoints", "0,30", "--som", som, "--out", t, toml=tiny_toml) == 0
     assert {p.name for p in t.glob("td-*.npz")} == {"td-0.npz", "td-30.npz", "td-90.npz"}
-    assert (t / "training.csv").read_text().startswith("episode,step,x,y,heading,action,node")
+    assert (t / "training.csv").read_text().startswith("episode,step,t,x,y,heading,action,node,on_platform")
     runs = [("graph", "--transitions", c / "transitions.npz", "--size", 100), ("graph", "--load", c / "graph.npz"),
             ("td", "--load", t / "td-90.npz"), ("random",), ("oracle",)]
     for kind, *more in runs:
