@@ -3,18 +3,24 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 OUT ?= out
-STAMP := $(VENV)/.installed
+BASE := $(VENV)/.installed-base
+FULL := $(VENV)/.installed-full
 
 .PHONY: run test bench setup system-deps clean
 
-$(STAMP): pyproject.toml
+# `make run` needs the package alone; `make test` and `make bench` add the dev, bench and ray extras.
+$(BASE): pyproject.toml
 	@$(MAKE) --no-print-directory system-deps
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,bench,ray]'
-	touch $(STAMP)
+	$(PY) -m pip install --quiet -e .
+	touch $(BASE)
 
-setup: $(STAMP)
+$(FULL): $(BASE)
+	$(PY) -m pip install --quiet -e '.[dev,bench,ray]'
+	touch $(FULL)
+
+setup: $(FULL)
 
 # Debian packages for headless OpenGL (EGL, with OSMesa as the fallback); skipped when present or not root.
 system-deps:
@@ -24,13 +30,13 @@ system-deps:
 	  if [ -n "$$missing" ]; then echo "installing:$$missing"; apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; fi; \
 	fi
 
-run: $(STAMP)
+run: $(BASE)
 	$(VENV)/bin/watermaze reproduce --scale quick --out $(OUT)
 
-test: $(STAMP)
+test: $(FULL)
 	$(PY) -m pytest -n 2 tests
 
-bench: $(STAMP)
+bench: $(FULL)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 clean:
