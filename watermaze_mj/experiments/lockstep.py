@@ -111,16 +111,10 @@ def collect_lockstep(cfg: Config, som: SOFM, n: int, seed: int) -> dict[str, np.
                                    tuple(float(x) for x in new[j]), bool(avoided[j]), sim_time, bool(on[j]))):
                 rec[k].append(v)
             poses[w] = random_start(cfg, starts[w]) if on[j] else new[j]
-    ctx = _Batch(cfg, Perceiver(som, "analytic"))
-    parts = [_walk_arrays(ctx, recs[w], w, True) for w in range(walks)]
+    state = Perceiver(som, "analytic")
+    parts = [_walk_arrays(cfg, state, recs[w], w, True) for w in range(walks)]
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
-
-class _Batch:
-    """What :func:`~watermaze_mj.experiments.training._walk_arrays` reads of a worker context."""
-
-    def __init__(self, cfg: Config, state):
-        self.cfg, self.state = cfg, state
 
 
 def train_td_lockstep(cfg: Config, soms: list[SOFM], moves: int, seeds: list[int],

@@ -106,7 +106,7 @@ def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, s
     from .episodes import summarise
 
     config = from_dict(cfg)
-    som, nav = _navigator(config, method, size, Path(seed_dir))
+    som, nav = _navigator(config, method, size, Path(seed_dir), seed)
     t0 = time.perf_counter()
     eps = run_test_episodes(config, som, nav, episodes, seed, sim, camera)
     row = {"method": method, "training_size": size, "seed": seed, **summarise(eps),
@@ -140,7 +140,7 @@ def run_test_episodes(cfg: Config, som, nav, episodes: int, seed: int, sim: str,
     return evaluate(cfg, som, nav, episodes, seed, sim, camera, workers=1)
 
 
-def _navigator(cfg: Config, method: str, size: int, seed_dir: Path):
+def _navigator(cfg: Config, method: str, size: int, seed_dir: Path, seed: int):
     from navigation import RandomNavigator, load_navigator
 
     from .perceiver import load_sofm
@@ -159,7 +159,7 @@ def _navigator(cfg: Config, method: str, size: int, seed_dir: Path):
 
         graph = load_transitions(seed_dir / "transitions.npz", som).graph(cfg.graph.normalisation, n=size)
         td = load_navigator(seed_dir / "td" / f"td-{size}.npz", expect_nodes=som.n_nodes)
-        initial = td_navigator(cfg, som.n_nodes, _seed_of(seed_dir)).q
+        initial = td_navigator(cfg, som.n_nodes, seed).q  # TD's initial values, rebuilt from its seed
         return som, HybridNavigator.from_parts(graph, td, initial, cfg.graph.hybrid_min_count)
     if method == "random":
         return som, RandomNavigator(som.n_nodes)
@@ -243,10 +243,6 @@ def _task_seconds(out: Path, seeds: list[int], rows: list[dict]) -> dict[str, fl
 
 def _seed_dir(out: Path, seed: int) -> Path:
     return out / f"seed-{seed}"
-
-
-def _seed_of(seed_dir: Path) -> int:
-    return int(Path(seed_dir).name.removeprefix("seed-"))
 
 
 def _maps(cfg: Config, out: Path, seeds: list[int], camera: str, workers: int | None, progress: bool) -> None:
@@ -339,5 +335,5 @@ def _table1(cfg: Config, out: Path, seed: int, sc: Scale, camera: str, workers: 
 def _video(cfg: Config, out: Path, seed: int, size: int, sim: str, camera: str, episodes: int) -> None:
     from ..reports.video import record_trials
 
-    som, nav = _navigator(cfg, "graph", size, _seed_dir(out, seed))
+    som, nav = _navigator(cfg, "graph", size, _seed_dir(out, seed), seed)
     record_trials(cfg, som, nav, episodes, seed, sim, camera, out / "trial.mp4", label=f"graph, {size:,} transitions")

@@ -308,10 +308,10 @@ def random_walk(ctx: Context, seed: int, walk: int, length: int) -> dict[str, np
             maze.reset(random_start(cfg, starts), observe=False)
             nxt = NO_NODE if batch else ctx.state(maze)
         node = nxt
-    return _walk_arrays(ctx, rec, walk, batch)
+    return _walk_arrays(ctx.cfg, ctx.state, rec, walk, batch)
 
 
-def _walk_arrays(ctx: Context, rec: dict, walk: int, batch: bool) -> dict[str, np.ndarray]:
+def _walk_arrays(cfg: Config, state: Perceiver, rec: dict, walk: int, batch: bool) -> dict[str, np.ndarray]:
     out = {"nodes": np.array(rec["nodes"], np.int64), "actions": np.array(rec["actions"], np.int64),
            "next_nodes": np.array(rec["next_nodes"], np.int64),
            "poses": np.array(rec["poses"], np.float64).reshape(-1, 3),
@@ -319,9 +319,9 @@ def _walk_arrays(ctx: Context, rec: dict, walk: int, batch: bool) -> dict[str, n
            "avoided": np.array(rec["avoided"], bool), "sim_time": np.array(rec["sim_time"], np.float64)}
     out["walk"] = np.full(len(out["actions"]), walk, np.int64)
     if batch:
-        out["nodes"] = ctx.state.nodes_at(ctx.cfg, out["poses"])
+        out["nodes"] = state.nodes_at(cfg, out["poses"])
         goal = np.array(rec["on"], bool)  # (NO_NODE and GOAL are both -1)
-        out["next_nodes"] = np.where(goal, GOAL, ctx.state.nodes_at(ctx.cfg, out["next_poses"]))
+        out["next_nodes"] = np.where(goal, GOAL, state.nodes_at(cfg, out["next_poses"]))
     return out
 
 

@@ -24,11 +24,11 @@ def interval(values) -> tuple[float, float, float, int]:
     return m, m - half, m + half, len(v)
 
 
-def _fmt(t) -> str:
+def _fmt(t, spec: str = ".2f") -> str:
     m, lo, hi, n = t
     if n == 0:
         return "n/a"
-    return f"{m:.2f}" if n < 2 else f"{m:.2f} [{lo:.2f}, {hi:.2f}]"
+    return f"{m:{spec}}" if n < 2 else f"{m:{spec}} [{lo:{spec}}, {hi:{spec}}]"
 
 
 def _write_csv(path: Path, rows: list[dict]) -> None:
@@ -154,10 +154,7 @@ def _probe(results: list[dict], out: Path, st) -> dict:
              "mean distance to it, m |", "|---|---|---|---|"]
     for n in navs:
         s = summary[n]
-        ts = s["target_share"]
-        pct = f"{ts[0]:.1%}" if ts[3] < 2 else f"{ts[0]:.1%} [{ts[1]:.1%}, {ts[2]:.1%}]"
-        lines.append(f"| {n} | {pct} | {_fmt(s['crossings'])} | "
-                     f"{_fmt(s['proximity'])} |")
+        lines.append(f"| {n} | {_fmt(s['target_share'], '.1%')} | {_fmt(s['crossings'])} | {_fmt(s['proximity'])} |")
     lines += ["", "Files: `probe.csv` (every trial, with its quadrant shares and strategy), "
               "`seed-S/trajectories-*.csv`."]
     _report(out, "Probe trials", lines)
@@ -172,7 +169,6 @@ def _dmp(results: list[dict], out: Path, st) -> dict:
     _write_csv(out / "dmp.csv", rows)
     navs = list(dict.fromkeys(rec["navigator"] for rec in rows))
     summary = {}
-    by_trial = {}
     for n in navs:
         savings, trials = [], []
         for r in results:
@@ -184,7 +180,6 @@ def _dmp(results: list[dict], out: Path, st) -> dict:
             trials.append(m.mean(axis=0))
         summary[n] = {"savings": interval(savings),
                       "trial_means": [interval([t[k] for t in trials]) for k in range(st.trials)]}
-        by_trial[n] = np.array(trials)
     colours = {"td": "#d62728", "graph": "#1f77b4", "random": "#7f7f7f"}
 
     def draw(ax):
