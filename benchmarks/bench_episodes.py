@@ -4,8 +4,8 @@ graph decision on the maze's own graph (decision table vs networkx replanning ev
 A 20 x 20 SOFM is trained on 10,000 analytic vectors; the graph navigator counts
 ``--transitions`` random-walk transitions (fast path). Then
 
-1. ``--episodes`` test episodes (1000) on the fast path (``sim="kinematic"``,
-   ``camera="analytic"``), in this process and with 2 workers;
+1. ``--episodes`` test episodes (1000) on the fast path (kinematic + analytic,
+   every episode's robot moved in lock step), in this process and with 2 workers;
 2. ``--default-episodes`` (fewer) on the default path (physics + rendered), in
    this process; the per-move ratio of the two;
 3. per decision, on the nodes the fast-path test episodes visited: the table's
@@ -30,8 +30,9 @@ import numpy as np
 from navigation import GOAL
 from watermaze_mj import Config
 from watermaze_mj.experiments.episodes import summarise
-from watermaze_mj.experiments.perceiver import train_sofm
+from watermaze_mj.experiments.maps import train_sofm
 from watermaze_mj.experiments.training import collect_transitions, evaluate
+from watermaze_mj.maze import FAST, Backends
 
 
 def timed(call):
@@ -41,9 +42,9 @@ def timed(call):
     return out, time.perf_counter() - t0
 
 
-def run_path(cfg, som, graph, episodes: int, seed: int, sim: str, camera: str, workers: int = 1) -> dict:
+def run_path(cfg, som, graph, episodes: int, seed: int, backends: Backends, workers: int = 1) -> dict:
     """Wall time, moves and ms per move of ``episodes`` test episodes of ``graph``."""
-    eps, wall = timed(lambda: evaluate(cfg, som, graph, episodes, seed, sim, camera, workers=workers))
+    eps, wall = timed(lambda: evaluate(cfg, som, graph, episodes, seed, backends, workers=workers))
     moves = sum(len(e.actions) for e in eps)
     return {"episodes": eps, "wall": wall, "moves": moves, "ms_per_move": 1e3 * wall / moves,
             "mean": summarise(eps)["mean_moves"]}
@@ -80,14 +81,14 @@ def main() -> None:
     a = p.parse_args()
     cfg = Config.default()
     som, t_som = timed(lambda: train_sofm(cfg, a.seed, "analytic"))
-    tr, t_collect = timed(lambda: collect_transitions(cfg, som, a.transitions, a.seed, "kinematic", "analytic"))
+    tr, t_collect = timed(lambda: collect_transitions(cfg, som, a.transitions, a.seed, FAST))
     graph = tr.graph(cfg.graph.normalisation)
     print(f"20x20 SOFM from 10,000 analytic vectors: {t_som:.1f} s; {a.transitions} transitions (fast path, "
           f"1 process): {t_collect:.1f} s = {1e3 * t_collect / a.transitions:.2f} ms each; "
           f"{graph.reachable_fraction():.0%} of nodes reach GOAL")
-    fast = run_path(cfg, som, graph, a.episodes, a.seed, "kinematic", "analytic")
-    fast2 = run_path(cfg, som, graph, a.episodes, a.seed, "kinematic", "analytic", workers=2)
-    slow = run_path(cfg, som, graph, a.default_episodes, a.seed, "physics", "rendered")
+    fast = run_path(cfg, som, graph, a.episodes, a.seed, FAST)
+    fast2 = run_path(cfg, som, graph, a.episodes, a.seed, FAST, workers=2)
+    slow = run_path(cfg, som, graph, a.default_episodes, a.seed, Backends())
     print(f"\n{'path':38s} {'episodes':>8s} {'moves':>7s} {'wall s':>8s} {'ms/move':>8s} {'mean moves':>10s}")
     for name, r in (("fast (kinematic + analytic), 1 process", fast), ("fast, 2 workers", fast2),
                     ("default (physics + rendered), 1 proc.", slow)):

@@ -8,16 +8,40 @@ Protocol (``Navigator``), called by the experiment runner::
     nav.end_episode(success)                      # end of an episode
     nav.learning = False                          # test: no learning, greedy
 
+A navigator whose class sets ``uses_pose = True`` (the oracle) is also given the true
+pose: ``act(node, rng, pose=(x, y, heading))``.
+
 See docs/navigation.md.
 """
 
+import os
+
+from navigation import storage
 from navigation.base import ACTION_NAMES, ACTION_TURNS, GOAL, N_ACTIONS, STEP_M, Navigator
 from navigation.graph import NORMALISATIONS, GraphNavigator, Plan
 from navigation.hybrid import HybridNavigator
 from navigation.oracle import OracleNavigator
 from navigation.random_nav import RandomNavigator
-from navigation.storage import load_navigator
 from navigation.td import TDNavigator
+
+REGISTRY: dict[str, type[Navigator]] = {c.kind: c for c in (GraphNavigator, TDNavigator, RandomNavigator,
+                                                            OracleNavigator)}
+"""The navigators that can be saved, by the ``kind`` in their files."""
+
+
+def load_navigator(path: str | os.PathLike, expect_nodes: int | None = None) -> Navigator:
+    """Load any saved navigator, dispatching on the ``kind`` in its header (:data:`REGISTRY`).
+
+    ``expect_nodes``: when given, a file made for another number of SOFM nodes is a
+    one-line ValueError.
+    """
+    header, _ = storage.read_navigator(path)
+    kind = header.get("kind")
+    if kind not in REGISTRY:
+        listed = ", ".join(f"'{k}'" for k in sorted(REGISTRY))
+        raise ValueError(f"{os.fspath(path)!r}: unknown navigator kind {kind!r}; choose from {listed}")
+    return REGISTRY[kind].load(path, expect_nodes=expect_nodes)
+
 
 __all__ = [
     "ACTION_NAMES",
@@ -31,6 +55,7 @@ __all__ = [
     "Navigator",
     "OracleNavigator",
     "Plan",
+    "REGISTRY",
     "RandomNavigator",
     "TDNavigator",
     "load_navigator",

@@ -15,6 +15,8 @@ from typing import ClassVar
 
 import numpy as np
 
+from navigation import storage
+
 GOAL: int = -1
 """The extra GOAL node: ``next_node`` of a move that ended on the platform.
 
@@ -128,6 +130,9 @@ class Navigator(abc.ABC):
     kind: ClassVar[str] = ""
     """The name stored in saved files; ``load_navigator`` dispatches on it."""
 
+    uses_pose: ClassVar[bool] = False
+    """True for a navigator that is given the true pose (``act(node, rng, pose=...)``): the oracle."""
+
     def __init__(self, n_nodes: int | None) -> None:
         self.n_nodes: int | None = None if n_nodes is None else check_count("n_nodes", n_nodes)
         self.learning: bool = True
@@ -166,9 +171,7 @@ class Navigator(abc.ABC):
 
     def save(self, path: str) -> None:
         """Write the navigator to ``path`` (npz with a JSON header; see ``storage``)."""
-        from navigation.storage import write_navigator
-
-        write_navigator(path, self.kind, self._meta(), self._arrays())
+        storage.write_navigator(path, self.kind, self._meta(), self._arrays())
 
     def _meta(self) -> dict:
         """JSON-serialisable settings written with the arrays."""

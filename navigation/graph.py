@@ -47,6 +47,10 @@ from navigation.base import (
     check_rng,
 )
 
+UPDATES: tuple[str, ...] = ("move", "episode")
+"""When observed moves are counted: ``"move"`` at once (default); ``"episode"`` when the episode
+ends (``end_episode`` or the next ``reset``), so that the robot plans on a fixed map during a trial."""
+
 NORMALISATIONS: tuple[str, ...] = ("state-action", "state")
 """``"state-action"``: P(B | A, C) = n(A,C,B) / n(A,C) (the paper's Fig. 5, default);
 ``"state"``: n(A,C,B) / n(A) (the paper's text)."""
@@ -281,7 +285,8 @@ class GraphNavigator(Navigator):
     """Navigator A: counts transitions, plans the most probable path to GOAL.
 
     ``n_nodes``: SOFM nodes; ``normalisation``: ``"state-action"`` (default) or
-    ``"state"`` (see ``NORMALISATIONS``).  Counts are a dense int64 array
+    ``"state"`` (see ``NORMALISATIONS``); ``update``: ``"move"`` (default) or ``"episode"``
+    (see ``UPDATES``).  Counts are a dense int64 array
     ``(n_nodes, 5, n_nodes + 1)`` (GOAL last): 6.4 MB for 400 nodes.
     ``act`` never explores: it takes the planned action, or a random one (from ``rng``)
     where no path exists.  ``learning = False`` freezes the counts.
@@ -289,10 +294,12 @@ class GraphNavigator(Navigator):
 
     kind = "graph"
 
-    def __init__(self, n_nodes: int, normalisation: str = "state-action") -> None:
+    def __init__(self, n_nodes: int, normalisation: str = "state-action", update: str = "move") -> None:
         super().__init__(n_nodes)
         self.normalisation = check_choice("normalisation", normalisation, NORMALISATIONS)
+        self.update = check_choice("update", update, UPDATES)
         self._counts = np.zeros((self.n_nodes, N_ACTIONS, self.n_nodes + 1), dtype=np.int64)
+        self._pending: list[tuple[int, int, int]] = []
         self._invalidate()
 
     # data
@@ -310,8 +317,23 @@ class GraphNavigator(Navigator):
         return int(self._counts.sum())
 
     def _learn(self, node: int, action: int, next_node: int, reward: float) -> None:
+        if self.update == "episode":
+            self._pending.append((node, action, self._col(next_node)))
+            return
         self._counts[node, action, self._col(next_node)] += 1
         self._invalidate()
+
+    def end_episode(self, success: bool) -> None:
+        """In ``"episode"`` mode, count the episode's observed moves now."""
+        if self._pending:
+            a, c, b = np.array(self._pending, dtype=np.int64).T
+            np.add.at(self._counts, (a, c, b), 1)
+            self._pending = []
+            self._invalidate()
+
+    def reset(self) -> None:
+        """Start an episode (an unfinished one is counted first, in ``"episode"`` mode)."""
+        self.end_episode(False)
 
     def add_transitions(self, nodes, actions, next_nodes) -> None:
         """Record many transitions at once (arrays of equal length; GOAL allowed in next_nodes).
@@ -431,7 +453,7 @@ class GraphNavigator(Navigator):
     # persistence
 
     def _meta(self) -> dict:
-        return {"n_nodes": self.n_nodes, "normalisation": self.normalisation}
+        return {"n_nodes": self.n_nodes, "normalisation": self.normalisation, "update": self.update}
 
     def _arrays(self) -> dict[str, np.ndarray]:
         return {"counts": self._counts}
@@ -443,7 +465,7 @@ class GraphNavigator(Navigator):
         header, arrays = storage.read_navigator(name)
         storage.check_kind(name, header, cls.kind)
         storage.check_nodes(name, header, expect_nodes)
-        nav = cls(header["n_nodes"], header.get("normalisation", "state-action"))
+        nav = cls(header["n_nodes"], header.get("normalisation", "state-action"), header.get("update", "move"))
         counts = storage.check_array(name, arrays, "counts", nav._counts.shape)
         if not np.issubdtype(counts.dtype, np.integer) or (counts < 0).any():
             raise ValueError(f"{name!r}: 'counts' must be non-negative integers")

@@ -117,6 +117,7 @@ class OracleNavigator(Navigator):
     """
 
     kind = "oracle"
+    uses_pose = True
 
     def __init__(
         self,

@@ -3,7 +3,11 @@
 The file holds the learned arrays plus an entry ``header``: a JSON text with
 ``format`` (always ``"watermaze-mj navigator"``), ``version`` (``FORMAT_VERSION``),
 ``kind`` (``"graph"``, ``"td"``, ``"random"``, ``"oracle"``) and the navigator's settings
-(``n_nodes`` and the rest).  Nothing is pickled.
+(``n_nodes`` and the rest).  Nothing is pickled.  A file is written to a temporary name
+beside it and renamed when complete (removed on any failure), so it is always whole.
+
+A leaf module: it imports nothing of the package (``navigation.load_navigator``
+dispatches on the kind through the registry in ``navigation/__init__.py``).
 """
 
 from __future__ import annotations
@@ -24,8 +28,16 @@ def write_navigator(path: str | os.PathLike, kind: str, meta: dict, arrays: dict
     ``path`` is used exactly as given (no suffix is added; ``.npz`` is customary).
     """
     header = {"format": FORMAT_NAME, "version": FORMAT_VERSION, "kind": kind, **meta}
-    with open(path, "wb") as handle:
-        np.savez_compressed(handle, header=np.array(json.dumps(header, sort_keys=True)), **arrays)
+    name = os.fspath(path)
+    tmp = os.path.join(os.path.dirname(name) or ".", f".{os.path.basename(name)}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as handle:
+            np.savez_compressed(handle, header=np.array(json.dumps(header, sort_keys=True)), **arrays)
+        os.replace(tmp, name)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
 
 
 def read_navigator(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray]]:
@@ -87,25 +99,3 @@ def check_array(name: str, arrays: dict, key: str, shape: tuple[int, ...]) -> np
     if array.shape != shape:
         raise ValueError(f"{name!r}: array {key!r} has shape {array.shape}, expected {shape}")
     return array
-
-
-def load_navigator(path: str | os.PathLike, expect_nodes: int | None = None):
-    """Load any saved navigator, dispatching on the ``kind`` in its header.
-
-    ``expect_nodes``: when given, a file made for another number of SOFM nodes is a
-    one-line ValueError.
-    """
-    from navigation.graph import GraphNavigator
-    from navigation.oracle import OracleNavigator
-    from navigation.random_nav import RandomNavigator
-    from navigation.td import TDNavigator
-
-    classes = {c.kind: c for c in (GraphNavigator, TDNavigator, RandomNavigator, OracleNavigator)}
-    header, _ = read_navigator(path)
-    kind = header.get("kind")
-    if kind not in classes:
-        listed = ", ".join(f"'{k}'" for k in sorted(classes))
-        raise ValueError(
-            f"{os.fspath(path)!r}: unknown navigator kind {kind!r}; choose from {listed}"
-        )
-    return classes[kind].load(path, expect_nodes=expect_nodes)

@@ -13,8 +13,8 @@ Per move (``t``), with ``Q(GOAL, .) = 0`` and the end of an episode terminal::
 applied, in time order, when the episode ends (a move onto GOAL, ``end_episode`` or the
 next ``reset``).  ``update="online"``: the update of a move is applied as soon as the
 next action is known (the next ``observe``), or at the end of the episode.
-Rewards come from the runner in ``observe(..., reward)``; ``reward()`` computes them
-from the class defaults ``REWARD_GOAL``, ``PUNISH_TIMEOUT``, ``PUNISH_AVOID``.
+Rewards come from the runner in ``observe(..., reward)``: the task decides what a move
+earns (``watermaze_mj.task.Task.reward``), the navigator only learns from it.
 """
 
 from __future__ import annotations
@@ -87,17 +87,10 @@ class TDNavigator(Navigator):
     learning rate; ``exploration`` ``"epsilon"`` (random action with probability
     ``epsilon``) or ``"softmax"`` (``temperature``), used only while ``learning``;
     ``update`` ``"episode"`` or ``"online"``; ``traces`` ``"replacing"`` or
-    ``"accumulating"``; ``reward_goal``, ``punish_timeout``, ``punish_avoid``: the values
-    ``reward()`` hands the runner.
+    ``"accumulating"``.
     """
 
     kind = "td"
-    REWARD_GOAL = 1.0
-    """Reward of the move that reaches the platform."""
-    PUNISH_TIMEOUT = -1.0
-    """Added to the reward of the last move of an episode that ends without the platform."""
-    PUNISH_AVOID = -0.1
-    """Added to the reward of a move in which obstacle avoidance engaged."""
 
     def __init__(
         self,
@@ -112,9 +105,6 @@ class TDNavigator(Navigator):
         temperature: float = 0.05,
         update: str = "episode",
         traces: str = "replacing",
-        reward_goal: float = REWARD_GOAL,
-        punish_timeout: float = PUNISH_TIMEOUT,
-        punish_avoid: float = PUNISH_AVOID,
     ) -> None:
         super().__init__(n_nodes)
         self.seed = int(seed)
@@ -127,9 +117,6 @@ class TDNavigator(Navigator):
         self.temperature = _check_positive("temperature", temperature)
         self.update = check_choice("update", update, UPDATES)
         self.traces = check_choice("traces", traces, TRACES)
-        self.reward_goal = _as_float("reward_goal", reward_goal)
-        self.punish_timeout = _as_float("punish_timeout", punish_timeout)
-        self.punish_avoid = _as_float("punish_avoid", punish_avoid)
         rng = np.random.default_rng(self.seed)
         self.q = rng.uniform(-self.init_scale, self.init_scale, (self.n_nodes, N_ACTIONS))
         self._clear_episode()
@@ -151,14 +138,6 @@ class TDNavigator(Navigator):
     def greedy_policy(self) -> np.ndarray:
         """(n_nodes,) the first best action of each node (ties: smallest action)."""
         return self.q.argmax(axis=1)
-
-    def reward(self, on_platform: bool, avoided: bool = False, timed_out: bool = False) -> float:
-        """The reward of one move: goal reward, plus the avoidance and timeout punishments."""
-        return (
-            (self.reward_goal if on_platform else 0.0)
-            + (self.punish_avoid if avoided else 0.0)
-            + (self.punish_timeout if timed_out else 0.0)
-        )
 
     # learning
 
@@ -239,8 +218,7 @@ class TDNavigator(Navigator):
     # persistence
 
     SETTINGS = ("n_nodes", "seed", "gamma", "lam", "lr", "init_scale", "exploration",
-                "epsilon", "temperature", "update", "traces", "reward_goal",
-                "punish_timeout", "punish_avoid")
+                "epsilon", "temperature", "update", "traces")
     """The constructor arguments, saved with the weights."""
 
     def _meta(self) -> dict:

@@ -19,7 +19,7 @@ from perception.colours import (
     class_map,
     classify_rgb,
 )
-from perception.segment import (
+from perception.blobs import (
     DEFAULT_PARAMS,
     N_CAMERAS,
     N_FEATURES,

@@ -42,17 +42,18 @@ def test_avoidance_at_incidences_10_to_80_degrees(maze, wall):
             pose = approach(wall, incidence, side)
             maze.reset(pose=pose, observe=False)
             closest = [dist(*maze.pose[:2])]
-            step = maze.robot._step
+            robot = maze.batch.locomotion.controllers[0]  # the physics controller of the maze's robot
+            step = robot._step
 
             def watched(out, step=step):
                 step(out)
                 closest.append(dist(*maze.pose[:2]))
 
-            maze.robot._step = watched
+            robot._step = watched
             try:
                 res = maze.move(2)
             finally:
-                maze.robot._step = step
+                robot._step = step
             assert res.avoided, (wall, incidence, side)
             assert min(closest) >= 0.35, (wall, incidence, side, min(closest))
             # the heading's angle from the wall line, positive = pointing away from the wall
@@ -110,8 +111,7 @@ def test_batched_wall_fits_equal_one_scan_at_a_time():
     import numpy as np
 
     from watermaze_mj import Config
-    from watermaze_mj.fastsim import KinematicMoves
-    from watermaze_mj.robot import estimate_walls, estimate_walls_many
+    from watermaze_mj.robot import KinematicMoves, estimate_walls, estimate_walls_many
 
     km = KinematicMoves(Config.default())
     rng = np.random.default_rng(0)

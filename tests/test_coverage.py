@@ -168,7 +168,7 @@ def test_rendered_is_the_default_camera():
 
 
 def test_train_sofm_makes_the_map_the_navigation_commands_make(tmp_path, capsys):
-    from watermaze_mj.experiments.perceiver import train_sofm
+    from watermaze_mj.experiments.maps import train_sofm
 
     cfg = Config.default().replace(sofm={"rows": 3, "cols": 4, "train_samples": 400})
     toml = tmp_path / "small.toml"
@@ -179,6 +179,7 @@ def test_train_sofm_makes_the_map_the_navigation_commands_make(tmp_path, capsys)
 
 
 def test_train_sofm_renders_unless_told_otherwise(tmp_path, monkeypatch, capsys):
+    from watermaze_mj.commands import sofm as command
     from watermaze_mj.experiments import sampling
 
     seen = []
@@ -188,6 +189,6 @@ def test_train_sofm_renders_unless_told_otherwise(tmp_path, monkeypatch, capsys)
         seen.append(camera)
         return real(cfg, poses, "analytic", progress=False)  # the rendered path itself is tested in test_sampling
 
-    monkeypatch.setattr(sampling, "vectors_of", spy)
+    monkeypatch.setattr(command, "vectors_of", spy)
     assert main(["train-sofm", "--size", "2x2", "--samples", "50", "--out", str(tmp_path / "s.npz")]) == 0
     assert seen == ["rendered"] and "on 50 rendered vectors" in capsys.readouterr().out

@@ -7,14 +7,15 @@ from pathlib import Path
 
 import pytest
 
-from watermaze_mj.experiments.executor import Task, atomic_write_json, run_tasks
+from watermaze_mj.experiments.executor import Task, run_tasks
+from watermaze_mj.io import write_json
 
 
 def stamp(out: str, reads: list[str], pause: float = 0.0) -> None:
     """A task: fails unless the files it reads exist; writes its finish time and what it read."""
     time.sleep(pause)
     seen = [json.loads(Path(p).read_text())["key"] for p in reads]  # FileNotFoundError if run too early
-    atomic_write_json(out, {"key": Path(out).stem, "read": seen, "t": time.time()})
+    write_json(out, {"key": Path(out).stem, "read": seen, "t": time.time()})
 
 
 def chain(tmp_path, n=4):

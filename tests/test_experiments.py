@@ -18,19 +18,23 @@ from watermaze_mj import Config, WaterMaze
 from watermaze_mj import config as config_module
 from watermaze_mj.cli import main
 from watermaze_mj.experiments import training
-from watermaze_mj.experiments.episodes import run_episode, write_episodes_csv
-from watermaze_mj.experiments.perceiver import Perceiver, train_sofm
+from watermaze_mj.experiments.episodes import write_episodes_csv
+from watermaze_mj.experiments.maps import train_sofm
+from watermaze_mj.experiments.runner import one_episode, run
 from watermaze_mj.experiments.training import (
     TransitionsFileError,
     collect_transitions,
     evaluate,
     load_transitions,
     save_transitions,
-    stream,
     train_td,
 )
+from watermaze_mj.maze import FAST as FAST_PATH
+from watermaze_mj.maze import Backends, BatchedMaze
+from watermaze_mj.seeds import stream
+from watermaze_mj.task import Task
 
-FAST = dict(sim="kinematic", camera="analytic")
+FAST = dict(backends=FAST_PATH)
 TINY = {"sofm": {"rows": 4, "cols": 4, "train_samples": 300}, "graph": {"walk_block": 40},
         "evaluation": {"chunk": 3}}
 
@@ -52,8 +56,18 @@ def transitions(cfg, som):
 
 @pytest.fixture(scope="module")
 def kmaze(cfg):
-    with WaterMaze(cfg, seed=0, sim="kinematic") as m:
+    with WaterMaze(cfg, seed=0, sim="kinematic", camera="analytic") as m:
         yield m
+
+
+def episode(cfg, policy, start, rng, som=None, **hooks):
+    """One episode through the runner, on the fast path."""
+    with BatchedMaze(cfg, 1, FAST_PATH) as maze:
+        return run(maze, Task(cfg), [one_episode(policy, start, rng, som, cfg.episode.max_moves, **hooks)])[0].results[0]
+
+
+def node_of(maze, som):
+    return int(som.winner(maze.vector()[None])[0])
 
 
 class Always:
@@ -102,42 +116,41 @@ def test_bad_experiment_settings_name_the_key(overrides, message):
 # --------------------------------------------------------------------------- the episode runner
 
 
-def test_a_failed_episode_counts_max_moves(kmaze):
-    ep = run_episode(kmaze, Always(0), np.random.default_rng(0), start=(2.0, 2.0, 0.0))  # circles in place
+def test_a_failed_episode_counts_max_moves(cfg):
+    ep = episode(cfg, Always(0), (2.0, 2.0, 0.0), np.random.default_rng(0))  # circles in place
     assert not ep.success and not ep.truncated
     assert ep.moves == 50 and len(ep.actions) == 50
     assert ep.poses.shape == (51, 3) and ep.nodes.shape == (51,)
     assert len(ep.avoided) == len(ep.on_platform) == len(ep.sim_time) == 50
 
 
-def test_an_episode_ends_on_the_platform(kmaze, som):
-    state = Perceiver(som, "analytic")
-    ep = run_episode(kmaze, Always(2), np.random.default_rng(0), state=state, start=(6.1, 6.0, 0.0))
+def test_an_episode_ends_on_the_platform(kmaze, som, cfg):
+    ep = episode(cfg, Always(2), (6.1, 6.0, 0.0), np.random.default_rng(0), som)
     assert ep.success and ep.moves == len(ep.actions) == 2  # 1.4 m from the centre: 0.5 m, then onto the edge
     assert ep.on_platform.tolist() == [False, True]
     assert math.hypot(ep.poses[-1][0] - 7.5, ep.poses[-1][1] - 6.0) == pytest.approx(0.8, abs=1e-6)
     kmaze.reset(pose=(6.1, 6.0, 0.0), observe=False)
-    assert ep.nodes[0] == state(kmaze) and ep.nodes[-1] == GOAL
+    assert ep.nodes[0] == node_of(kmaze, som) and ep.nodes[-1] == GOAL
 
 
-def test_the_runner_rewards_td_and_the_oracle_sees_the_pose(kmaze, som, cfg):
-    state = Perceiver(som, "analytic")
+def test_the_runner_rewards_td_and_the_oracle_sees_the_pose(som, cfg):
     td = training.td_navigator(cfg, som.n_nodes, seed=0)
     seen = []
-    ep = run_episode(kmaze, td, np.random.default_rng(1), state=state, start=(2.0, 2.0, 0.0),
-                     on_move=lambda a, c, b, info: seen.append(info))
-    assert len(seen) == len(ep.actions) and seen[-1].last == (len(ep.actions) == 50)
+    ep = episode(cfg, td, (2.0, 2.0, 0.0), np.random.default_rng(1), som,
+                 on_move=lambda job, robot, move: seen.append(move))
+    assert len(seen) == len(ep.actions) and seen[-1].moves == len(ep.actions)
+    task = Task(cfg)  # the task's reward: the goal, or the timeout on the 50th move, plus avoidance
+    assert [m.reward for m in seen] == [task.reward(m.on_platform, m.avoided, m.moves == 50 and not m.on_platform)
+                                        for m in seen]
     assert not np.array_equal(td.q, training.td_navigator(cfg, som.n_nodes, seed=0).q)  # it learned
-    oracle = run_episode(kmaze, training.oracle_navigator(cfg), np.random.default_rng(0), state=state,
-                         start=(4.0, 3.0, 0.0))
+    oracle = episode(cfg, training.oracle_navigator(cfg), (4.0, 3.0, 0.0), np.random.default_rng(0), som)
     assert oracle.success and oracle.moves <= 12
 
 
 def test_analytic_nodes_in_a_batch_equal_nodes_one_pose_at_a_time(kmaze, som, transitions):
-    state = Perceiver(som, "analytic")
     for t in range(0, 130, 13):
         kmaze.reset(pose=tuple(transitions.poses[t]), observe=False)
-        assert state(kmaze) == transitions.nodes[t]
+        assert node_of(kmaze, som) == transitions.nodes[t]
 
 
 # --------------------------------------------------------------------------- transitions
@@ -263,11 +276,11 @@ def test_a_navigator_loaded_from_disk_decides_as_before(tmp_path, cfg, som, tran
 
 def test_physics_and_rendered_path_is_seeded_and_worker_independent(som):
     cfg = Config.default().replace(**{**TINY, "graph": {"walk_block": 12}})
-    one = collect_transitions(cfg, som, 24, seed=0, sim="physics", camera="rendered")
-    two = collect_transitions(cfg, som, 24, seed=0, sim="physics", camera="rendered", workers=2)
+    one = collect_transitions(cfg, som, 24, seed=0, backends=Backends("physics", "rendered"))
+    two = collect_transitions(cfg, som, 24, seed=0, backends=Backends("physics", "rendered"), workers=2)
     for key in training.Transitions.ARRAYS:
         np.testing.assert_array_equal(getattr(one, key), getattr(two, key), err_msg=key)
-    eps = [evaluate(cfg, som, one.graph(), 1, seed=0, sim="physics", camera="rendered") for _ in range(2)]
+    eps = [evaluate(cfg, som, one.graph(), 1, seed=0, backends=Backends()) for _ in range(2)]
     np.testing.assert_array_equal(eps[0][0].poses, eps[1][0].poses)
     np.testing.assert_array_equal(eps[0][0].nodes, eps[1][0].nodes)
 

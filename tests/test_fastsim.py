@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from watermaze_mj import Config, WaterMaze
-from watermaze_mj.fastsim import KinematicMoves
+from watermaze_mj.robot import KinematicMoves
 
 
 def test_analytic_ranges_equal_mujocos_rangefinder_sensors():
@@ -16,7 +16,7 @@ def test_analytic_ranges_equal_mujocos_rangefinder_sensors():
     for _ in range(300):
         pose = (rng.uniform(0.2, 9.8), rng.uniform(0.2, 7.8), rng.uniform(-math.pi, math.pi))
         obs = maze.reset(pose=pose, observe=False)
-        mujoco_ranges = maze.robot.ranges
+        mujoco_ranges = maze.ranges
         ours = fast.ranges(np.array(pose[0]), np.array(pose[1]), np.array(pose[2]))
         worst = max(worst, float(np.abs(ours - mujoco_ranges).max()))
     print(f"\nanalytic vs MuJoCo range finder over 300 poses x 19 rays: max difference {worst:.2e} m")

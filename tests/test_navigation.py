@@ -238,7 +238,7 @@ def run_chain(nav: TDNavigator, rng: np.random.Generator, episodes: int) -> list
         while True:
             action = nav.act(state, rng)
             nxt, moves = chain_step(state, action), moves + 1
-            reward = nav.reward(nxt == GOAL, False, nxt != GOAL and moves == 50)
+            reward = 1.0 if nxt == GOAL else -1.0 if moves == 50 else 0.0  # the task's goal and timeout
             nav.observe(state, action, nxt, reward)
             if nxt == GOAL or moves == 50:
                 break
@@ -272,10 +272,10 @@ def test_td_update_by_hand():
 def test_td_timeout_end_is_terminal_and_applied_at_end_episode():
     nav = TDNavigator(3, init_scale=0.0, lr=0.5, lam=0.0)
     nav.observe(0, RIGHT, 1, 0.0)
-    nav.observe(1, RIGHT, 2, nav.PUNISH_TIMEOUT)
+    nav.observe(1, RIGHT, 2, -1.0)  # the timeout punishment
     assert not nav.q.any()  # "episode" mode: nothing before the episode ends
     nav.end_episode(False)
-    assert nav.q[1, RIGHT] == pytest.approx(0.5 * nav.PUNISH_TIMEOUT)
+    assert nav.q[1, RIGHT] == pytest.approx(0.5 * -1.0)
     assert nav.q[0, RIGHT] == 0.0
 
 
@@ -319,13 +319,6 @@ def test_td_softmax_exploration_prefers_the_best_action():
     rng = np.random.default_rng(0)
     counts = np.bincount([nav.act(0, rng) for _ in range(500)], minlength=5)
     assert counts[FORWARD] > 400 and counts.sum() == 500
-
-
-def test_td_reward_uses_the_class_defaults():
-    nav = TDNavigator(1)
-    assert nav.reward(True) == TDNavigator.REWARD_GOAL
-    assert nav.reward(False, avoided=True, timed_out=True) == (
-        TDNavigator.PUNISH_AVOID + TDNavigator.PUNISH_TIMEOUT)
 
 
 # --- determinism ------------------------------------------------------------------------

@@ -490,7 +490,7 @@ def test_same_image_same_vector():
 
 def test_perception_imports_neither_mujoco_nor_watermaze_mj():
     code = (
-        "import sys, perception, perception.colours, perception.segment\n"
+        "import sys, perception, perception.colours, perception.blobs\n"
         "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('mujoco', 'watermaze_mj'))\n"
         "assert not bad, bad\n"
         "assert 'perception.sofm' not in sys.modules\n"

@@ -6,9 +6,10 @@ import pytest
 
 from navigation import RandomNavigator
 from watermaze_mj import Config
-from watermaze_mj.experiments.perceiver import train_sofm
+from watermaze_mj.experiments.maps import train_sofm
 from watermaze_mj.reports.fig6 import Point, aggregate, claims, plot_fig6
-from watermaze_mj.reports.video import record_trials
+from watermaze_mj.maze import Backends
+from watermaze_mj.pipelines.video import record_trials
 
 
 def P(method, size, mean, half=1.0):
@@ -53,12 +54,12 @@ def test_trial_video_has_one_frame_per_pose(tmp_path):
     cfg = Config.default().replace(sofm={"rows": 6, "cols": 6, "train_samples": 600})
     som = train_sofm(cfg, 0, "analytic")
     path = tmp_path / "t.mp4"
-    frames = record_trials(cfg, som, RandomNavigator(som.n_nodes), 2, 0, "kinematic", "rendered", path)
+    frames = record_trials(cfg, som, RandomNavigator(som.n_nodes), 2, 0, Backends("kinematic", "rendered"), path)
     reader = imageio.get_reader(path)
     read = [f for f in reader]
     assert len(read) == frames >= 2
     assert read[0].shape == (544, 480, 3)
     gif = tmp_path / "t.gif"
-    assert record_trials(cfg, som, RandomNavigator(som.n_nodes), 1, 0, "kinematic", "analytic", gif) >= 2
+    assert record_trials(cfg, som, RandomNavigator(som.n_nodes), 1, 0, Backends("kinematic", "analytic"), gif) >= 2
     with pytest.raises(ValueError, match="must end in .mp4 or .gif"):
-        record_trials(cfg, som, RandomNavigator(som.n_nodes), 1, 0, "kinematic", "analytic", tmp_path / "t.avi")
+        record_trials(cfg, som, RandomNavigator(som.n_nodes), 1, 0, Backends("kinematic", "analytic"), tmp_path / "t.avi")

@@ -12,15 +12,16 @@ from pathlib import Path
 import pytest
 
 from watermaze_mj import Config
-from watermaze_mj.experiments.reproduce import Scale, reproduce
+from watermaze_mj.maze import FAST, Backends
+from watermaze_mj.pipelines.reproduce import Scale, reproduce
 
 TINY = Scale(sizes=(0, 30, 300), episodes=8, table1_vectors=1500, table1_sizes=((4, 4), (8, 8), (20, 20)),
              video_episodes=1)
 OVERRIDES = {"sofm": {"train_samples": 1500}, "graph": {"walk_block": 100}}
 RUN = ("import sys; from pathlib import Path; from watermaze_mj import Config; "
-       "from watermaze_mj.experiments.reproduce import Scale, reproduce; "
+       "from watermaze_mj.maze import FAST; from watermaze_mj.pipelines.reproduce import Scale, reproduce; "
        f"reproduce(Config.default().replace(**{OVERRIDES!r}), Scale(**{{**{TINY.__dict__!r}}}), Path(sys.argv[1]), "
-       "seeds=2, sim='kinematic', camera='analytic', workers=2, video=False, table1=False, progress=False)")
+       "seeds=2, backends=FAST, workers=2, video=False, table1=False, progress=False)")
 
 
 def tiny_cfg():
@@ -28,7 +29,7 @@ def tiny_cfg():
 
 
 def run_tiny(out, **kw):
-    return reproduce(tiny_cfg(), TINY, out, seeds=2, sim="kinematic", camera="analytic", workers=2, progress=False,
+    return reproduce(tiny_cfg(), TINY, out, seeds=2, backends=FAST, workers=2, progress=False,
                      **{"video": False, "table1": False, **kw})
 
 
@@ -103,12 +104,12 @@ def test_bad_choices_name_the_argument(tmp_path):
     with pytest.raises(ValueError, match="unknown scale 'huge'; choose from 'quick', 'paper'"):
         reproduce(tiny_cfg(), "huge", tmp_path)
     with pytest.raises(ValueError, match="unknown sim 'warp'"):
-        reproduce(tiny_cfg(), TINY, tmp_path, sim="warp")
+        reproduce(tiny_cfg(), TINY, tmp_path, backends=Backends(sim="warp"))
 
 
 def test_maps_equal_the_navigation_commands_map(clean):
     from perception.sofm import SOFM
-    from watermaze_mj.experiments.perceiver import train_sofm
+    from watermaze_mj.experiments.maps import train_sofm
 
     ours = SOFM.load(clean / "seed-0" / "som.npz")
     theirs = train_sofm(tiny_cfg(), 0, "analytic")

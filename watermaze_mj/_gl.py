@@ -5,7 +5,7 @@ EGL when libEGL can be loaded, else OSMesa when libOSMesa can be; a bogus
 value, or no usable library, gives one clear line instead of MuJoCo's
 GLFW/X11 error. ``LP_NUM_THREADS=0`` (single-threaded llvmpipe) is set when
 unset: on two cores it was faster and lets worker processes scale
-(NOTES-mujoco.md).
+(docs/ARCHITECTURE.md, "Rendering").
 """
 
 from __future__ import annotations

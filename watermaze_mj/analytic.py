@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from perception.colours import BIN_OFFSETS, BINS_PER_COLOUR, N_BINS
-from perception.segment import DEFAULT_PARAMS, SegmentParams
+from perception.blobs import DEFAULT_PARAMS, SegmentParams
 
 from .config import Config
 from .world import panel_layout
@@ -85,6 +85,13 @@ class AnalyticCamera:
         for lo in range(0, len(poses), CHUNK):
             out[lo : lo + CHUNK] = self._vectors(poses[lo : lo + CHUNK])
         return out
+
+    def vectors_at(self, locomotion, robots: np.ndarray) -> np.ndarray:
+        """The ``camera="analytic"`` backend of the maze: the vectors of ``robots``' poses."""
+        return self.vectors(locomotion.poses(robots))
+
+    def close(self) -> None:
+        """Nothing to release (the rendered sibling releases its renderer)."""
 
     def boxes(self, poses: np.ndarray) -> dict[str, np.ndarray]:
         """Per pose, camera and panel (n, 3, P): pixel columns ``c0..c1`` and rows ``r0..r1``

@@ -1,9 +1,14 @@
-"""The one place that owns OpenGL: one offscreen renderer for the robot's three cameras.
+"""The one place that owns OpenGL: offscreen renderers for the robot's three cameras and the map.
 
-Rendering uses the fast settings of NOTES-mujoco.md (no shadows, no
-multisampling, set in ``models/scene.xml``), never draws the range finder's
-rays (they put phantom yellow blobs in the images) and never draws the
-platform (site group 4) in the robot's view.
+Rendering uses fast settings (docs/ARCHITECTURE.md, "Rendering"): no shadows,
+no multisampling, set in ``models/scene.xml`` (about 70 times faster on
+llvmpipe); it never draws the range finder's rays (they put phantom yellow
+blobs in the images) and never draws the platform (site group 4) in the
+robot's view.
+
+:class:`RenderedCamera` is the default camera backend of the maze: the three
+images, then :func:`perception.perceive`; its sibling is
+:class:`watermaze_mj.analytic.AnalyticCamera`.
 """
 
 from __future__ import annotations
@@ -11,6 +16,8 @@ from __future__ import annotations
 from . import _gl
 import mujoco
 import numpy as np
+
+from perception import perceive
 
 from .world import CAMERAS, OVERHEAD_GROUP
 
@@ -81,6 +88,34 @@ class CameraRig:
             self.close()
         except Exception:
             pass
+
+
+class RenderedCamera:
+    """The ``camera="rendered"`` backend: MuJoCo renders the three images, OpenCV segments them.
+
+    The renderer is made at the first use (in the process that uses it: a renderer does
+    not survive a fork) and released by :meth:`close`.
+    """
+
+    def __init__(self, model: mujoco.MjModel, width: int, height: int):
+        self.model, self.width, self.height = model, width, height
+        self._rig: CameraRig | None = None
+
+    def images(self, data: mujoco.MjData) -> np.ndarray:
+        """(3, H, W, 3) uint8: the cameras left, forward, right of the state in ``data``."""
+        if self._rig is None:
+            self._rig = CameraRig(self.model, self.width, self.height)
+        return self._rig.render(data)
+
+    def vectors_at(self, locomotion, robots: np.ndarray) -> np.ndarray:
+        """(m, 54) float32 perception vectors of ``robots`` (rendered one by one)."""
+        out = [perceive(self.images(locomotion.data(i))) for i in robots.tolist()]
+        return np.stack(out) if out else np.empty((0, 54), np.float32)
+
+    def close(self) -> None:
+        if self._rig is not None:
+            self._rig.close()
+            self._rig = None
 
 
 class OverheadView:

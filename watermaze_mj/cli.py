@@ -14,7 +14,9 @@ import sys
 from typing import Sequence
 
 from . import commands
+from ._gl import GLError
 from .commands import COMMANDS, UsageError, common_arguments
+from .config import ConfigError
 
 EXIT_USAGE = 2
 
@@ -41,9 +43,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from ._gl import GLError
-    from .config import ConfigError
-
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -118,6 +118,13 @@ class EpisodeConfig:
     max_moves: int
 
 
+@dataclass(frozen=True)
+class RewardConfig:
+    goal: float  # reward of the move that reaches the platform
+    timeout: float  # added to the last allowed move of an episode that missed the platform
+    avoid: float  # added to a move in which obstacle avoidance engaged
+
+
 # --- the experiment layer's settings (SOFM, navigators, test runs); see docs/experiments.md
 
 NORMALISATIONS = ("state", "state-action")  # = navigation.NORMALISATIONS (a test keeps them equal)
@@ -151,9 +158,6 @@ class TDConfig:
     temperature: float  # softmax temperature, > 0
     update: str  # "episode" (after each episode, the paper) or "online"
     traces: str  # "replacing" or "accumulating"
-    reward_goal: float  # reward of the move that reaches the platform
-    punish_timeout: float  # added to the last move of an episode that ends without the platform
-    punish_avoid: float  # added to a move in which obstacle avoidance engaged
 
 
 @dataclass(frozen=True)
@@ -173,6 +177,7 @@ class Config:
     motion: MotionConfig
     start: StartConfig
     episode: EpisodeConfig
+    reward: RewardConfig
     sofm: SOFMConfig
     graph: GraphConfig
     td: TDConfig

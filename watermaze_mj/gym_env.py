@@ -1,22 +1,31 @@
-"""``WaterMaze-v0``: the maze as a Gymnasium environment.
+"""``WaterMaze-v0``: the maze as a Gymnasium environment, one robot or many in lock step.
 
     import gymnasium as gym
-    import watermaze_mj  # registers WaterMaze-v0
+    import watermaze_mj  # registers WaterMaze-v0 (or gym.make("watermaze_mj:WaterMaze-v0"))
     env = gym.make("WaterMaze-v0", render_mode="rgb_array")
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(2)
 
+    envs = gym.make_vec("WaterMaze-v0", num_envs=256, vectorization_mode="vector_entry_point",
+                        sim="kinematic", camera="analytic")   # n robots of one batched maze
+
 Actions: ``Discrete(5)`` (hard left, left, forward, right, hard right).
 Observations: the 54 panel heights (float32, pixels) by default, or the three
 camera images (``observation="images"``: uint8 (3, H, W, 3)), or both
-(``"both"``: a Dict). Reward, as in the paper's TD set-up: +1 on reaching the
-platform (the episode terminates), the avoidance punishment for a move that
-engaged obstacle avoidance, the timeout punishment on the last allowed move
-without the platform (values from the config's ``[td]`` section); truncation
-after ``episode.max_moves`` moves (50). ``render()`` returns the video frame
-(top-down map, trajectory, the three cameras). ``sim`` and ``camera`` choose
-the fast paths as elsewhere (``camera="analytic"`` needs ``observation="vector"``).
-``info`` holds the pose (x m, y m, heading rad) and ``avoided``.
+(``"both"``: a Dict). Rewards, termination and truncation are the task's
+(``watermaze_mj/task.py``, the ``[reward]`` section): the move onto the
+platform terminates, the 50th move off it truncates. ``render()`` returns the
+video frame (top-down map, trajectory, the three cameras). ``sim`` and
+``camera`` choose the backends as elsewhere (``camera="analytic"`` needs
+``observation="vector"``). ``info`` holds the pose (x m, y m, heading rad),
+``avoided`` and ``moves``.
+
+The vector environment (:class:`WaterMazeVectorEnv`) moves all its robots in
+one call and follows Gymnasium 1.x's next-step autoreset: the step after an
+episode ended resets that robot (its action is ignored; reward 0, neither
+terminated nor truncated). Seeded with ``reset(seed=s)``, robot ``i`` draws
+its starts as a single environment reset with seed ``s + i`` does, so both
+give the same episodes (``tests/test_gym_env.py``).
 """
 
 from __future__ import annotations
@@ -24,101 +33,212 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from perception import perceive
 
 from .config import Config
-from .maze import WaterMaze, random_start
+from .frames import Caption, FrameMaker
+from .maze import Backends, BatchedMaze, check_choice
+from .task import Task, random_start
 
 OBSERVATIONS = ("vector", "images", "both")
+ENV_ID = "WaterMaze-v0"
+
+
+def _spaces(cfg: Config, observation: str) -> spaces.Space:
+    cam = cfg.cameras
+    vector = spaces.Box(0.0, float(cam.height_px), shape=(54,), dtype=np.float32)
+    images = spaces.Box(0, 255, shape=(3, cam.height_px, cam.width, 3), dtype=np.uint8)
+    return {"vector": vector, "images": images, "both": spaces.Dict({"vector": vector, "images": images})}[observation]
+
+
+def _check(observation: str, backends: Backends, render_mode) -> None:
+    check_choice("observation", observation, OBSERVATIONS)
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"unknown render_mode {render_mode!r}; choose from None, 'rgb_array'")
+    if backends.camera == "analytic" and observation != "vector":
+        raise ValueError("camera 'analytic' gives vectors only; use observation='vector' or camera='rendered'")
+
+
+def _start_pose(options: dict | None):
+    """The ``pose`` of reset options (any sequence of three numbers), or None."""
+    pose = (options or {}).get("pose")
+    return None if pose is None else tuple(float(v) for v in np.asarray(pose, np.float64).reshape(3))
+
+
+def _action(action) -> int:
+    """An action exactly as ``WaterMaze.move`` takes it: an integer 0..4 (not a bool, float or string)."""
+    if isinstance(action, np.ndarray) and action.shape == () and action.dtype.kind in "iu":
+        action = action.item()
+    if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)) or not 0 <= action <= 4:
+        raise ValueError(f"action must be an integer in 0..4, got {action!r}")
+    return int(action)
+
+
+class _Observer:
+    """The observation of robots of a maze, of the kind asked for."""
+
+    def __init__(self, maze: BatchedMaze, kind: str):
+        self.maze, self.kind = maze, kind
+
+    def __call__(self, robots=None):
+        needs_images = self.kind != "vector" or self.maze.backends.camera == "rendered"
+        images = self.maze.images(robots) if needs_images else None
+        if self.kind == "images":
+            return images
+        vectors = np.stack([perceive(im) for im in images]) if images is not None else self.maze.vectors(robots)
+        return vectors if self.kind == "vector" else {"vector": vectors, "images": images}
 
 
 class WaterMazeEnv(gym.Env):
+    """One robot (module docstring)."""
+
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(self, config: Config | None = None, observation: str = "vector", sim: str = "physics",
                  camera: str = "rendered", render_mode: str | None = None):
-        if observation not in OBSERVATIONS:
-            raise ValueError(f"unknown observation {observation!r}; choose from {', '.join(map(repr, OBSERVATIONS))}")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"unknown render_mode {render_mode!r}; choose from None, 'rgb_array'")
-        if camera == "analytic" and observation != "vector":
-            raise ValueError("camera 'analytic' gives vectors only; use observation='vector' or camera='rendered'")
+        backends = Backends(sim, camera)
+        _check(observation, backends, render_mode)
         self.cfg = config or Config.default()
-        self.maze = WaterMaze(self.cfg, seed=None, sim=sim)
+        self.maze = BatchedMaze(self.cfg, 1, backends)
+        self.task = Task(self.cfg)
         self.observation_kind, self.camera, self.render_mode = observation, camera, render_mode
-        cam = self.cfg.cameras
-        vector = spaces.Box(0.0, float(cam.height_px), shape=(54,), dtype=np.float32)
-        images = spaces.Box(0, 255, shape=(3, cam.height_px, cam.width, 3), dtype=np.uint8)
-        self.observation_space = {"vector": vector, "images": images,
-                                  "both": spaces.Dict({"vector": vector, "images": images})}[observation]
+        self.observation_space = _spaces(self.cfg, observation)
         self.action_space = spaces.Discrete(5)
-        self._moves = 0
-        self._analytic = None
-        self._video = None
+        self._observe = _Observer(self.maze, observation)
+        self._moves, self._done, self._last = 0, True, None
+        self._frames: FrameMaker | None = None
 
-    # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        pose = (options or {}).get("pose") or random_start(self.cfg, self.np_random)
-        self.maze.reset(pose=pose, observe=False)
-        self._moves = 0
-        self._trail_reset()
+        pose = _start_pose(options) or random_start(self.cfg, self.np_random)
+        self.maze.reset([pose])
+        self._moves, self._done, self._last = 0, False, None
+        if self._frames is not None:
+            self._frames.new_episode()
         return self._observation(), self._info(avoided=False)
 
     def step(self, action):
-        res = self.maze.move(int(action))
+        if self._done:
+            raise RuntimeError("the episode has ended (terminated or truncated): call reset() before step()")
+        a = _action(action)
+        m = self.maze.move(np.array([a]))
         self._moves += 1
-        td = self.cfg.td
-        terminated = res.on_platform
-        truncated = not terminated and self._moves >= self.cfg.episode.max_moves
-        reward = td.reward_goal if terminated else 0.0
-        reward += td.punish_avoid if res.avoided else 0.0
-        reward += td.punish_timeout if truncated else 0.0
-        return self._observation(), float(reward), bool(terminated), bool(truncated), self._info(res.avoided)
+        reward, terminated, truncated = self.task.outcome(bool(m.on_platform[0]), bool(m.avoided[0]), self._moves,
+                                                          self.task.max_moves)
+        self._done = terminated or truncated
+        self._last = (a, bool(m.avoided[0]), terminated)
+        return self._observation(), float(reward), terminated, truncated, self._info(bool(m.avoided[0]))
 
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        from .cameras import OverheadView
-        from .reports.video import MAP_H, MAP_W, Caption, maze_frame
-
-        if self._video is None:
-            self._video = OverheadView(self.maze.model, MAP_W, MAP_H)
-        caption = Caption(0, self._moves, None, -1, False, self.maze.on_platform, "WaterMaze-v0").text()
-        return maze_frame(self.maze, self._video, self._trail, caption)
+        if self._frames is None:
+            self._frames = FrameMaker(self.maze)
+        action, avoided, on = self._last if self._last is not None else (None, False, False)
+        node = -1  # the environment has no SOFM: its state is the observation
+        return self._frames.frame(Caption(0, self._moves, action, node, avoided, on, ENV_ID).text())
 
     def close(self):
-        if self._video is not None:
-            self._video.close()
-            self._video = None
+        if self._frames is not None:
+            self._frames.close()
+            self._frames = None
         self.maze.close()
 
-    # ------------------------------------------------------------------ helpers
-    def _trail_reset(self) -> None:
-        self._trail: list[tuple[float, float]] = []
-
-    def _vector(self, images: np.ndarray | None) -> np.ndarray:
-        if self.camera == "analytic":
-            if self._analytic is None:
-                from .analytic import AnalyticCamera
-
-                self._analytic = AnalyticCamera(self.cfg)
-            return self._analytic.vectors(np.array([self.maze.pose]))[0]
-        from perception import perceive
-
-        return perceive(images)
-
     def _observation(self):
-        images = None if self.camera == "analytic" else self.maze.observe().images
-        if self.observation_kind == "images":
-            return images
-        vector = self._vector(images)
-        return vector if self.observation_kind == "vector" else {"vector": vector, "images": images}
+        obs = self._observe()
+        return {k: v[0] for k, v in obs.items()} if isinstance(obs, dict) else obs[0]
 
     def _info(self, avoided: bool) -> dict:
-        return {"pose": np.array(self.maze.pose), "avoided": bool(avoided), "moves": self._moves}
+        return {"pose": np.array(self.maze.pose(0)), "avoided": bool(avoided), "moves": self._moves}
+
+
+class WaterMazeVectorEnv(VectorEnv):
+    """``num_envs`` robots of one :class:`~watermaze_mj.maze.BatchedMaze` (module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4, "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, config: Config | None = None, observation: str = "vector",
+                 sim: str = "physics", camera: str = "rendered", render_mode: str | None = None):
+        backends = Backends(sim, camera)
+        _check(observation, backends, render_mode)
+        self.cfg = config or Config.default()
+        self.maze = BatchedMaze(self.cfg, num_envs, backends)
+        self.task = Task(self.cfg)
+        self.num_envs, self.render_mode = self.maze.n, render_mode
+        self.single_observation_space = _spaces(self.cfg, observation)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.single_action_space = spaces.Discrete(5)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._observe = _Observer(self.maze, observation)
+        self._rngs: list[np.random.Generator] = []
+        self._moves = np.zeros(self.num_envs, np.int64)
+        self._ended = np.zeros(self.num_envs, bool)
+        self._frames: list[FrameMaker] | None = None
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        super().reset(seed=seed if isinstance(seed, int) else None)
+        seeds = [None] * self.num_envs if seed is None else \
+            [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"reset(seed=...) needs one seed per environment ({self.num_envs}), got {len(seeds)}")
+        self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        self._start(np.arange(self.num_envs))
+        return self._observe(), self._infos(np.zeros(self.num_envs, bool))
+
+    def step(self, actions):
+        if not self._rngs:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(actions)
+        if a.shape != (self.num_envs,) or a.dtype.kind not in "iu" or a.min() < 0 or a.max() > 4:
+            raise ValueError(f"actions must be {self.num_envs} integers in 0..4, got {actions!r}")
+        restart = np.flatnonzero(self._ended)
+        going = np.flatnonzero(~self._ended)
+        reward = np.zeros(self.num_envs, np.float64)
+        terminated = np.zeros(self.num_envs, bool)
+        truncated = np.zeros(self.num_envs, bool)
+        avoided = np.zeros(self.num_envs, bool)
+        if len(going):
+            m = self.maze.move(a[going].astype(np.int64), going)
+            self._moves[going] += 1
+            reward[going], terminated[going], truncated[going] = self.task.outcomes(
+                m.on_platform, m.avoided, self._moves[going])
+            avoided[going] = m.avoided
+        if len(restart):
+            self._start(restart)
+        self._ended = terminated | truncated
+        return self._observe(), reward, terminated, truncated, self._infos(avoided)
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        if self._frames is None:
+            self._frames = [FrameMaker(self.maze, i) for i in range(self.num_envs)]
+        return tuple(f.frame(Caption(0, int(self._moves[i]), None, -1, False, False, ENV_ID).text())
+                     for i, f in enumerate(self._frames))
+
+    def close_extras(self, **kwargs):
+        for f in self._frames or []:
+            f.close()
+        self._frames = None
+        self.maze.close()
+
+    def _start(self, robots: np.ndarray) -> None:
+        poses = np.array([random_start(self.cfg, self._rngs[i]) for i in robots.tolist()], np.float64)
+        self.maze.reset(poses, robots)
+        self._moves[robots] = 0
+        self._ended[robots] = False
+        for i in robots.tolist() if self._frames else ():
+            self._frames[i].new_episode()
+
+    def _infos(self, avoided: np.ndarray) -> dict:
+        return {"pose": self.maze.poses, "avoided": avoided.copy(), "moves": self._moves.copy()}
 
 
 def register() -> None:
-    if "WaterMaze-v0" not in gym.registry:
-        gym.register(id="WaterMaze-v0", entry_point="watermaze_mj.gym_env:WaterMazeEnv",
-                     max_episode_steps=None)
+    if ENV_ID not in gym.registry:
+        gym.register(id=ENV_ID, entry_point="watermaze_mj.gym_env:WaterMazeEnv",
+                     vector_entry_point="watermaze_mj.gym_env:WaterMazeVectorEnv", max_episode_steps=None)

@@ -1,4 +1,28 @@
-"""WaterMaze: the public face of the simulator (reset / move / observe)."""
+"""The maze: robots in the room, behind one interface, whichever backends move and see them.
+
+:class:`BatchedMaze` holds ``n`` robots: ``reset(poses)``, ``move(actions)``,
+``vectors()`` (the 54 panel heights) and ``images()`` (the three cameras),
+all on robot indices and arrays. How the robots move and how their vectors
+are computed are two backends, chosen once from :class:`Backends`:
+
+=============  ==========================================  ============================================
+``sim``        ``"physics"`` (default)                     ``"kinematic"``
+               the wheel servos under MuJoCo               the primitive computed exactly, vectorised
+``camera``     ``"rendered"`` (default)                    ``"analytic"``
+               MuJoCo renders, OpenCV segments             the panels projected from the pose
+=============  ==========================================  ============================================
+
+:class:`WaterMaze` is the public single-robot face (``n = 1``)::
+
+    maze = WaterMaze(seed=0)        # physics + rendered
+    obs = maze.reset()              # a random start; or reset(pose=(x, y, heading))
+    res = maze.move(2)              # forward
+    maze.close()
+
+Readers of the MuJoCo state go through :meth:`BatchedMaze.data` (or
+``WaterMaze.data``), the one place that brings an ``MjData`` up to date with a
+robot's pose (the kinematic backend writes it only when asked).
+"""
 
 from __future__ import annotations
 
@@ -6,47 +30,67 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import _gl  # noqa: F401
 import mujoco
 import numpy as np
 
-from .cameras import CameraRig
+from .analytic import AnalyticCamera
+from .cameras import RenderedCamera
 from .config import Config, load_config
-from .fastsim import KinematicRobot
-from .robot import Robot, wrap
+from .robot import LOCOMOTION, Moves, SimulationError
+from .task import random_start
 from .world import build_model
 
 ACTION_NAMES = ("hard left", "left", "forward", "right", "hard right")
-SIMS = {"physics": Robot, "kinematic": KinematicRobot}
+SIMS = tuple(LOCOMOTION)
+"""The locomotion backends (``sim``), the default first."""
+CAMERAS = ("rendered", "analytic")
+"""The camera backends (``camera``), the default first."""
+
+__all__ = ["ACTION_NAMES", "CAMERAS", "SIMS", "Backends", "BatchedMaze", "MoveResult", "Observation",
+           "SimulationError", "WaterMaze"]
 
 
-def random_start(cfg: Config, rng: np.random.Generator) -> tuple[float, float, float]:
-    """A uniform start (SPEC section 2): at least ``start.wall_margin`` from every wall,
-    off the platform, uniform heading in [-pi, pi)."""
-    m, pl = cfg.start.wall_margin, cfg.platform
-    while True:
-        x = rng.uniform(m, cfg.room.width - m)
-        y = rng.uniform(m, cfg.room.depth - m)
-        if math.hypot(x - pl.x, y - pl.y) > pl.radius:
-            return (float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+def check_choice(name: str, value, choices) -> str:
+    """``value`` if it is one of ``choices``, else a one-line ValueError that lists them."""
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"unknown {name} {value!r}; choose from {', '.join(map(repr, choices))}")
+    return value
 
 
-def random_poses(cfg: Config, rng: np.random.Generator, n: int) -> np.ndarray:
-    """(n, 3) poses drawn as :func:`random_start` draws one, vectorised (rejection in batches)."""
-    m, pl = cfg.start.wall_margin, cfg.platform
-    out = np.empty((0, 3))
-    while len(out) < n:
-        k = max(1024, int((n - len(out)) * 1.1))
-        x = rng.uniform(m, cfg.room.width - m, k)
-        y = rng.uniform(m, cfg.room.depth - m, k)
-        h = rng.uniform(-math.pi, math.pi, k)
-        keep = np.hypot(x - pl.x, y - pl.y) > pl.radius
-        out = np.concatenate([out, np.column_stack([x, y, h])[keep]])
-    return out[:n]
+@dataclass(frozen=True)
+class Backends:
+    """Which locomotion (``sim``) and camera backends a maze uses: chosen once, at the edge (the
+    command line, ``gym.make``), and passed down as this one object."""
+
+    sim: str = "physics"
+    camera: str = "rendered"
+
+    def __post_init__(self):
+        check_choice("sim", self.sim, SIMS)
+        check_choice("camera", self.camera, CAMERAS)
+
+    @property
+    def fast(self) -> bool:
+        """Both fast paths (kinematic + analytic): no physics, no rendering."""
+        return self.sim == "kinematic" and self.camera == "analytic"
+
+    @property
+    def lockstep(self) -> bool:
+        """Whether one process moving many robots in lock step beats spreading them over
+        processes: on the fast path one vectorised step serves every robot; under physics or
+        rendering each robot costs its own work, and processes run it in parallel."""
+        return self.fast
+
+    def __str__(self) -> str:
+        return f"{self.sim} + {self.camera}"
+
+    def maze(self, config: Config, n: int = 1) -> "BatchedMaze":
+        """A maze of ``n`` robots on these backends."""
+        return BatchedMaze(config, n, self)
 
 
-class SimulationError(RuntimeError):
-    """MuJoCo reported an instability (a warning counter went up)."""
+FAST = Backends("kinematic", "analytic")
+"""The fast path on both counts."""
 
 
 @dataclass(frozen=True)
@@ -69,45 +113,180 @@ class MoveResult:
     timed_out: bool = False  # the move hit motion.max_move_time (should never happen)
 
 
+class BatchedMaze:
+    """``n`` robots in the room of ``config``, moved and seen by ``backends`` (module docstring).
+
+    Methods take ``robots``, an array of robot indices (default: all, in order), and return
+    one row per robot. Poses are (x m, y m, heading rad) float64; heading counter-clockwise
+    from east, in [-pi, pi).
+    """
+
+    def __init__(self, config: Config | None = None, n: int = 1, backends: Backends = Backends()):
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"n (robots) must be an integer >= 1, got {n!r}")
+        if not isinstance(backends, Backends):
+            raise ValueError(f"backends must be a Backends(sim, camera), got {backends!r}")
+        self.config = config if config is not None else Config.default()
+        self.n, self.backends = int(n), backends
+        self.model = build_model(self.config)
+        self.locomotion = LOCOMOTION[backends.sim](self.config, self.model, self.n)
+        cam = self.config.cameras
+        self._rendered = RenderedCamera(self.model, cam.width, cam.height_px)
+        self._camera = self._rendered if backends.camera == "rendered" else AnalyticCamera(self.config)
+        self._all = np.arange(self.n)
+        self._radius = float(self.model.geom("chassis").size[0])
+        self._closed = False
+
+    # ------------------------------------------------------------------ state
+    @property
+    def poses(self) -> np.ndarray:
+        """(n, 3) the robots' poses (a copy)."""
+        return np.array(self.locomotion.poses(self._all), np.float64)
+
+    def pose(self, robot: int = 0) -> tuple[float, float, float]:
+        """One robot's pose as a tuple of floats."""
+        x, y, h = self.locomotion.poses(self._robots([robot]))[0].tolist()
+        return (x, y, h)
+
+    def on_platform(self, robots=None) -> np.ndarray:
+        """(m,) bool: the robots' centres are within the platform's radius (the infrared sensor)."""
+        p = self.locomotion.poses(self._robots(robots))
+        pl = self.config.platform
+        return (p[:, 0] - pl.x) ** 2 + (p[:, 1] - pl.y) ** 2 <= pl.radius**2
+
+    def data(self, robot: int = 0) -> mujoco.MjData:
+        """An ``MjData`` that shows robot ``robot`` (sensors computed): its own under physics, a scratch
+        state written now under the kinematic backend (valid until the next call)."""
+        self._check_open()
+        return self.locomotion.data(int(self._robots([robot])[0]))
+
+    # ------------------------------------------------------------------ acting
+    def reset(self, poses, robots=None) -> None:
+        """Place ``robots`` at rest at ``poses`` (m, 3); a pose outside the room is a ValueError."""
+        self._check_open()
+        robots = self._robots(robots)
+        self.locomotion.place(robots, self.checked_poses(poses, len(robots)))
+
+    def move(self, actions, robots=None) -> Moves:
+        """One move of each of ``robots``: ``actions`` (m,) integers 0..4 (hard left, left, forward,
+        right, hard right). Returns their :class:`~watermaze_mj.robot.Moves`."""
+        self._check_open()
+        robots = self._robots(robots)
+        return self.locomotion.move(robots, self.checked_actions(actions, len(robots)))
+
+    # ------------------------------------------------------------------ sensing
+    def vectors(self, robots=None) -> np.ndarray:
+        """(m, 54) float32 perception vectors of ``robots`` by the camera backend."""
+        self._check_open()
+        return self._camera.vectors_at(self.locomotion, self._robots(robots))
+
+    def images(self, robots=None) -> np.ndarray:
+        """(m, 3, H, W, 3) uint8: the three rendered camera images of each robot (any backends)."""
+        self._check_open()
+        return np.stack([self._rendered.images(self.locomotion.data(i)) for i in self._robots(robots).tolist()])
+
+    def ranges(self, robot: int = 0) -> np.ndarray:
+        """MuJoCo's range finder readings (n_rays,) of one robot, metres, right to left; -1 for no hit."""
+        self._check_open()
+        return self.locomotion.ranges(int(self._robots([robot])[0]))
+
+    def close(self) -> None:
+        """Release the renderer (safe to call twice); the maze cannot be used afterwards."""
+        self._rendered.close()
+        self._closed = True
+
+    def __enter__(self) -> "BatchedMaze":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ checks
+    def _check_open(self) -> None:
+        if self._closed:
+            raise ValueError("this maze is closed; make a new one")
+
+    def _robots(self, robots) -> np.ndarray:
+        if robots is None:
+            return self._all
+        idx = np.asarray(robots)
+        if idx.ndim != 1 or (idx.size and idx.dtype.kind not in "iu"):
+            raise ValueError(f"robots must be a 1-d array of robot indices, got {robots!r}")
+        idx = idx.astype(np.int64)
+        if idx.size and (idx.min() < 0 or idx.max() >= self.n):
+            raise ValueError(f"robot indices must be in 0..{self.n - 1}, got {idx.tolist()}")
+        return idx
+
+    def checked_actions(self, actions, m: int) -> np.ndarray:
+        """``actions`` as (m,) int64 in 0..4, or a one-line ValueError."""
+        a = np.asarray(actions)
+        if a.shape != (m,) or (m and (a.dtype.kind not in "iu")):
+            raise ValueError(f"actions must be {m} integers in 0..4 ({', '.join(ACTION_NAMES)}), got {actions!r}")
+        a = a.astype(np.int64)
+        if m and (a.min() < 0 or a.max() > 4):
+            raise ValueError(f"actions must be integers in 0..4 ({', '.join(ACTION_NAMES)}), got {a.tolist()}")
+        return a
+
+    def checked_poses(self, poses, m: int) -> np.ndarray:
+        """(m, 3) float64 poses inside the room (the robot must fit), headings wrapped to [-pi, pi)."""
+        try:
+            p = np.array(poses, np.float64).reshape(m, 3)
+        except (TypeError, ValueError):
+            raise ValueError(f"poses must be {m} x (x m, y m, heading rad), got {poses!r}") from None
+        if not np.isfinite(p).all():
+            raise ValueError(f"pose must be finite, got {tuple(p[~np.isfinite(p).all(axis=1)][0].tolist())!r}")
+        room, r = self.config.room, self._radius
+        inside = (p[:, 0] >= r) & (p[:, 0] <= room.width - r) & (p[:, 1] >= r) & (p[:, 1] <= room.depth - r)
+        if not inside.all():
+            bad = tuple(p[np.argmin(inside)].tolist())
+            raise ValueError(f"pose {bad!r} is outside the room: allowed {r:g} <= x <= {room.width - r:g}, "
+                             f"{r:g} <= y <= {room.depth - r:g} (m; the robot's radius is {r:g} m)")
+        p[:, 2] = (p[:, 2] + math.pi) % (2 * math.pi) - math.pi
+        return p
+
+
 class WaterMaze:
-    """The simulated robot water maze of Busch et al. (ICRA 2007).
+    """The simulated robot water maze of Busch et al. (ICRA 2007): one robot.
 
     >>> maze = WaterMaze(seed=0)
     >>> obs = maze.reset()                 # a random start
     >>> res = maze.move(2)                 # forward
     >>> maze.close()
 
-    ``seed`` seeds the random starts (one ``np.random.Generator``).
-    ``sim="physics"`` (the default) drives the wheels under MuJoCo physics;
-    ``sim="kinematic"`` is the fast path that sets poses directly (see
-    :class:`watermaze_mj.fastsim.KinematicRobot`; it writes poses into
-    ``data`` lazily, when :meth:`observe`, :attr:`on_platform` or the range
-    finder read it). Rendering is lazy: the renderer is made at the first
-    :meth:`observe`.
+    ``seed`` seeds the random starts (one ``np.random.Generator``). ``sim="physics"`` (the
+    default) drives the wheels under MuJoCo physics; ``sim="kinematic"`` is the fast path
+    that computes the same moves exactly (``tests/test_kinematic.py`` states how closely
+    they agree). ``camera`` chooses how :meth:`vector` computes the 54 panel heights:
+    ``"rendered"`` (default) or ``"analytic"``. Rendering is lazy: the renderer is made at
+    the first :meth:`observe`.
     """
 
-    def __init__(self, config: Config | None = None, seed: int | None = 0, sim: str = "physics"):
-        if sim not in SIMS:
-            raise ValueError(f"unknown sim {sim!r}; choose from {', '.join(map(repr, SIMS))}")
-        self.config = config if config is not None else Config.default()
-        self.sim = sim
-        self.model = build_model(self.config)
-        self.data = mujoco.MjData(self.model)
-        self.robot = SIMS[sim](self.config, self.model, self.data)
+    def __init__(self, config: Config | None = None, seed: int | None = 0, sim: str = "physics",
+                 camera: str = "rendered"):
+        self._maze = BatchedMaze(config, 1, Backends(sim, camera))
+        self.config, self.model, self.sim = self._maze.config, self._maze.model, sim
         self.rng = np.random.default_rng(seed)
-        self._rig: CameraRig | None = None
-        self._settle()
 
     @classmethod
-    def from_config(cls, path: str | Path, seed: int | None = 0, sim: str = "physics") -> "WaterMaze":
+    def from_config(cls, path: str | Path, seed: int | None = 0, sim: str = "physics",
+                    camera: str = "rendered") -> "WaterMaze":
         """A maze from a TOML file overriding the defaults."""
-        return cls(load_config(path), seed=seed, sim=sim)
+        return cls(load_config(path), seed=seed, sim=sim, camera=camera)
+
+    @property
+    def backends(self) -> Backends:
+        return self._maze.backends
+
+    @property
+    def batch(self) -> BatchedMaze:
+        """The underlying one-robot :class:`BatchedMaze`."""
+        return self._maze
 
     # ------------------------------------------------------------------ state
     @property
     def pose(self) -> tuple[float, float, float]:
-        """(x m, y m, heading rad in [-pi, pi)) from the simulation state."""
-        return self.robot.pose
+        """(x m, y m, heading rad in [-pi, pi))."""
+        return self._maze.pose(0)
 
     @property
     def platform(self) -> tuple[float, float, float]:
@@ -118,9 +297,18 @@ class WaterMaze:
     @property
     def on_platform(self) -> bool:
         """The infrared sensor, read from the ``platform_pos`` sensor."""
-        self.robot.sync()
         xy = self.data.sensor("platform_pos").data[:2]
         return bool(math.hypot(xy[0], xy[1]) <= self.config.platform.radius)
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The ``mujoco.MjData`` showing the robot, up to date (see :meth:`BatchedMaze.data`)."""
+        return self._maze.data(0)
+
+    @property
+    def ranges(self) -> np.ndarray:
+        """The range finder's readings (n_rays,), metres from the robot's centre, right to left."""
+        return self._maze.ranges(0)
 
     # ------------------------------------------------------------------ episode
     def random_pose(self) -> tuple[float, float, float]:
@@ -129,34 +317,30 @@ class WaterMaze:
 
     def reset(self, pose: tuple[float, float, float] | None = None, observe: bool = True) -> Observation | None:
         """Place the robot at ``pose`` (x, y, heading rad) or a random start; return what it sees."""
-        pose = self.random_pose() if pose is None else self._checked_pose(pose)
-        self.robot.place(*pose)
+        pose = self.random_pose() if pose is None else _pose_tuple(pose)
+        self._maze.reset([pose])
         return self.observe() if observe else None
 
     def move(self, action: int) -> MoveResult:
         """One of the five actions: 0 hard left, 1 left, 2 forward, 3 right, 4 hard right."""
-        if isinstance(action, bool) or not isinstance(action, (int, np.integer)) or not 0 <= action <= 4:
+        if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)) or not 0 <= action <= 4:
             raise ValueError(f"action must be an integer in 0..4 ({', '.join(ACTION_NAMES)}), got {action!r}")
-        out = self.robot.move(int(action))
-        if self.sim == "physics":  # the kinematic robot sets its pose and sensors itself
-            mujoco.mj_forward(self.model, self.data)
-            self._check_stable()
-            out.on_platform = out.on_platform or self.on_platform
-        return MoveResult(self.pose, out.on_platform, out.avoided, out.sim_time, out.timed_out)
+        m = self._maze.move(np.array([int(action)]))
+        x, y, h = m.poses[0].tolist()
+        return MoveResult((x, y, h), bool(m.on_platform[0]), bool(m.avoided[0]), float(m.sim_time[0]),
+                          bool(m.timed_out[0]))
 
     def observe(self) -> Observation:
         """Render the three cameras and read the range finder and platform sensor."""
-        if self._rig is None:
-            cam = self.config.cameras
-            self._rig = CameraRig(self.model, cam.width, cam.height_px)
-        self.robot.sync()
-        return Observation(self._rig.render(self.data), self.robot.ranges, self.on_platform)
+        return Observation(self._maze.images()[0], self.ranges, self.on_platform)
+
+    def vector(self) -> np.ndarray:
+        """(54,) float32: the panel heights at the current pose, by the maze's camera backend."""
+        return self._maze.vectors()[0]
 
     def close(self) -> None:
         """Release the renderer (safe to call twice)."""
-        if self._rig is not None:
-            self._rig.close()
-            self._rig = None
+        self._maze.close()
 
     def __enter__(self) -> "WaterMaze":
         return self
@@ -164,32 +348,10 @@ class WaterMaze:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    # ------------------------------------------------------------------ helpers
-    def _check_stable(self) -> None:
-        """MuJoCo counts instabilities in ``data.warning``; a move that caused one is an error."""
-        counts = self.data.warning.number
-        if counts.any():
-            bad = [mujoco.mjtWarning(i).name for i in range(len(counts)) if counts[i]]
-            raise SimulationError(f"the simulation became unstable ({', '.join(bad)}) at pose {self.pose}; "
-                                  f"try a smaller motion.timestep (now {self.config.motion.timestep} s)")
 
-    def _settle(self) -> None:
-        cfg = self.config
-        self.robot.place(cfg.room.width / 2, cfg.room.depth / 2, 0.0)
-        self.robot.rest_height = self.robot.settle(1.0)
-
-    def _checked_pose(self, pose) -> tuple[float, float, float]:
-        try:
-            x, y, h = (float(v) for v in pose)
-        except (TypeError, ValueError):
-            raise ValueError(f"pose must be (x m, y m, heading rad), got {pose!r}") from None
-        room = self.config.room
-        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(h)):
-            raise ValueError(f"pose must be finite, got {pose!r}")
-        r = float(self.model.geom("chassis").size[0])  # the robot must fit between the walls
-        if not (r <= x <= room.width - r and r <= y <= room.depth - r):
-            raise ValueError(
-                f"pose {tuple(pose)!r} is outside the room: allowed {r:g} <= x <= {room.width - r:g}, "
-                f"{r:g} <= y <= {room.depth - r:g} (m; the robot's radius is {r:g} m)"
-            )
-        return (x, y, wrap(h))
+def _pose_tuple(pose) -> tuple[float, float, float]:
+    try:
+        x, y, h = (float(v) for v in pose)
+    except (TypeError, ValueError):
+        raise ValueError(f"pose must be (x m, y m, heading rad), got {pose!r}") from None
+    return (x, y, h)

@@ -12,6 +12,9 @@ import math
 from pathlib import Path
 from typing import Callable
 
+from ..config import Config, load_config
+from ..maze import CAMERAS, SIMS, Backends
+
 
 class UsageError(Exception):
     """Bad input from the command line: printed as one line, exit code 2."""
@@ -75,10 +78,25 @@ def out_dir(path: Path) -> Path:
     return path
 
 
-def load_cfg(args):
-    from ..config import Config, load_config
-
+def load_cfg(args) -> Config:
     return load_config(args.config) if args.config else Config.default()
+
+
+SIM_HELP = "physics (MuJoCo wheels, the default) or kinematic (the same moves computed exactly, fast)"
+CAMERA_HELP = "rendered (MuJoCo + OpenCV, the default) or analytic (projected panels, fast; chosen explicitly)"
+
+
+def backend_arguments(p: argparse.ArgumentParser, sim: bool = True, camera: bool = True) -> None:
+    """``--sim`` and ``--camera``: the backends, chosen here, at the edge, and passed down as one object."""
+    if sim:
+        p.add_argument("--sim", choices=SIMS, default=SIMS[0], help=SIM_HELP)
+    if camera:
+        p.add_argument("--camera", choices=CAMERAS, default=CAMERAS[0], help=CAMERA_HELP)
+
+
+def backends_of(args) -> Backends:
+    """The :class:`~watermaze_mj.maze.Backends` of ``--sim`` and ``--camera``."""
+    return Backends(getattr(args, "sim", SIMS[0]), getattr(args, "camera", None) or CAMERAS[0])
 
 
 def out_file(path: Path, suffix: str) -> Path:

@@ -6,20 +6,16 @@ import argparse
 import time
 from pathlib import Path
 
-from . import UsageError, command, finite, load_cfg, nonneg_int, out_dir, pos_int
+from ..pipelines.protocols import PROTOCOLS, ProtocolSettings, run_protocol
+from . import UsageError, backend_arguments, backends_of, command, finite, load_cfg, nonneg_int, out_dir, pos_int
 
 
 def _configure(p: argparse.ArgumentParser) -> None:
-    from ..experiments.protocols import PROTOCOLS, ProtocolSettings
-
     d = ProtocolSettings()
     p.add_argument("name", choices=PROTOCOLS, metavar="NAME", help="reversal, probe or dmp")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="results folder; a rerun resumes")
     p.add_argument("--seeds", type=pos_int, default=5, metavar="K", help="seeds --seed .. --seed + K - 1 (default 5)")
-    p.add_argument("--sim", choices=("physics", "kinematic"), default="physics",
-                   help="physics (MuJoCo wheels, the default) or kinematic (poses set directly, fast)")
-    p.add_argument("--camera", choices=("rendered", "analytic"), default="rendered",
-                   help="rendered (MuJoCo + OpenCV, the default) or analytic (projected panels, fast)")
+    backend_arguments(p)
     p.add_argument("--train", type=nonneg_int, default=d.train, metavar="N",
                    help=f"graph transitions and TD training moves before the protocol (default {d.train:,})")
     p.add_argument("--baseline", type=pos_int, default=d.baseline, metavar="E", help="reversal: episodes before the move")
@@ -35,8 +31,6 @@ def _configure(p: argparse.ArgumentParser) -> None:
 
 @command("experiment", "protocols beyond the paper: reversal, probe trials, delayed matching-to-place", _configure)
 def cmd_experiment(args) -> None:
-    from ..experiments.protocols import ProtocolSettings, run_protocol
-
     try:
         st = ProtocolSettings(train=args.train, baseline=args.baseline, after=args.after, window=args.window,
                               criterion=args.criterion, probe_moves=args.probe_moves, days=args.days,
@@ -45,7 +39,7 @@ def cmd_experiment(args) -> None:
         raise UsageError(f"--{str(exc).split()[0].replace('_', '-')}: {exc}") from None
     cfg, out = load_cfg(args), out_dir(args.out)
     t0 = time.perf_counter()
-    run_protocol(cfg, args.name, out, seeds=args.seeds, seed=args.seed, sim=args.sim, camera=args.camera, settings=st,
+    run_protocol(cfg, args.name, out, seeds=args.seeds, seed=args.seed, backends=backends_of(args), settings=st,
                  workers=args.workers)
     print(f"wrote {out}: report.md, {args.name}.png, {args.name}.csv, run.json; {time.perf_counter() - t0:.0f} s")
     print((out / "report.md").read_text())

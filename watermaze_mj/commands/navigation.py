@@ -14,7 +14,15 @@ import json
 import time
 from pathlib import Path
 
-from . import UsageError, command, load_cfg, nonneg_int, out_dir, pos_int
+from navigation import GraphNavigator, RandomNavigator, TDNavigator
+
+from ..config import to_dict
+from ..experiments.episodes import summarise, write_episodes_csv
+from ..experiments.maps import load_sofm, train_sofm
+from ..experiments.pool import default_workers
+from ..experiments.training import (collect_transitions, evaluate, load_transitions, oracle_navigator,
+                                    save_transitions, train_td)
+from . import UsageError, backend_arguments, backends_of, command, load_cfg, nonneg_int, out_dir, pos_int
 
 NAVIGATORS = ("graph", "td", "random", "oracle")
 
@@ -23,10 +31,7 @@ def _paths(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the outputs (created)")
     p.add_argument("--som", type=Path, default=None, metavar="FILE.npz",
                    help="a saved SOFM (default: train a [sofm] map from --seed and save DIR/som.npz)")
-    p.add_argument("--sim", choices=("physics", "kinematic"), default="physics",
-                   help="physics (MuJoCo wheels, the default) or kinematic (poses set directly, fast)")
-    p.add_argument("--camera", choices=("rendered", "analytic"), default="rendered",
-                   help="rendered (MuJoCo + OpenCV, the default) or analytic (projected panels, fast)")
+    backend_arguments(p)
     p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
 
 
@@ -41,8 +46,6 @@ def _start(args) -> Path:
 
 def _som(args, cfg, out: Path):
     """The SOFM of ``--som``, or a new ``[sofm]`` map saved in ``out``."""
-    from ..experiments.perceiver import load_sofm, train_sofm
-
     if args.som is not None:
         return load_sofm(args.som)
     som = train_sofm(cfg, args.seed, args.camera, workers=args.workers, progress=True)
@@ -53,8 +56,6 @@ def _som(args, cfg, out: Path):
 
 
 def _workers(args) -> int:
-    from ..experiments.training import default_workers
-
     return args.workers or default_workers()
 
 
@@ -64,8 +65,6 @@ def _write_json(path: Path, data: dict) -> None:
 
 
 def _run_info(args, cfg, seconds: float) -> dict:
-    from ..config import to_dict
-
     return {"seed": args.seed, "sim": args.sim, "camera": args.camera, "wall_s": round(seconds, 3),
             "som": str(args.som) if args.som else "som.npz", "config": to_dict(cfg)}
 
@@ -81,14 +80,10 @@ def _configure_collect(p: argparse.ArgumentParser) -> None:
 @command("collect", "record transitions of random-action walks for the graph navigator (npz, CSV)",
          _configure_collect)
 def cmd_collect(args) -> None:
-    from ..experiments.episodes import write_episodes_csv
-    from ..experiments.training import collect_transitions, save_transitions
-
     cfg, out = load_cfg(args), _start(args)
     som = _som(args, cfg, out)
     t0 = time.perf_counter()
-    tr = collect_transitions(cfg, som, args.transitions, args.seed, args.sim, args.camera, _workers(args),
-                             progress=True)
+    tr = collect_transitions(cfg, som, args.transitions, args.seed, backends_of(args), _workers(args), progress=True)
     seconds = time.perf_counter() - t0
     save_transitions(out / "transitions.npz", tr)
     print(f"wrote {out / 'transitions.npz'}: {len(tr)} transitions in {seconds:.1f} s")
@@ -125,15 +120,12 @@ def _configure_train_td(p: argparse.ArgumentParser) -> None:
 
 @command("train-td", "train the TD navigator on its own episodes (npz per checkpoint, CSV)", _configure_train_td)
 def cmd_train_td(args) -> None:
-    from ..experiments.episodes import write_episodes_csv
-    from ..experiments.training import train_td
-
     cfg, out = load_cfg(args), _start(args)
     if any(c > args.moves for c in args.checkpoints):
         raise UsageError(f"--checkpoints must be <= --moves ({args.moves}), got {max(args.checkpoints)}")
     som = _som(args, cfg, out)
     episodes, t0 = [], time.perf_counter()
-    snaps = train_td(cfg, som, args.moves, args.seed, args.sim, args.camera, args.checkpoints,
+    snaps = train_td(cfg, som, args.moves, args.seed, backends_of(args), args.checkpoints,
                      on_episode=episodes.append, progress=True)
     seconds = time.perf_counter() - t0
     files = {}
@@ -166,10 +158,6 @@ def _configure_evaluate(p: argparse.ArgumentParser) -> None:
 
 def _navigator(args, cfg, som):
     """(navigator, training size or None) for ``--navigator``."""
-    from navigation import GraphNavigator, RandomNavigator, TDNavigator
-
-    from ..experiments.training import load_transitions, oracle_navigator
-
     kind = args.navigator
     if kind in ("random", "oracle"):
         if args.load or args.transitions:
@@ -194,15 +182,12 @@ def _navigator(args, cfg, som):
 
 @command("evaluate", "test a navigator (learning off) from uniformly random starts (CSV, JSON)", _configure_evaluate)
 def cmd_evaluate(args) -> None:
-    from ..experiments.episodes import summarise, write_episodes_csv
-    from ..experiments.training import evaluate
-
     cfg, out = load_cfg(args), _start(args)
     som = _som(args, cfg, out)
     nav, size = _navigator(args, cfg, som)
     n = args.episodes or cfg.evaluation.episodes
     t0 = time.perf_counter()
-    eps = evaluate(cfg, som, nav, n, args.seed, args.sim, args.camera, _workers(args), progress=True)
+    eps = evaluate(cfg, som, nav, n, args.seed, backends_of(args), _workers(args), progress=True)
     seconds = time.perf_counter() - t0
     kind = args.navigator
     write_episodes_csv(out / f"episodes-{kind}.csv", eps)

@@ -6,7 +6,10 @@ import argparse
 import time
 from pathlib import Path
 
-from . import UsageError, command, load_cfg, out_dir, pos_int
+from ..pipelines.reproduce import reproduce
+from ..pipelines.video import record_trials
+from . import UsageError, backend_arguments, backends_of, command, load_cfg, out_dir, pos_int
+from .navigation import NAVIGATORS, _navigator, _paths, _som
 
 
 def _configure_reproduce(p: argparse.ArgumentParser) -> None:
@@ -15,10 +18,7 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
                    help="results folder; rerunning with the same folder resumes")
     p.add_argument("--seeds", type=pos_int, default=1, metavar="K", help="seeds --seed .. --seed + K - 1")
-    p.add_argument("--sim", choices=("physics", "kinematic"), default="physics",
-                   help="physics (MuJoCo wheels, the default) or kinematic (poses set directly, fast)")
-    p.add_argument("--camera", choices=("rendered", "analytic"), default="rendered",
-                   help="rendered (MuJoCo + OpenCV, the default) or analytic (projected panels, fast)")
+    backend_arguments(p)
     p.add_argument("--executor", choices=("local", "ray"), default="local",
                    help="local process pool (default) or a Ray cluster")
     p.add_argument("--ray-address", default=None, metavar="ADDR", help="Ray cluster address (default: a local Ray)")
@@ -30,11 +30,9 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
 @command("reproduce", "the main job: Fig. 6, Table I, the figures, a trial video and report.md (resumable)",
          _configure_reproduce)
 def cmd_reproduce(args) -> None:
-    from ..experiments.reproduce import reproduce
-
     cfg, out = load_cfg(args), out_dir(args.out)
     t0 = time.perf_counter()
-    summary = reproduce(cfg, args.scale, out, seeds=args.seeds, seed=args.seed, sim=args.sim, camera=args.camera,
+    summary = reproduce(cfg, args.scale, out, seeds=args.seeds, seed=args.seed, backends=backends_of(args),
                         executor=args.executor, ray_address=args.ray_address, workers=args.workers,
                         video=not args.no_video, table1=not args.no_table1)
     print(f"wrote {out}: fig6.csv, fig6.png, report.md, run.json"
@@ -45,8 +43,6 @@ def cmd_reproduce(args) -> None:
 
 
 def _configure_video(p: argparse.ArgumentParser) -> None:
-    from .navigation import NAVIGATORS, _paths
-
     p.add_argument("--navigator", choices=NAVIGATORS, required=True)
     p.add_argument("--episodes", type=pos_int, default=3, metavar="N", help="episodes to film (default 3)")
     p.add_argument("--transitions", type=Path, default=None, metavar="FILE.npz",
@@ -63,9 +59,6 @@ def _configure_video(p: argparse.ArgumentParser) -> None:
 @command("video", "a video of test episodes: top-down map, trajectory, the three cameras, one frame per move",
          _configure_video)
 def cmd_video(args) -> None:
-    from ..reports.video import record_trials
-    from .navigation import _navigator, _som
-
     if args.out.suffix not in (".mp4", ".gif"):
         raise UsageError(f"--out {str(args.out)!r} must end in .mp4 or .gif")
     folder = out_dir(args.out.parent if str(args.out.parent) else Path("."))
@@ -78,5 +71,5 @@ def cmd_video(args) -> None:
     nav, size = _navigator(args, cfg, som)
     label = args.navigator + (f", {size:,} transitions" if size else "")
     t0 = time.perf_counter()
-    frames = record_trials(cfg, som, nav, args.episodes, args.seed, args.sim, args.camera, args.out, label, args.fps)
+    frames = record_trials(cfg, som, nav, args.episodes, args.seed, backends_of(args), args.out, label, args.fps)
     print(f"wrote {args.out}: {args.episodes} episodes, {frames} frames; {time.perf_counter() - t0:.1f} s")

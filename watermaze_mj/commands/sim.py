@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import time
 from pathlib import Path
 
-from . import command, finite, load_cfg, out_dir, out_file, pos_int
+from ..experiments.demo import pose_images, run_demo
+from ..experiments.sampling import sample
+from ..reports.images import write_pose_images
+from . import backend_arguments, command, finite, load_cfg, out_dir, out_file, pos_int
 
 
 def _configure_render(p: argparse.ArgumentParser) -> None:
@@ -17,11 +21,10 @@ def _configure_render(p: argparse.ArgumentParser) -> None:
 
 @command("render", "render the three camera images and a top-down view at a pose (PNG)", _configure_render)
 def cmd_render(args) -> None:
-    from ..reports.images import write_pose_images
-
     cfg = load_cfg(args)
     x, y, heading = args.pose
-    paths = write_pose_images(cfg, (x, y, math.radians(heading)), out_dir(args.out))
+    out = out_dir(args.out)
+    paths = write_pose_images(*pose_images(cfg, (x, y, math.radians(heading))), out)
     for path in paths:
         print(path)
 
@@ -35,8 +38,6 @@ def _configure_demo(p: argparse.ArgumentParser) -> None:
 @command("demo", "render the cameras at a pose and run a few random-policy episodes (images and a CSV)",
          _configure_demo)
 def cmd_demo(args) -> None:
-    from ..experiments.demo import run_demo
-
     run_demo(load_cfg(args), out_dir(args.out), episodes=args.episodes, seed=args.seed)
 
 
@@ -44,17 +45,12 @@ def cmd_demo(args) -> None:
 def _configure_sample(p: argparse.ArgumentParser) -> None:
     p.add_argument("--n", type=pos_int, required=True, metavar="N", help="number of random poses")
     p.add_argument("--out", type=Path, required=True, metavar="FILE.npz")
-    p.add_argument("--camera", choices=("rendered", "analytic"), default="rendered",
-                   help="rendered (MuJoCo + OpenCV, the default) or analytic (projected panels, fast)")
+    backend_arguments(p, sim=False)
     p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
 
 
 @command("sample", "random poses and their 54-vectors, in parallel over all cores (npz)", _configure_sample)
 def cmd_sample(args) -> None:
-    import time
-
-    from ..experiments.sampling import sample
-
     cfg = load_cfg(args)
     out = out_file(args.out, ".npz")
     t0 = time.perf_counter()

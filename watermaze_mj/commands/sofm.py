@@ -7,17 +7,20 @@ import shutil
 import time
 from pathlib import Path
 
-from . import UsageError, command, load_cfg, nonneg_int, out_dir, out_file, pos_int
+from perception.sofm import SOFM
 
-CAMERA_CHOICES = ("rendered", "analytic")
-CAMERA_HELP = "rendered (MuJoCo + OpenCV, the default) or analytic (projected panels, fast; chosen explicitly)"
+from ..experiments.coverage import (cached_samples, falls_with_size, parse_size, parse_sizes, table1_markdown,
+                                    table1_rows, train_maps, training_subset, write_table1)
+from ..experiments.sampling import draw_poses, load_samples, run_key, vectors_of
+from ..maze import CAMERAS as CAMERA_CHOICES
+from ..reports.sofm_figures import table1_figures
+from . import CAMERA_HELP, UsageError, command, load_cfg, nonneg_int, out_dir, out_file, pos_int
+
 PAPER_SIZES_TEXT = "4x4,8x8,12x12,14x14,16x16,20x20"
 
 
 def size_arg(text: str) -> tuple[int, int]:
     """argparse type: ``ROWSxCOLS`` -> (rows, cols)."""
-    from ..experiments.coverage import parse_size
-
     try:
         return parse_size(text)
     except ValueError as exc:
@@ -26,8 +29,6 @@ def size_arg(text: str) -> tuple[int, int]:
 
 def sizes_arg(text: str) -> list[tuple[int, int]]:
     """argparse type: ``ROWSxCOLS,ROWSxCOLS,...`` -> [(rows, cols), ...]."""
-    from ..experiments.coverage import parse_sizes
-
     try:
         return parse_sizes(text)
     except ValueError as exc:
@@ -61,8 +62,6 @@ def _configure_train(p: argparse.ArgumentParser) -> None:
 
 @command("train-sofm", "train a SOFM on random-pose vectors (or a samples file) and save it (npz)", _configure_train)
 def cmd_train_sofm(args) -> None:
-    from perception.sofm import SOFM
-
     cfg = load_cfg(args)
     out = out_file(args.out, ".npz")
     t0 = time.perf_counter()
@@ -78,10 +77,7 @@ def cmd_train_sofm(args) -> None:
 
 
 def _training_vectors(cfg, args, out: Path):
-    """(vectors (n, 54), camera) from --data, or sampled with --seed as ``perceiver.train_sofm`` samples."""
-    from ..experiments.coverage import training_subset
-    from ..experiments.sampling import draw_poses, load_samples, run_key, vectors_of
-
+    """(vectors (n, 54), camera) from --data, or sampled with --seed as ``maps.train_sofm`` samples."""
     if args.data is None:
         n, camera = args.samples or cfg.sofm.train_samples, args.camera or "rendered"
         parts = out.with_name(out.name + f".parts-{run_key(cfg, n, args.seed, camera)}")
@@ -128,9 +124,6 @@ def _configure_table1(p: argparse.ArgumentParser) -> None:
 @command("table1", "the paper's Table I (node coverage vs SOFM size) and Figs. 3, 4, 7 and the U-matrix",
          _configure_table1)
 def cmd_table1(args) -> None:
-    from ..experiments.coverage import cached_samples, falls_with_size, table1_markdown, table1_rows, train_maps
-    from ..experiments.coverage import write_table1
-
     _check_table1_args(args)
     cfg = load_cfg(args)
     out = out_dir(args.out)
@@ -166,9 +159,6 @@ def _check_table1_args(args) -> None:
 
 def _figures(cfg, args, maps: dict, poses, vectors, out: Path) -> tuple[Path, ...]:
     """fig3.png, fig4.png, fig7.png, umatrix.png; the 8x8 and 20x20 maps are trained if not in --sizes."""
-    from ..experiments.coverage import train_maps
-    from ..reports.sofm_figures import table1_figures
-
     missing = [s for s in ((8, 8), (20, 20)) if s not in maps]
     maps = {**maps, **train_maps(vectors, missing, args.train, args.seed)}
     return table1_figures(cfg, maps[(8, 8)], maps[(20, 20)], poses, vectors, out, args.fig3_camera,

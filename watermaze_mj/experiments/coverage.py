@@ -38,6 +38,7 @@ from tqdm import tqdm
 
 from perception.sofm import SOFM
 
+from .. import seeds
 from ..config import Config, to_dict
 from .sampling import VECTOR_SECTIONS, load_samples, sample
 
@@ -46,11 +47,10 @@ PAPER_SIZES: tuple[tuple[int, int], ...] = ((4, 4), (8, 8), (12, 12), (14, 14), 
 
 COLUMNS = ("rows", "cols", "sigma_x", "sigma_y", "area_m2", "heading_spread_deg", "empty_share",
            "nodes_used", "vectors")
-"""The columns of ``table1.csv``; the first five are fixed by SPEC section 3."""
+"""The columns of ``table1.csv``; the first five are the paper's (docs/table1.md)."""
 
 R_FLOOR = 1e-12  # smallest mean resultant length used in the circular standard deviation
 _SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
-_SUBSET_TAG = 0x7AB1E1  # seed stream of the training subset
 
 
 # --------------------------------------------------------------------------- sizes
@@ -204,7 +204,7 @@ def training_subset(vectors: np.ndarray, n: int, seed: int) -> np.ndarray:
         raise ValueError(f"training size must lie in 1..{len(vectors)} (the vectors available), got {n}")
     if n == len(vectors):
         return vectors
-    rng = np.random.default_rng(np.random.SeedSequence([seed, _SUBSET_TAG]))
+    rng = seeds.tagged(seed, seeds.SUBSET)
     return vectors[np.sort(rng.choice(len(vectors), n, replace=False))]
 
 

@@ -1,5 +1,5 @@
-"""What `make run` runs until the reproduction exists: camera images at a pose and
-a few random-policy episodes, written as PNG and CSV."""
+"""`watermaze demo`: a smoke test of the simulator. The camera images at the room's centre, then a
+few random-policy episodes (no SOFM) from the test starts of the seed, under physics."""
 
 from __future__ import annotations
 
@@ -10,22 +10,41 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from ..cameras import render_overhead
 from ..config import Config
 from ..maze import WaterMaze
 from ..reports.images import write_pose_images
-from .episodes import UniformRandom, mean_interval, run_episode, write_episodes_csv
+from ..task import Task
+from .episodes import mean_interval, write_episodes_csv
+from .runner import run
+from .training import test_jobs
+
+
+class UniformRandom:
+    """The random policy without a state: each of the five actions with probability 1/5."""
+
+    def act(self, node: int, rng: np.random.Generator) -> int:
+        return int(rng.integers(5))
+
+
+def pose_images(cfg: Config, pose: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """(the three camera images (3, H, W, 3), the top-down view (H, W, 3)) of the robot at ``pose``."""
+    with WaterMaze(cfg, seed=0) as maze:
+        obs = maze.reset(pose=pose)
+        return obs.images, render_overhead(maze.model, maze.data)
 
 
 def run_demo(cfg: Config, out: Path, episodes: int = 5, seed: int = 0) -> None:
     t0 = time.perf_counter()
     pose = (cfg.room.width / 2, cfg.room.depth / 2, math.pi / 2)
-    for p in write_pose_images(cfg, pose, out):
+    for p in write_pose_images(*pose_images(cfg, pose), out):
         print(f"wrote {p}")
-    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
-    eps = []
     with WaterMaze(cfg, seed=seed) as maze:
-        for _ in tqdm(range(episodes), desc="random episodes", unit="ep"):
-            eps.append(run_episode(maze, UniformRandom(), rng))
+        bar = tqdm(total=episodes, desc="random episodes", unit="ep")
+        jobs = run(maze.batch, Task(cfg), test_jobs(cfg, None, UniformRandom(), seed, 0, episodes),
+                   tick=lambda _, ended: bar.update(ended))
+        bar.close()
+    eps = [job.results[0] for job in jobs]
     write_episodes_csv(out / "episodes.csv", eps)
     m, lo, hi = mean_interval(np.array([e.moves for e in eps]))
     print(f"wrote {out / 'episodes.csv'}")

@@ -1,18 +1,9 @@
-"""Episodes: the loop lives here, outside the simulator and the navigators.
+"""Episode records: what the runner (``runner.py``) keeps of each episode, and the trajectory CSV.
 
-An episode starts at a given pose (or a random start of ``maze.rng``) and ends
-on the platform or after ``episode.max_moves`` moves (50); a failed episode
-counts ``max_moves``. Per move it records the pose, the node, the action,
-whether avoidance fired and whether the robot is on the platform.
-
-The runner talks to a navigator (``navigation.Navigator``) through its
-protocol (docs/navigation.md): ``reset()``; per move ``act(node, rng)``, the
-move, and -- while the navigator is ``learning`` -- ``observe(node, action,
-next_node, reward)`` with ``next_node = GOAL`` on the platform and the reward
-from ``nav.reward(on_platform, avoided, timed_out)`` where the navigator has
-one (TD); finally ``end_episode(success)``. An :class:`OracleNavigator` is
-given the true pose before each decision. Any object with ``act(node, rng)``
-also works as a policy (it is only asked to act).
+An episode starts at a pose and ends on the platform or after its cap of moves
+(``episode.max_moves``, 50); a failed episode counts the cap. Per move it
+records the pose, the node, the action, whether avoidance fired and whether
+the robot is on the platform.
 """
 
 from __future__ import annotations
@@ -20,21 +11,13 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable, Protocol
+from typing import Iterable
 
 import numpy as np
-
-from navigation import GOAL, Navigator, OracleNavigator
-
-from ..maze import MoveResult, WaterMaze
 
 NO_NODE = -1
 """The node recorded when no state function is used; also the node after the move onto
 the platform (``navigation.GOAL`` is -1 too)."""
-
-
-class Policy(Protocol):
-    def act(self, node: int, rng: np.random.Generator) -> int: ...
 
 
 @dataclass
@@ -61,104 +44,25 @@ class Episode:
         return len(self.actions) if self.success or self.truncated else self.max_moves
 
 
-StateFn = Callable[[WaterMaze], int]
-
-
-@dataclass(frozen=True)
-class MoveInfo:
-    on_platform: bool
-    avoided: bool
-    last: bool  # the episode's last allowed move (max_moves)
-
-
-def run_episode(
-    maze: WaterMaze,
-    policy: Policy,
-    rng: np.random.Generator,
-    state: StateFn | None = None,
-    start: tuple[float, float, float] | None = None,
-    max_moves: int | None = None,
-    budget: int | None = None,
-    on_move: Callable[[int, int, int, MoveInfo], None] | None = None,
-) -> Episode:
-    """Run one episode of ``policy`` from ``start`` (x m, y m, heading rad; or a random start of ``maze.rng``).
-
-    ``state(maze)`` gives the node the policy acts on (e.g. a
-    :class:`~watermaze_mj.experiments.perceiver.Perceiver`); without it the node is
-    :data:`NO_NODE` and a navigator is not told its moves. ``rng`` serves the policy's
-    decisions (exploration, ties, random actions). ``budget`` cuts the episode after
-    that many moves (a training budget; the cut episode is ``truncated`` and is not
-    punished as a timeout). ``on_move(node, action, next_node, info)`` is called after
-    every move, once the navigator has observed it.
-    """
-    max_moves = maze.config.episode.max_moves if max_moves is None else max_moves
-    limit = max_moves if budget is None else min(max_moves, budget)
-    nav = policy if isinstance(policy, Navigator) else None
-    learns = nav is not None and nav.learning and state is not None
-    if nav is not None:
-        nav.reset()
-    maze.reset(pose=start, observe=False)
-    node = state(maze) if state else NO_NODE
-    rec = EpisodeRecorder(maze.pose, node)
-    res = None
-    for t in range(limit):
-        if isinstance(policy, OracleNavigator):
-            policy.set_pose(maze.pose)
-        action = int(policy.act(node, rng))
-        res = maze.move(action)
-        next_node = GOAL if res.on_platform else state(maze) if state else NO_NODE
-        last = t == max_moves - 1
-        if learns:
-            nav.observe(node, action, next_node, move_reward(nav, res, last))
-        rec.add(res, action, next_node)
-        if on_move is not None:
-            on_move(node, action, next_node, MoveInfo(res.on_platform, res.avoided, last))
-        node = next_node
-        if res.on_platform:
-            break
-    success = res is not None and res.on_platform
-    if nav is not None:
-        nav.end_episode(success)
-    return rec.episode(max_moves, truncated=not success and limit < max_moves)
-
-
-def move_reward(nav: Navigator, res: MoveResult, last: bool) -> float:
-    """The reward of one move for ``nav``: ``nav.reward(on_platform, avoided, timed_out)`` where it
-    has one (TD), else 0. ``timed_out``: the episode's last allowed move missed the platform."""
-    reward = getattr(nav, "reward", None)
-    return float(reward(res.on_platform, res.avoided, last and not res.on_platform)) if reward else 0.0
-
-
 class EpisodeRecorder:
     """Collects the per-move records of one episode."""
 
     def __init__(self, pose, node: int):
-        self.poses, self.nodes = [pose], [node]
+        self.poses, self.nodes = [tuple(pose)], [node]
         self.actions, self.avoided, self.on, self.times = [], [], [], []
 
-    def add(self, res: MoveResult, action: int, next_node: int) -> None:
-        self.poses.append(res.pose)
+    def add(self, pose, on_platform: bool, avoided: bool, sim_time: float, action: int, next_node: int) -> None:
+        self.poses.append(tuple(pose))
         self.nodes.append(next_node)
         self.actions.append(action)
-        self.avoided.append(res.avoided)
-        self.on.append(res.on_platform)
-        self.times.append(res.sim_time)
+        self.avoided.append(avoided)
+        self.on.append(on_platform)
+        self.times.append(sim_time)
 
     def episode(self, max_moves: int, truncated: bool = False) -> Episode:
         return Episode(np.array(self.poses, np.float64).reshape(-1, 3), np.array(self.nodes, np.int64),
                        np.array(self.actions, np.int64), np.array(self.avoided, bool), np.array(self.on, bool),
                        np.array(self.times, np.float64), max_moves, truncated)
-
-
-class UniformRandom:
-    """The random policy without a state: each of the five actions with probability 1/5.
-
-    (``navigation.RandomNavigator`` is the same policy for runs with a SOFM; it draws
-    the same actions from the same generator.)
-    """
-
-    def act(self, node: int, rng: np.random.Generator) -> int:
-        return int(rng.integers(5))
 
 
 EPISODE_COLUMNS = ("episode", "step", "t", "x", "y", "heading", "action", "node", "on_platform", "avoided", "move_time")

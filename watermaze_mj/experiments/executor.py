@@ -2,8 +2,8 @@
 
 A :class:`Task` names a module-level function, its keyword arguments (plain
 values) and the file it produces. The function writes that file itself,
-atomically (:func:`atomic_write_json`, :func:`atomic_save_npz`), so a file
-on disk is always whole; :func:`run_tasks` skips tasks whose file exists.
+atomically (``watermaze_mj/io.py``), so a file on disk is always whole;
+:func:`run_tasks` skips tasks whose file exists.
 An interrupted run therefore loses at most the tasks in flight, and a rerun
 resumes. Results depend only on each task's arguments (seeds included), so
 every executor and every number of workers gives the same files.
@@ -17,17 +17,15 @@ training runs go on). Tasks start in list order among those ready.
 from __future__ import annotations
 
 import importlib
-import json
-import multiprocessing as mp
 import os
-import signal
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable
 
-import numpy as np
 from tqdm import tqdm
+
+from .pool import one_blas_thread_per_worker, process_pool
 
 EXECUTORS = ("local", "ray")
 
@@ -52,22 +50,6 @@ def call(fn: str, kwargs: dict[str, Any], *_after: Any) -> Any:
     results of the tasks it waited for, unused: they are files)."""
     module, name = fn.split(":")
     return getattr(importlib.import_module(module), name)(**kwargs)
-
-
-BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-
-
-def one_blas_thread_per_worker() -> dict[str, str]:
-    """Make worker processes started from now on use one BLAS thread each (unless the user set
-    these variables): a pool already has a process per core, and OpenBLAS threads that spin
-    between calls would steal the other workers' cores. Returns the variables, for Ray."""
-    for name in BLAS_THREAD_VARIABLES:
-        os.environ.setdefault(name, "1")
-    return {name: os.environ[name] for name in BLAS_THREAD_VARIABLES}
-
-
-def _ignore_sigint() -> None:  # workers leave Ctrl-C to the parent
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def run_tasks(tasks: Iterable[Task], executor: str = "local", workers: int | None = None,
@@ -121,8 +103,7 @@ def _in_dependency_order(tasks: list[Task]) -> list[Task]:
 
 
 def _run_local(todo: list[Task], workers: int, bar) -> None:
-    one_blas_thread_per_worker()
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
+    pool = process_pool(workers)
     waiting = list(todo)
     unfinished = {t.key for t in todo}  # tasks done before this call are not waited for
     pending: dict = {}
@@ -150,7 +131,7 @@ def _run_local(todo: list[Task], workers: int, bar) -> None:
 
 def _run_ray(todo: list[Task], workers: int, address: str | None, bar) -> None:
     try:
-        import ray
+        import ray  # optional (the [ray] extra): imported only when asked for
     except ImportError:
         raise ValueError("executor 'ray' needs Ray: pip install 'watermaze-mj[ray]'") from None
     started = not ray.is_initialized()
@@ -176,32 +157,3 @@ def _run_ray(todo: list[Task], workers: int, address: str | None, bar) -> None:
     finally:
         if started:
             ray.shutdown()
-
-
-# --------------------------------------------------------------------------- atomic files
-
-
-def atomic_write_json(path: str | Path, obj: Any) -> None:
-    """Write JSON to ``path`` via a temporary file and a rename: never a partial file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(obj, indent=1, sort_keys=True) + "\n")
-    os.replace(tmp, path)
-
-
-def atomic_write_text(path: str | Path, text: str) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
-def atomic_save_npz(path: str | Path, **arrays: np.ndarray) -> None:
-    """``np.savez`` to ``path`` via a temporary file and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)

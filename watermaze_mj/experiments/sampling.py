@@ -13,46 +13,39 @@ format version, the camera path, the seed and the full config.
 
 from __future__ import annotations
 
-import atexit
 import hashlib
 import json
-import multiprocessing as mp
-import os
 import shutil
-import signal
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
+from .. import io, seeds
+from ..analytic import AnalyticCamera
 from ..config import Config, from_dict, to_dict
-from ..maze import random_poses
+from ..maze import CAMERAS, Backends, BatchedMaze, check_choice
+from ..task import random_poses
+from .pool import default_workers, run_ordered
 
 FORMAT = "watermaze-samples"
 FORMAT_VERSION = 1
-CAMERAS = ("rendered", "analytic")
-"""The camera paths, the default first."""
 CHUNK = 250  # poses per rendered task
 VECTOR_SECTIONS = ("room", "panels", "platform", "cameras", "start")
 """The config sections that decide the poses and their vectors (what a cached dataset must match)."""
 
-
-class SamplesFileError(ValueError):
-    """A samples file that cannot be used: one line saying why."""
+SamplesFileError = io.ArtifactError
+"""A samples file that cannot be used (one line saying why)."""
 
 
 def check_camera(camera: str) -> str:
-    """``camera`` if it is one of :data:`CAMERAS`, else a one-line ValueError listing them."""
-    if camera not in CAMERAS:
-        raise ValueError(f"unknown camera {camera!r}; choose from {', '.join(map(repr, CAMERAS))}")
-    return camera
+    """``camera`` if it is one of :data:`~watermaze_mj.maze.CAMERAS`, else a one-line ValueError listing them."""
+    return check_choice("camera", camera, CAMERAS)
 
 
 def draw_poses(cfg: Config, n: int, seed: int) -> np.ndarray:
-    """(n, 3) random poses of SPEC section 2 from ``seed`` (the 'poses' stream of the seed)."""
-    rng = np.random.default_rng(np.random.SeedSequence([seed, 0x5A4D]))
-    return random_poses(cfg, rng, n)
+    """(n, 3) random poses (uniform starts, docs/task.md) from ``seed``'s ``POSES`` stream (seeds.py)."""
+    return random_poses(cfg, seeds.tagged(seed, seeds.POSES), n)
 
 
 def vectors_of(cfg: Config, poses: np.ndarray, camera: str = "rendered", workers: int | None = None,
@@ -60,12 +53,10 @@ def vectors_of(cfg: Config, poses: np.ndarray, camera: str = "rendered", workers
     """(n, 54) float32 vectors of ``poses`` by the chosen camera path."""
     if check_camera(camera) == "analytic":
         return _analytic(cfg, poses, progress)
-    return _rendered(cfg, poses, workers or os.cpu_count() or 1, parts, progress)
+    return _rendered(cfg, poses, workers or default_workers(), parts, progress)
 
 
 def _analytic(cfg: Config, poses: np.ndarray, progress: bool) -> np.ndarray:
-    from ..analytic import AnalyticCamera
-
     cam = AnalyticCamera(cfg)
     out = np.empty((len(poses), 54), np.float32)
     step = 20_000
@@ -76,32 +67,24 @@ def _analytic(cfg: Config, poses: np.ndarray, progress: bool) -> np.ndarray:
 
 # --------------------------------------------------------------------------- rendered, in workers
 
-_WORKER = {}
+
+def _rendering_maze(cfg_dict: dict) -> BatchedMaze:
+    """A worker's context: one robot, placed at each pose, rendered (no physics runs)."""
+    return BatchedMaze(from_dict(cfg_dict), 1, Backends("kinematic", "rendered"))
 
 
-def _init_worker(cfg_dict: dict, in_pool: bool = True) -> None:
-    from ..maze import WaterMaze
-
-    if in_pool:  # Ctrl-C is the parent's to handle; it cancels the pool's pending chunks
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    maze = _WORKER["maze"] = WaterMaze(from_dict(cfg_dict), seed=None)
-    atexit.register(maze.close)  # an OSMesa renderer left to the garbage collector complains at exit
-
-
-def _render_chunk(poses: np.ndarray) -> np.ndarray:
-    from perception import perceive
-
-    maze = _WORKER["maze"]
-    return np.stack([perceive(maze.reset(pose=tuple(p)).images) for p in poses])
+def _render_chunk(maze: BatchedMaze, poses: np.ndarray) -> np.ndarray:
+    out = np.empty((len(poses), 54), np.float32)
+    for k, pose in enumerate(poses):
+        maze.reset(pose[None])
+        out[k] = maze.vectors()[0]
+    return out
 
 
 def render_vectors_here(cfg: Config, poses: np.ndarray) -> np.ndarray:
     """The rendered path in this process (no pool): for tests and small jobs."""
-    _init_worker(to_dict(cfg), in_pool=False)
-    try:
-        return _render_chunk(poses)
-    finally:
-        _WORKER.pop("maze").close()
+    with _rendering_maze(to_dict(cfg)) as maze:
+        return _render_chunk(maze, np.asarray(poses, np.float64))
 
 
 def _rendered(cfg: Config, poses: np.ndarray, workers: int, parts: Path | None, progress: bool) -> np.ndarray:
@@ -117,32 +100,19 @@ def _rendered(cfg: Config, poses: np.ndarray, workers: int, parts: Path | None, 
                 except (ValueError, OSError):
                     f.unlink()  # a chunk cut short by an interrupt: redo it
     todo = [i for i in range(len(chunks)) if i not in done]
-    bar = tqdm(total=len(poses), initial=sum(len(chunks[i]) for i in done), desc="rendered vectors",
-               unit="pose", disable=not progress)
-    from .executor import one_blas_thread_per_worker
+    with tqdm(total=len(poses), initial=sum(len(chunks[i]) for i in done), desc="rendered vectors",
+              unit="pose", disable=not progress) as bar:
 
-    one_blas_thread_per_worker()
-    pool = ProcessPoolExecutor(max_workers=max(1, min(workers, len(todo) or 1)), mp_context=mp.get_context("spawn"),
-                               initializer=_init_worker, initargs=(to_dict(cfg),))
-    try:
-        futures = {i: pool.submit(_render_chunk, chunks[i]) for i in todo}
-        for i in todo:
-            done[i] = futures[i].result()
+        def keep(k: int, vectors: np.ndarray) -> None:  # finished chunks stay in `parts` if interrupted
+            i = todo[k]
+            done[i] = vectors
             if parts is not None:
-                _atomic_save_npy(parts / f"chunk_{i:06d}.npy", done[i])
-            bar.update(len(chunks[i]))
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)  # finished chunks stay in `parts`
-        raise
-    pool.shutdown()
-    bar.close()
+                io.atomic_write(parts / f"chunk_{i:06d}.npy", lambda fh: np.save(fh, vectors, allow_pickle=False))
+            bar.update(len(vectors))
+
+        run_ordered(_render_chunk, [(chunks[i],) for i in todo], min(workers, max(1, len(todo))),
+                    factory=_rendering_maze, args=(to_dict(cfg),), on_done=keep)
     return np.concatenate([done[i] for i in range(len(chunks))]) if chunks else np.empty((0, 54), np.float32)
-
-
-def _atomic_save_npy(path: Path, arr: np.ndarray) -> None:
-    tmp = path.with_suffix(".tmp.npy")
-    np.save(tmp, arr, allow_pickle=False)
-    os.replace(tmp, path)
 
 
 # --------------------------------------------------------------------------- the artifact
@@ -169,30 +139,15 @@ def sample(cfg: Config, n: int, out: Path, seed: int = 0, camera: str = "rendere
 
 def save_samples(path: Path, poses: np.ndarray, vectors: np.ndarray, cfg: Config, extra: dict) -> None:
     """Write the samples file atomically (a temporary file, then a rename)."""
-    from .executor import atomic_save_npz
-
-    meta = {"format": FORMAT, "version": FORMAT_VERSION, "n": int(len(poses)), "config": to_dict(cfg), **extra}
-    atomic_save_npz(path, poses=np.asarray(poses, np.float64), vectors=np.asarray(vectors, np.float32),
-                    meta=np.array(json.dumps(meta)))
+    io.write_artifact(path, FORMAT, FORMAT_VERSION, {"n": int(len(poses)), "config": to_dict(cfg), **extra},
+                      {"poses": np.asarray(poses, np.float64), "vectors": np.asarray(vectors, np.float32)},
+                      compressed=False)
 
 
 def load_samples(path: str | Path) -> tuple[np.ndarray, np.ndarray, dict]:
     """(poses (n, 3), vectors (n, 54), meta) of a samples file; SamplesFileError says why not."""
-    path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            poses, vectors, meta = z["poses"], z["vectors"], json.loads(str(z["meta"]))
-    except FileNotFoundError:
-        raise SamplesFileError(f"samples file {str(path)!r} does not exist") from None
-    except KeyError as exc:
-        raise SamplesFileError(f"samples file {str(path)!r} has no {exc.args[0]!r} array: not a watermaze samples file") from None
-    except Exception as exc:  # truncated or not an npz at all
-        raise SamplesFileError(f"samples file {str(path)!r} cannot be read ({type(exc).__name__}: {exc})") from None
-    if meta.get("format") != FORMAT or meta.get("version") != FORMAT_VERSION:
-        raise SamplesFileError(
-            f"samples file {str(path)!r} is format {meta.get('format')!r} version {meta.get('version')!r}; "
-            f"expected {FORMAT!r} version {FORMAT_VERSION}"
-        )
+    meta, a = io.read_artifact(path, FORMAT, FORMAT_VERSION, ("poses", "vectors"), what="samples file")
+    poses, vectors = a["poses"], a["vectors"]
     if poses.shape != (len(poses), 3) or vectors.shape != (len(poses), 54):
         raise SamplesFileError(
             f"samples file {str(path)!r} holds poses {poses.shape} and vectors {vectors.shape}; expected (n, 3) and (n, 54)"

@@ -1,26 +1,9 @@
-"""Training and test runs of the navigators: random-walk transitions for the graph,
-TD's own training episodes, and test episodes.
+"""Training and test runs of the navigators, all through the one episode loop (``runner.py``):
+random-walk transitions for the graph, TD's own training episodes, and test episodes.
 
 Every run is a function of its arguments: the same seed gives the same results,
-whatever the number of worker processes or the size of their chunks.
-
-Seeds
-    Everything comes from one ``np.random.SeedSequence(seed)``, one generator per
-    concern. :func:`stream` ``(seed, *key)`` is the SeedSequence with
-    ``spawn_key = key``: ``stream(seed, i) == SeedSequence(seed).spawn(i + 1)[i]``
-    and so on down (``stream(seed, i, j) == stream(seed, i).spawn(j + 1)[j]``).
-
-    ==========================  ============================================
-    key                         concern
-    ==========================  ============================================
-    ``(0, w, 0)``, ``(0, w, 1)``  random walk ``w``: its starts, its actions
-    ``(1, 0)``, ``(1, 1)``        TD training: its episodes' starts, exploration
-    ``(2, i, 0)``, ``(2, i, 1)``  test episode ``i``: its start, its decisions
-    ==========================  ============================================
-
-    TD's initial weights come from ``TDNavigator(seed=seed)``. A test episode's
-    start depends on the seed and its index alone: every navigator and training
-    size meets the same 1000 starts.
+whatever the number of worker processes, the size of their chunks, or the
+number of robots moved in lock step. Seeds come from ``watermaze_mj/seeds.py``.
 
 Transitions (the graph's training data)
     Transition ``j`` belongs to random walk ``w = j // B`` (``B =
@@ -28,11 +11,9 @@ Transitions (the graph's training data)
     uniform random actions and, when a move reaches the platform (``next_node =
     GOAL``), goes on from a new random start; all from its own two streams. The
     collection is walk 0's ``B`` transitions in time order, then walk 1's, ...; the
-    last walk is cut at ``n``. Workers compute whole walks and the parent joins
-    them in walk order, so the result does not depend on the number of workers,
-    and ``collect_transitions(n)`` is the first ``n`` of ``collect_transitions(m)``
-    for every ``m >= n``: the graph at size ``N`` uses the first ``N`` transitions of
-    ONE collection.
+    last walk is cut at ``n``. So ``collect_transitions(n)`` is the first ``n`` of
+    ``collect_transitions(m)`` for every ``m >= n``: the graph at size ``N`` uses the
+    first ``N`` transitions of ONE collection.
 
 TD checkpoints
     :func:`train_td` trains one navigator on its own episodes (learning on,
@@ -43,71 +24,49 @@ TD checkpoints
     applied, the last one terminal; no timeout punishment unless that was the
     episode's 50th move), while training goes on with the original, unaffected.
     So checkpoint ``N`` of a long run equals the result of a run of ``N`` moves.
+    :func:`train_td_seeds` trains several seeds' navigators at once, one robot each.
+
+Test episodes
+    Episode ``i`` of a seed starts at :func:`test_start` and draws its decisions from
+    its own stream: every navigator and training size meets the same starts.
 
 Processes
-    Workers are ``spawn``ed (a renderer does not survive a fork) and each makes its
-    own maze; nothing here creates a renderer in the parent before the pool starts.
+    Where several processes help (physics or rendering), tasks of whole walks or
+    chunks of test episodes go to the pool of ``pool.py``; each worker makes its
+    own maze (a renderer does not survive a fork).
 """
 
 from __future__ import annotations
 
-import atexit
 import copy
 import hashlib
-import json
 import math
-import multiprocessing as mp
-import os
-import signal
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Iterator, Sequence
 
 import numpy as np
 from tqdm import tqdm
 
-from navigation import GOAL, N_ACTIONS, GraphNavigator, Navigator, OracleNavigator, TDNavigator
+from navigation import GOAL, GraphNavigator, Navigator, OracleNavigator, RandomNavigator, TDNavigator
 from perception.sofm import SOFM
 
-from ..config import Config, to_dict
-from ..maze import SIMS, WaterMaze, random_start
-from .episodes import NO_NODE, Episode, run_episode
-from .perceiver import Perceiver, check_camera
-
-WALKS, TD_TRAINING, TEST = 0, 1, 2  # first keys of the seed streams (module docstring)
-STARTS, DECISIONS = 0, 1  # second / third keys: starts, then actions / exploration / decisions
+from .. import io, seeds
+from ..config import Config, from_dict, to_dict
+from ..maze import Backends, BatchedMaze
+from ..task import Task, random_start
+from .episodes import Episode
+from .pool import run_ordered
+from .runner import EpisodeSpec, Job, one_episode, run
 
 FORMAT = "watermaze-mj transitions"
 FORMAT_VERSION = 1
 
-
-# --------------------------------------------------------------------------- seeds
-
-
-def stream(seed: int, *key: int) -> np.random.SeedSequence:
-    """The SeedSequence of ``seed`` with ``spawn_key = key`` (see the module docstring)."""
-    return np.random.SeedSequence(seed, spawn_key=tuple(int(k) for k in key))
+TransitionsFileError = io.ArtifactError
+"""A transitions file that cannot be used (one line saying why)."""
 
 
-def generator(seed: int, *key: int) -> np.random.Generator:
-    """``np.random.default_rng(stream(seed, *key))``: one generator per concern."""
-    return np.random.default_rng(stream(seed, *key))
-
-
-def test_start(cfg: Config, seed: int, episode: int) -> tuple[float, float, float]:
-    """The start (x m, y m, heading rad) of test episode ``episode``: from the seed and index alone."""
-    return random_start(cfg, generator(seed, TEST, episode, STARTS))
-
-
-# --------------------------------------------------------------------------- checks
-
-
-def check_sim(sim: str) -> str:
-    """``sim`` if it is a simulator path of :data:`watermaze_mj.maze.SIMS`, else a one-line ValueError."""
-    if sim not in SIMS:
-        raise ValueError(f"unknown sim {sim!r}; choose from {', '.join(map(repr, SIMS))}")
-    return sim
+# --------------------------------------------------------------------------- checks and streams
 
 
 def check_count(name: str, value, minimum: int = 1) -> int:
@@ -117,89 +76,53 @@ def check_count(name: str, value, minimum: int = 1) -> int:
     return int(value)
 
 
-def check_nodes(navigator: Navigator, som: SOFM) -> None:
+def check_nodes(navigator, som: SOFM) -> None:
     """The navigator was made for the SOFM's number of nodes (or for any)."""
-    if navigator.n_nodes is not None and navigator.n_nodes != som.n_nodes:
-        raise ValueError(f"the {navigator.kind} navigator was made for {navigator.n_nodes} SOFM nodes, "
+    n = getattr(navigator, "n_nodes", None)
+    if n is not None and n != som.n_nodes:
+        raise ValueError(f"the {navigator.kind} navigator was made for {n} SOFM nodes, "
                          f"but the SOFM has {som.n_nodes} ({som.rows}x{som.cols}); train it again for this SOFM")
 
 
-# --------------------------------------------------------------------------- workers
+def test_start(cfg: Config, seed: int, episode: int) -> tuple[float, float, float]:
+    """The start (x m, y m, heading rad) of test episode ``episode``: from the seed and index alone."""
+    return random_start(cfg, seeds.generator(seed, seeds.TEST, episode, seeds.STARTS))
 
 
-class Context:
-    """What one process runs episodes with: a maze, the state function, optionally a navigator."""
+def test_decisions(seed: int, episode: int) -> np.random.Generator:
+    """The generator of test episode ``episode``'s decisions."""
+    return seeds.generator(seed, seeds.TEST, episode, seeds.DECISIONS)
 
-    def __init__(self, cfg: Config, som: SOFM, sim: str, camera: str, navigator: Navigator | None = None):
-        self.cfg = cfg
-        self.maze = WaterMaze(cfg, seed=0, sim=sim)  # its own rng is never used: starts are given
-        self.state = Perceiver(som, camera)
-        self.navigator = navigator
+
+MAX_ROBOTS = 4096  # robots one maze moves in lock step at most
+
+
+def robots_for(backends: Backends, jobs: int) -> int:
+    """How many robots one maze should move in lock step for ``jobs`` jobs: all of them where
+    one vectorised step serves every robot (``backends.lockstep``), else one (a physics robot
+    holds a 14 MB ``MjData`` and is stepped on its own anyway; rendering is per robot)."""
+    return max(1, min(jobs, MAX_ROBOTS)) if backends.lockstep else 1
+
+
+class MazeContext:
+    """What one process runs jobs with: a maze of ``robots`` robots, the task, and optionally the
+    navigator and SOFM that the jobs of a pool task share."""
+
+    def __init__(self, cfg: Config, backends: Backends, robots: int = 1, navigator=None, som=None):
+        self.cfg, self.backends, self.navigator, self.som = cfg, backends, navigator, som
+        self.maze = BatchedMaze(cfg, robots, backends)
+        self.task = Task(cfg)
+
+    def run(self, jobs: list[Job], tick=None) -> list[Job]:
+        return run(self.maze, self.task, jobs, tick)
 
     def close(self) -> None:
         self.maze.close()
 
 
-_WORKER: dict = {}
-
-
-def _init_worker(cfg: Config, som: SOFM, sim: str, camera: str, navigator: Navigator | None) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it cancels pending tasks
-    ctx = _WORKER["ctx"] = Context(cfg, som, sim, camera, navigator)
-    atexit.register(ctx.close)  # an OSMesa renderer left to the garbage collector complains at exit
-
-
-def _in_worker(fn: Callable, args: tuple):
-    return fn(_WORKER["ctx"], *args)
-
-
-def run_tasks(cfg: Config, som: SOFM, sim: str, camera: str, fn: Callable, tasks: Sequence[tuple],
-              workers: int = 1, navigator: Navigator | None = None, bar: tqdm | None = None,
-              sizes: Sequence[int] | None = None) -> list:
-    """``[fn(ctx, *task) for task in tasks]``, in task order, in ``workers`` spawned processes.
-
-    ``fn`` is a module-level function; ``ctx`` a :class:`Context` made once per process.
-    With ``workers <= 1`` (or one task) everything runs here. ``bar`` advances by
-    ``sizes[k]`` when task ``k`` is done.
-    """
-    sizes = sizes if sizes is not None else [1] * len(tasks)
-    if workers <= 1 or len(tasks) <= 1:
-        return _run_here(cfg, som, sim, camera, fn, tasks, navigator, bar, sizes)
-    from .executor import one_blas_thread_per_worker
-
-    one_blas_thread_per_worker()
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=mp.get_context("spawn"),
-                               initializer=_init_worker, initargs=(cfg, som, sim, camera, navigator))
-    try:
-        futures = [pool.submit(_in_worker, fn, task) for task in tasks]
-        results = []
-        for future, size in zip(futures, sizes):
-            results.append(future.result())
-            if bar is not None:
-                bar.update(size)
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown()
-    return results
-
-
-def _run_here(cfg, som, sim, camera, fn, tasks, navigator, bar, sizes) -> list:
-    ctx = Context(cfg, som, sim, camera, navigator)
-    try:
-        results = []
-        for task, size in zip(tasks, sizes):
-            results.append(fn(ctx, *task))
-            if bar is not None:
-                bar.update(size)
-        return results
-    finally:
-        ctx.close()
-
-
-def default_workers() -> int:
-    """All cores."""
-    return os.cpu_count() or 1
+def _context(cfg_dict: dict, backends: Backends, robots: int, navigator=None, som=None) -> MazeContext:
+    """A pool worker's context (the config travels as plain data)."""
+    return MazeContext(from_dict(cfg_dict), backends, robots, navigator, som)
 
 
 # --------------------------------------------------------------------------- transitions
@@ -245,11 +168,7 @@ class Transitions:
     def segments(self) -> list[Episode]:
         """The walks cut into episodes (a new one at each restart) for the episodes CSV."""
         cut = np.flatnonzero(self.on_platform[:-1] | (self.walk[1:] != self.walk[:-1])) + 1
-        out = []
-        for lo, hi in zip(np.r_[0, cut], np.r_[cut, len(self)]):
-            if hi > lo:
-                out.append(self._segment(lo, hi))
-        return out
+        return [self._segment(lo, hi) for lo, hi in zip(np.r_[0, cut], np.r_[cut, len(self)]) if hi > lo]
 
     def _segment(self, lo: int, hi: int) -> Episode:
         poses = np.vstack([self.poses[lo:hi], self.next_poses[hi - 1 : hi]])
@@ -258,71 +177,64 @@ class Transitions:
                        self.sim_time[lo:hi], max_moves=hi - lo, truncated=not self.on_platform[hi - 1])
 
 
-def collect_transitions(cfg: Config, som: SOFM, n: int, seed: int, sim: str = "physics", camera: str = "rendered",
+def walk_lengths(cfg: Config, n: int) -> list[int]:
+    """The lengths of the random walks that make ``n`` transitions."""
+    block = cfg.graph.walk_block
+    return [min(block, n - lo) for lo in range(0, n, block)]
+
+
+def walk_job(cfg: Config, som: SOFM, seed: int, walk: int, length: int) -> Job:
+    """Random walk ``walk`` as a job: uniform random actions, a new random start after each
+    platform hit, ``length`` moves in all (no cap per episode)."""
+    starts = seeds.generator(seed, seeds.WALKS, walk, seeds.STARTS)
+    actions = seeds.generator(seed, seeds.WALKS, walk, seeds.DECISIONS)
+    policy = RandomNavigator(som.n_nodes)
+    policy.learning = False
+
+    def episodes() -> Iterator[EpisodeSpec]:
+        while True:
+            yield EpisodeSpec(random_start(cfg, starts), actions, cap=None)
+
+    return Job(policy, episodes(), som, budget=length)
+
+
+def walk_arrays(job: Job, walk: int) -> dict[str, np.ndarray]:
+    """The transitions of a finished walk job (arrays of :class:`Transitions`)."""
+    eps = job.results
+    out = {"nodes": np.concatenate([e.nodes[:-1] for e in eps]), "actions": np.concatenate([e.actions for e in eps]),
+           "next_nodes": np.concatenate([e.nodes[1:] for e in eps]),
+           "poses": np.concatenate([e.poses[:-1] for e in eps]), "next_poses": np.concatenate([e.poses[1:] for e in eps]),
+           "avoided": np.concatenate([e.avoided for e in eps]), "sim_time": np.concatenate([e.sim_time for e in eps])}
+    out["walk"] = np.full(len(out["actions"]), walk, np.int64)
+    return out
+
+
+def _walks_task(ctx: MazeContext, seed: int, walks: list[tuple[int, int]]) -> list[dict]:
+    jobs = [walk_job(ctx.cfg, ctx.som, seed, w, length) for w, length in walks]
+    ctx.run(jobs)
+    return [walk_arrays(job, w) for job, (w, _) in zip(jobs, walks)]
+
+
+def collect_transitions(cfg: Config, som: SOFM, n: int, seed: int, backends: Backends = Backends(),
                         workers: int = 1, progress: bool = False) -> Transitions:
     """``n`` transitions of random-action walks (order: module docstring), nodes from ``som``.
 
-    ``sim``: ``"physics"`` or ``"kinematic"``; ``camera``: ``"rendered"`` or ``"analytic"``;
-    ``workers``: processes (the result does not depend on it). On the fast path
-    (kinematic + analytic) all walks move in lock step in this process
-    (:func:`~watermaze_mj.experiments.lockstep.collect_lockstep`, the same arrays).
+    On the fast path (``backends.lockstep``) every walk moves in lock step in this process;
+    otherwise whole walks go to ``workers`` processes (the result does not depend on either).
     """
     n = check_count("n", n)
-    check_sim(sim), check_camera(camera)
-    block = cfg.graph.walk_block
-    lengths = [min(block, n - lo) for lo in range(0, n, block)]
-    tasks = [(seed, w, length) for w, length in enumerate(lengths)]
+    lengths = walk_lengths(cfg, n)
+    walks = list(enumerate(lengths))
+    batches = [walks] if backends.lockstep else [[w] for w in walks]
+    robots = robots_for(backends, max(len(b) for b in batches))
     with tqdm(total=n, desc="random walks", unit="move", disable=not progress) as bar:
-        if sim == "kinematic" and camera == "analytic":  # every walk in lock step: the same arrays, faster
-            from .lockstep import collect_lockstep
-
-            arrays = collect_lockstep(cfg, som, n, seed)
-            bar.update(n)
-        else:
-            parts = run_tasks(cfg, som, sim, camera, random_walk, tasks, workers, bar=bar, sizes=lengths)
-            arrays = {k: np.concatenate([p[k] for p in parts]) for k in Transitions.ARRAYS}
-    meta = {"n": n, "seed": seed, "sim": sim, "camera": camera, "walk_block": block, "sofm": sofm_id(som),
-            "config": to_dict(cfg)}
-    return Transitions(**arrays, meta=meta)
-
-
-def random_walk(ctx: Context, seed: int, walk: int, length: int) -> dict[str, np.ndarray]:
-    """The first ``length`` transitions of random walk ``walk`` (arrays of :class:`Transitions`)."""
-    starts, actions = generator(seed, WALKS, walk, STARTS), generator(seed, WALKS, walk, DECISIONS)
-    maze, cfg = ctx.maze, ctx.cfg
-    batch = ctx.state.camera == "analytic"  # nodes afterwards, in one vectorised call
-    maze.reset(random_start(cfg, starts), observe=False)
-    node = NO_NODE if batch else ctx.state(maze)
-    rec = {k: [] for k in ("nodes", "actions", "next_nodes", "poses", "next_poses", "avoided", "sim_time", "on")}
-    for _ in range(length):
-        action = int(actions.integers(N_ACTIONS))
-        pose = maze.pose
-        res = maze.move(action)
-        if res.on_platform:
-            nxt = GOAL
-        else:
-            nxt = NO_NODE if batch else ctx.state(maze)
-        for k, v in zip(rec, (node, action, nxt, pose, res.pose, res.avoided, res.sim_time, res.on_platform)):
-            rec[k].append(v)
-        if res.on_platform:  # a new random start
-            maze.reset(random_start(cfg, starts), observe=False)
-            nxt = NO_NODE if batch else ctx.state(maze)
-        node = nxt
-    return _walk_arrays(ctx.cfg, ctx.state, rec, walk, batch)
-
-
-def _walk_arrays(cfg: Config, state: Perceiver, rec: dict, walk: int, batch: bool) -> dict[str, np.ndarray]:
-    out = {"nodes": np.array(rec["nodes"], np.int64), "actions": np.array(rec["actions"], np.int64),
-           "next_nodes": np.array(rec["next_nodes"], np.int64),
-           "poses": np.array(rec["poses"], np.float64).reshape(-1, 3),
-           "next_poses": np.array(rec["next_poses"], np.float64).reshape(-1, 3),
-           "avoided": np.array(rec["avoided"], bool), "sim_time": np.array(rec["sim_time"], np.float64)}
-    out["walk"] = np.full(len(out["actions"]), walk, np.int64)
-    if batch:
-        out["nodes"] = state.nodes_at(cfg, out["poses"])
-        goal = np.array(rec["on"], bool)  # (NO_NODE and GOAL are both -1)
-        out["next_nodes"] = np.where(goal, GOAL, state.nodes_at(cfg, out["next_poses"]))
-    return out
+        parts = run_ordered(_walks_task, [(seed, b) for b in batches], 1 if len(batches) == 1 else workers,
+                            factory=_context, args=(to_dict(cfg), backends, robots, None, som),
+                            on_done=lambda k, _: bar.update(sum(length for _, length in batches[k])))
+    arrays = [a for part in parts for a in part]
+    meta = {"n": n, "seed": seed, "sim": backends.sim, "camera": backends.camera, "walk_block": cfg.graph.walk_block,
+            "sofm": sofm_id(som), "config": to_dict(cfg)}
+    return Transitions(**{k: np.concatenate([a[k] for a in arrays]) for k in Transitions.ARRAYS}, meta=meta)
 
 
 def sofm_id(som: SOFM) -> dict:
@@ -331,17 +243,9 @@ def sofm_id(som: SOFM) -> dict:
     return {"rows": som.rows, "cols": som.cols, "digest": digest}
 
 
-class TransitionsFileError(ValueError):
-    """A transitions file that cannot be used: one line saying why."""
-
-
 def save_transitions(path: str | Path, tr: Transitions) -> None:
     """Write one ``.npz`` (``allow_pickle=False``): the arrays and ``meta`` (JSON), atomically."""
-    path = Path(path)
-    meta = {"format": FORMAT, "version": FORMAT_VERSION, **tr.meta}
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **{k: getattr(tr, k) for k in Transitions.ARRAYS})
-    os.replace(tmp, path)
+    io.write_artifact(path, FORMAT, FORMAT_VERSION, tr.meta, {k: getattr(tr, k) for k in Transitions.ARRAYS})
 
 
 def load_transitions(path: str | Path, som: SOFM | None = None) -> Transitions:
@@ -351,30 +255,13 @@ def load_transitions(path: str | Path, som: SOFM | None = None) -> Transitions:
     is a one-line :class:`TransitionsFileError`.
     """
     name = str(path)
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in Transitions.ARRAYS}
-            meta = json.loads(str(z["meta"]))
-    except FileNotFoundError:
-        raise TransitionsFileError(f"transitions file {name!r} does not exist") from None
-    except KeyError as exc:
-        raise TransitionsFileError(f"{name!r} has no {exc.args[0]!r} array: not a transitions file") from None
-    except Exception as exc:  # truncated, not an npz, bad JSON
-        raise TransitionsFileError(f"transitions file {name!r} cannot be read ({type(exc).__name__}: {exc})") from None
-    _check_meta(name, meta, arrays)
-    if som is not None:
-        _check_sofm(name, meta["sofm"], som)
-    meta = {k: v for k, v in meta.items() if k not in ("format", "version")}
-    return Transitions(**arrays, meta=meta)
-
-
-def _check_meta(name: str, meta: dict, arrays: dict) -> None:
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT or meta.get("version") != FORMAT_VERSION:
-        got = (meta.get("format"), meta.get("version")) if isinstance(meta, dict) else None
-        raise TransitionsFileError(f"{name!r} is {got!r}, not format {FORMAT!r} version {FORMAT_VERSION}")
+    meta, arrays = io.read_artifact(path, FORMAT, FORMAT_VERSION, Transitions.ARRAYS, what="transitions file")
     n = len(arrays["actions"])
     if any(len(a) != n for a in arrays.values()) or arrays["poses"].shape != (n, 3):
         raise TransitionsFileError(f"{name!r} holds arrays of unequal lengths: a damaged transitions file")
+    if som is not None:
+        _check_sofm(name, meta["sofm"], som)
+    return Transitions(**arrays, meta=meta)
 
 
 def _check_sofm(name: str, made: dict, som: SOFM) -> None:
@@ -404,44 +291,65 @@ def snapshot(nav: TDNavigator) -> TDNavigator:
     return snap
 
 
-def train_td(cfg: Config, som: SOFM, moves: int, seed: int, sim: str = "physics", camera: str = "rendered",
-             checkpoints: Sequence[int] = (), navigator: TDNavigator | None = None,
-             on_episode: Callable[[Episode], None] | None = None, progress: bool = False) -> dict[int, TDNavigator]:
-    """Train a TD navigator on its own episodes for ``moves`` moves: ``{checkpoint: snapshot}``.
+def td_job(cfg: Config, som: SOFM, nav: TDNavigator, moves: int, seed: int, marks: set[int], snaps: dict,
+           on_episode: Callable | None = None) -> Job:
+    """One seed's TD training run as a job: episodes from random starts, exploring, until
+    ``moves`` moves; ``snaps[N]`` is filled at each checkpoint ``N`` of ``marks``."""
+    starts = seeds.generator(seed, seeds.TD_TRAINING, seeds.STARTS)
+    explore = seeds.generator(seed, seeds.TD_TRAINING, seeds.DECISIONS)
 
-    ``checkpoints``: move counts in ``0..moves`` (``moves`` itself is always one); the
-    rule is in the module docstring. ``navigator``: train this one (in place) instead of
-    a fresh :func:`td_navigator`. ``on_episode(episode)`` is called after each training
-    episode (the last one may be ``truncated``). Runs in this process (one sequential run).
+    def episodes() -> Iterator[EpisodeSpec]:
+        while True:
+            yield EpisodeSpec(random_start(cfg, starts), explore, cfg.episode.max_moves)
+
+    def checkpoint(job: Job, robot: int, move) -> None:
+        if job.moves in marks:
+            snaps[job.moves] = snapshot(nav)
+
+    episode_hook = None if on_episode is None else (lambda job, ep: on_episode(ep))
+    return Job(nav, episodes(), som, budget=moves, on_move=checkpoint, on_episode=episode_hook, keep=False)
+
+
+def train_td_seeds(cfg: Config, soms: Sequence[SOFM], moves: int, seed_list: Sequence[int],
+                   backends: Backends = Backends(), checkpoints: Sequence[int] = (),
+                   navigators: Sequence[TDNavigator] | None = None, on_episode: Callable[[Episode], None] | None = None,
+                   progress: bool = False) -> list[dict[int, TDNavigator]]:
+    """TD training runs of several seeds, one robot each, in lock step: ``[{checkpoint: snapshot}]``.
+
+    Each seed keeps its own navigator, map, start and exploration streams, so the result
+    of each equals that seed's run alone. ``checkpoints``: move counts in ``0..moves``
+    (``moves`` itself is always one); the rule is in the module docstring.
+    ``navigators``: train these (in place) instead of fresh :func:`td_navigator`\\ s.
     """
     moves = check_count("moves", moves)
+    if len(soms) != len(seed_list) or not seed_list:
+        raise ValueError(f"give one SOFM per seed, got {len(soms)} for {len(seed_list)} seeds")
     marks = _checkpoints(checkpoints, moves)
-    check_sim(sim), check_camera(camera)
-    nav = navigator if navigator is not None else td_navigator(cfg, som.n_nodes, seed)
-    check_nodes(nav, som)
-    nav.learning = True
-    starts, explore = generator(seed, TD_TRAINING, STARTS), generator(seed, TD_TRAINING, DECISIONS)
-    snaps = {0: snapshot(nav)} if 0 in marks else {}
-    done = 0
-
-    def on_move(*_):
-        nonlocal done
-        done += 1
-        if done in marks:
-            snaps[done] = snapshot(nav)
-
-    ctx = Context(cfg, som, sim, camera)
+    navs = list(navigators) if navigators is not None else [td_navigator(cfg, m.n_nodes, s) for m, s in zip(soms, seed_list)]
+    runs: list[dict] = []
+    jobs = []
+    for nav, som, s in zip(navs, soms, seed_list):
+        check_nodes(nav, som)
+        nav.learning = True
+        snaps = {0: snapshot(nav)} if 0 in marks else {}
+        runs.append(snaps)
+        jobs.append(td_job(cfg, som, nav, moves, s, marks, snaps, on_episode))
+    ctx = MazeContext(cfg, backends, robots=len(jobs))
     try:
-        with tqdm(total=moves, desc="TD training", unit="move", disable=not progress) as bar:
-            while done < moves:
-                ep = run_episode(ctx.maze, nav, explore, ctx.state, start=random_start(cfg, starts),
-                                 budget=moves - done, on_move=on_move)
-                bar.update(len(ep.actions))
-                if on_episode is not None:
-                    on_episode(ep)
+        with tqdm(total=moves * len(jobs), desc="TD training", unit="move", disable=not progress) as bar:
+            ctx.run(jobs, tick=lambda m, _: bar.update(m))
     finally:
         ctx.close()
-    return dict(sorted(snaps.items()))
+    return [dict(sorted(s.items())) for s in runs]
+
+
+def train_td(cfg: Config, som: SOFM, moves: int, seed: int, backends: Backends = Backends(),
+             checkpoints: Sequence[int] = (), navigator: TDNavigator | None = None,
+             on_episode: Callable[[Episode], None] | None = None, progress: bool = False) -> dict[int, TDNavigator]:
+    """Train a TD navigator on its own episodes for ``moves`` moves: ``{checkpoint: snapshot}``
+    (one seed of :func:`train_td_seeds`; runs in this process)."""
+    return train_td_seeds(cfg, [som], moves, [seed], backends, checkpoints,
+                          None if navigator is None else [navigator], on_episode, progress)[0]
 
 
 def _checkpoints(checkpoints: Sequence[int], moves: int) -> set[int]:
@@ -462,39 +370,45 @@ def oracle_navigator(cfg: Config) -> OracleNavigator:
                            step=cfg.motion.step)
 
 
-def evaluate(cfg: Config, som: SOFM, navigator: Navigator, episodes: int, seed: int, sim: str = "physics",
-             camera: str = "rendered", workers: int = 1, chunk: int | None = None,
-             progress: bool = False) -> list[Episode]:
-    """``episodes`` test episodes of ``navigator`` (learning off), in episode order.
+def test_jobs(cfg: Config, som: SOFM | None, nav, seed: int, lo: int, hi: int, **hooks) -> list[Job]:
+    """Test episodes ``lo .. hi - 1`` of ``nav`` as jobs of one episode each."""
+    return [one_episode(nav, test_start(cfg, seed, i), test_decisions(seed, i), som, cfg.episode.max_moves, **hooks)
+            for i in range(lo, hi)]
+
+
+def _test_task(ctx: MazeContext, seed: int, lo: int, hi: int) -> list[Episode]:
+    jobs = ctx.run(test_jobs(ctx.cfg, ctx.som, ctx.navigator, seed, lo, hi))
+    return [job.results[0] for job in jobs]
+
+
+def evaluate(cfg: Config, som: SOFM, navigator: Navigator, episodes: int, seed: int, backends: Backends = Backends(),
+             workers: int = 1, chunk: int | None = None, progress: bool = False, lo: int = 0) -> list[Episode]:
+    """Test episodes ``lo .. lo + episodes - 1`` of ``navigator`` (learning off), in episode order.
 
     Episode ``i`` starts at :func:`test_start` ``(cfg, seed, i)`` and draws its decisions
     (TD's ties, the graph's random actions where it has no path, the random policy)
     from its own stream, so the results do not depend on ``workers`` or on ``chunk``
-    (episodes per task; default ``cfg.evaluation.chunk``). ``navigator`` is not changed:
-    a copy is tested, its episode in progress (TD) ended first, as :func:`snapshot` does.
+    (episodes per task; default: all of them on the fast path, where one maze moves them
+    in lock step, else ``cfg.evaluation.chunk``). ``navigator`` is not
+    changed: a copy is tested, its episode in progress (TD) ended first, as
+    :func:`snapshot` does.
     """
     episodes = check_count("episodes", episodes)
-    chunk = check_count("chunk", chunk if chunk is not None else cfg.evaluation.chunk)
-    check_sim(sim), check_camera(camera), check_nodes(navigator, som)
+    default = episodes if backends.lockstep and workers <= 1 else cfg.evaluation.chunk
+    chunk = check_count("chunk", chunk if chunk is not None else default)
+    check_nodes(navigator, som)
     nav = copy.deepcopy(navigator)
     nav.end_episode(False)  # a TD episode left in progress is ended (the checkpoint rule), in the copy
     nav.learning = False
-    bounds = [(lo, min(lo + chunk, episodes)) for lo in range(0, episodes, chunk)]
-    tasks = [(seed, lo, hi) for lo, hi in bounds]
+    bounds = [(a, min(a + chunk, lo + episodes)) for a in range(lo, lo + episodes, chunk)]
+    robots = robots_for(backends, chunk)
     with tqdm(total=episodes, desc=f"test episodes ({nav.kind})", unit="ep", disable=not progress) as bar:
-        parts = run_tasks(cfg, som, sim, camera, test_episodes, tasks, workers, navigator=nav, bar=bar,
-                          sizes=[hi - lo for lo, hi in bounds])
+        parts = run_ordered(_test_task, [(seed, a, b) for a, b in bounds], workers, factory=_context,
+                            args=(to_dict(cfg), backends, robots, nav, som),
+                            on_done=lambda k, _: bar.update(bounds[k][1] - bounds[k][0]))
     return [ep for part in parts for ep in part]
 
 
-def test_episodes(ctx: Context, seed: int, lo: int, hi: int) -> list[Episode]:
-    """Test episodes ``lo .. hi - 1`` of ``ctx.navigator`` (which must not be learning)."""
-    out = []
-    for i in range(lo, hi):
-        rng = generator(seed, TEST, i, DECISIONS)
-        out.append(run_episode(ctx.maze, ctx.navigator, rng, ctx.state, start=test_start(ctx.cfg, seed, i)))
-    return out
-
-
 test_start.__test__ = False  # not pytest tests, whatever their names
-test_episodes.__test__ = False
+test_jobs.__test__ = False
+test_decisions.__test__ = False

@@ -7,26 +7,20 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 
-from ..cameras import render_overhead
-from ..config import Config
-from ..maze import WaterMaze
 from ..world import CAMERAS
 
 
-def write_pose_images(cfg: Config, pose: tuple[float, float, float], out: Path) -> list[Path]:
-    """Write ``cam_left.png``, ``cam_forward.png``, ``cam_right.png``, ``cameras.png`` and
-    ``overhead.png`` for the robot at ``pose`` (x m, y m, heading rad) into ``out``."""
-    with WaterMaze(cfg, seed=0) as maze:
-        obs = maze.reset(pose=pose)
-        top = render_overhead(maze.model, maze.data)
+def write_pose_images(images: np.ndarray, overhead: np.ndarray, out: Path) -> list[Path]:
+    """Write ``cam_left.png``, ``cam_forward.png``, ``cam_right.png``, ``cameras.png`` (side by
+    side) and ``overhead.png`` into ``out``: ``images`` (3, H, W, 3), ``overhead`` (H, W, 3) uint8."""
     paths = []
-    for name, image in zip(CAMERAS, obs.images):
+    for name, image in zip(CAMERAS, images):
         paths.append(out / f"{name}.png")
         iio.imwrite(paths[-1], image)
     paths.append(out / "cameras.png")
-    iio.imwrite(paths[-1], camera_strip(obs.images))
+    iio.imwrite(paths[-1], camera_strip(images))
     paths.append(out / "overhead.png")
-    iio.imwrite(paths[-1], top)
+    iio.imwrite(paths[-1], overhead)
     return paths
 
 

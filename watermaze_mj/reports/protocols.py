@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from ..experiments.executor import atomic_write_text
+from .. import io
 
 
 def interval(values) -> tuple[float, float, float, int]:
@@ -59,7 +59,7 @@ def _plot(path: Path, draw) -> None:
 
 
 def _report(out: Path, title: str, lines: list[str]) -> None:
-    atomic_write_text(out / "report.md", "\n".join([f"# {title}", "", *lines]) + "\n")
+    io.write_text(out / "report.md", "\n".join([f"# {title}", "", *lines]) + "\n")
 
 
 # --------------------------------------------------------------------------- reversal

@@ -8,7 +8,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from .fig6 import Claim, Point
+from .. import io
+from ..experiments.metrics import STRATEGIES
+from .fig6 import Claim, Point, hybrid_check, strategy_shares
 
 PACKAGES = ("mujoco", "numpy", "scipy", "opencv-python-headless", "networkx", "matplotlib", "imageio",
             "imageio-ffmpeg", "tqdm", "gymnasium", "ray")
@@ -95,16 +97,10 @@ def write_report(out: Path, *, scale: str, seeds: list[int], sim: str, camera: s
             lines += [f"**{caption}**", "", target, ""]
     lines += ["", "## Timings", "", "| stage | seconds |", "|---|---|"]
     lines += [f"| {k} | {v:.1f} |" for k, v in timings.items()]
-    path = out / "report.md"
-    from ..experiments.executor import atomic_write_text
-
-    atomic_write_text(path, "\n".join(lines) + "\n")
-    return path
+    return io.write_text(out / "report.md", "\n".join(lines) + "\n")
 
 
 def _hybrid_section(points) -> list[str]:
-    from .fig6 import hybrid_check
-
     checks = hybrid_check(points)
     if not checks:
         return []
@@ -121,9 +117,6 @@ def _hybrid_section(points) -> list[str]:
 
 
 def _strategy_section(rows: list[dict]) -> list[str]:
-    from ..experiments.metrics import STRATEGIES
-    from .fig6 import strategy_shares
-
     shares = strategy_shares(rows)
     if not shares:
         return []

@@ -30,6 +30,7 @@ from matplotlib.ticker import MaxNLocator
 from perception.colours import COLOUR_TABLE, N_BINS
 from perception.sofm import SOFM
 
+from .. import seeds
 from ..config import Config
 from .roommap import draw_room
 
@@ -146,7 +147,7 @@ def _subset(n: int, k: int, seed: int) -> np.ndarray:
     """Sorted indices of at most ``k`` of ``n`` items, a seeded random choice when n > k."""
     if n <= k:
         return np.arange(n)
-    rng = np.random.default_rng(np.random.SeedSequence([seed, 0xF16]))
+    rng = seeds.tagged(seed, seeds.FIGURE)
     return np.sort(rng.choice(n, k, replace=False))
 
 

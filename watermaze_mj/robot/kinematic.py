@@ -8,13 +8,15 @@ MuJoCo's ``rangefinder`` sensors hit: ``tests/test_fastsim.py`` checks the
 two agree), finds where the nearest forward reading crosses the avoidance
 distance by linear interpolation, and where the path enters the platform
 exactly (a line meets a circle). Whichever comes first ends the drive; an
-avoidance stop then turns by :func:`watermaze_mj.robot.avoidance_heading`
+avoidance stop then turns by :func:`watermaze_mj.robot.walls.avoidance_heading`
 on the readings at the stop, as the physics robot does.
 
-``WaterMaze(sim="kinematic")`` moves one robot with this class (``n = 1``),
-and batched evaluation moves hundreds of episodes in lock step with it, so
-both give the same numbers. ``tests/test_kinematic.py`` states how closely
-the kinematic path agrees with MuJoCo physics.
+It is the ``sim="kinematic"`` backend of :class:`~watermaze_mj.maze.BatchedMaze`
+(:class:`KinematicLocomotion`): one vectorised call moves every robot, so
+one robot and a thousand in lock step give the same numbers.
+``tests/test_kinematic.py`` states how closely the kinematic path agrees with
+MuJoCo physics. The MuJoCo state (for the cameras and the range finder
+sensors) is written only when a reader asks for it (:meth:`KinematicLocomotion.data`).
 """
 
 from __future__ import annotations
@@ -23,9 +25,13 @@ import math
 
 import numpy as np
 
-from .config import Config
-from .robot import MoveOutcome, Robot, avoidance_heading, estimate_walls_many
-from .world import panel_layout
+import mujoco
+
+from ..config import Config
+from ..world import panel_layout
+from .common import Moves
+from .physics import WheelRobot, rest_height
+from .walls import avoidance_heading, estimate_walls_many
 
 KINEMATIC_STEP = 0.05  # m: the range finder is read this often along a drive
 
@@ -191,44 +197,49 @@ def _wrap(a):
     return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
 
 
-class KinematicRobot(Robot):
-    """``WaterMaze(sim="kinematic")``: :class:`KinematicMoves` for one robot, written into the
-    MuJoCo state (so that cameras and sensors see the new pose). ``sim_time`` is nominal:
-    the time the physics primitive's speed limits would take."""
+def nominal_time(cfg: Config, turns: np.ndarray, travelled: np.ndarray) -> np.ndarray:
+    """Simulated seconds of kinematic moves: the time the physics primitive's speed limits would
+    take to turn by ``turns`` (rad) and drive ``travelled`` (m), elementwise."""
+    return np.abs(turns) / cfg.motion.turn_rate + travelled / cfg.motion.drive_speed
 
-    def __init__(self, cfg, model, data):
-        super().__init__(cfg, model, data)
+
+class KinematicLocomotion:
+    """``n`` robots moved by :class:`KinematicMoves`; their exact poses live in an array.
+
+    The MuJoCo state is one scratch ``MjData``, written by :meth:`data` for the robot a
+    reader asks about (cameras, the range finder sensors); nothing else reads it.
+    """
+
+    def __init__(self, cfg: Config, model: mujoco.MjModel, n: int):
+        self.cfg, self.model = cfg, model
         self.kinematics = KinematicMoves(cfg)
-        self._exact: tuple[float, float, float] | None = None
+        self._poses = np.tile([cfg.room.width / 2, cfg.room.depth / 2, 0.0], (n, 1))
+        self._scratch = WheelRobot(cfg, model, mujoco.MjData(model))
+        self._scratch.rest_height = rest_height(cfg, model)
+        self._written: tuple | None = None  # the pose the scratch state holds
 
-    @property
-    def pose(self) -> tuple[float, float, float]:
-        """The pose exactly as the kinematic moves computed it (the MuJoCo state holds it as a
-        quaternion, whose heading can differ in the last bit)."""
-        return self._exact if self._exact is not None else super().pose
+    def place(self, robots: np.ndarray, poses: np.ndarray) -> None:
+        self._poses[robots] = poses
 
-    def place(self, x: float, y: float, heading: float) -> None:
-        """Record the pose; the MuJoCo state follows lazily (:meth:`sync`), when something reads it."""
-        self._exact = (float(x), float(y), float(heading))
-        self._dirty = True
+    def poses(self, robots: np.ndarray) -> np.ndarray:
+        return self._poses[robots]
 
-    def sync(self) -> None:
-        """Write the pose into the MuJoCo state and recompute its sensors (cameras, range finder)."""
-        if getattr(self, "_dirty", False):
-            super().place(*self._exact)
-            self._dirty = False
+    def move(self, robots: np.ndarray, actions: np.ndarray) -> Moves:
+        new, avoided, on, travelled = self.kinematics.move(self._poses[robots], actions)
+        self._poses[robots] = new
+        sim_time = nominal_time(self.cfg, self.kinematics.turns[actions], travelled)
+        return Moves(new, on, avoided, sim_time, np.zeros(len(robots), bool))
 
-    @property
-    def ranges(self) -> np.ndarray:
-        self.sync()
-        return super().ranges
+    def data(self, robot: int) -> mujoco.MjData:
+        """The scratch ``MjData`` with robot ``robot`` at rest at its pose, sensors computed
+        (valid until the next call for another robot or pose)."""
+        pose = tuple(self._poses[robot].tolist())
+        if self._written != pose:
+            self._scratch.place(*pose)
+            self._written = pose
+        return self._scratch.data
 
-    def move(self, action: int) -> MoveOutcome:
-        pose = np.array([self.pose])
-        new, avoided, on_platform, travelled = self.kinematics.move(pose, np.array([action]))
-        x, y, h = new[0]
-        self.place(x, y, h)
-        mc = self.cfg.motion
-        turn = abs(float(self.turns[action]))
-        return MoveOutcome(on_platform=bool(on_platform[0]), avoided=bool(avoided[0]),
-                           sim_time=turn / mc.turn_rate + float(travelled[0]) / mc.drive_speed)
+    def ranges(self, robot: int) -> np.ndarray:
+        """MuJoCo's range finder readings (n_rays,) at robot ``robot``'s pose, metres; -1 for no hit."""
+        self.data(robot)
+        return self._scratch.ranges

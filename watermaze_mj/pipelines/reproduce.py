@@ -8,7 +8,7 @@ Stages (each resumable; results are files written atomically):
    its first N) and one TD training run of that many moves, checkpointed at
    every size (``seed-S/td/td-N.npz``). Nested budgets: a seed costs its
    largest size, not the sum. On the fast path the seeds' TD runs move in lock
-   step in one task (:func:`~watermaze_mj.experiments.lockstep.train_td_lockstep`,
+   step in one task (:func:`~watermaze_mj.experiments.training.train_td_seeds`,
    the same navigators as one run per seed).
 3. **evaluation**: per seed, method (graph, td) and size, plus the random and
    oracle baselines: the test episodes from the seed's starts
@@ -30,11 +30,24 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from navigation import HybridNavigator, RandomNavigator, load_navigator
+from perception.sofm import SOFM
 
+from .. import io
 from ..config import Config, from_dict, to_dict
-from ..maze import SIMS
-from .executor import Task, atomic_write_json, run_tasks
-from .sampling import CAMERAS
+from ..maze import Backends, check_choice
+from ..seeds import TABLE1_OFFSET
+from ..experiments.coverage import cached_samples, table1_markdown, table1_rows, train_maps, write_table1
+from ..experiments.episodes import summarise
+from ..experiments.executor import Task, run_tasks
+from ..experiments.maps import load_sofm
+from ..experiments.metrics import STRATEGIES, episode_metrics
+from ..experiments.training import (collect_transitions, evaluate, load_transitions, oracle_navigator,
+                                    save_transitions, td_navigator, train_td, train_td_seeds)
+from ..reports.fig6 import aggregate, claims, plot_fig6, write_fig6_csv, write_strategies_csv
+from ..reports.report import git_commit, versions, write_report
+from ..reports.sofm_figures import table1_figures
+from .video import record_trials
 
 
 @dataclass(frozen=True)
@@ -54,71 +67,56 @@ SCALES = {
 }
 
 
-def check_choice(name: str, value: str, choices) -> str:
-    if value not in choices:
-        raise ValueError(f"unknown {name} {value!r}; choose from {', '.join(map(repr, choices))}")
-    return value
-
-
 # --------------------------------------------------------------------------- task functions (run in workers)
 
 
-def task_collect(cfg: dict, seed: int, n: int, sim: str, camera: str, som: str, out: str) -> None:
-    from .perceiver import load_sofm
-    from .training import collect_transitions, save_transitions
-
-    save_transitions(out, collect_transitions(from_dict(cfg), load_sofm(som), n, seed, sim, camera, workers=1))
+def task_collect(cfg: dict, seed: int, n: int, backends: Backends, som: str, out: str) -> None:
+    tr = collect_transitions(from_dict(cfg), load_sofm(som), n, seed, backends, workers=1)
+    save_transitions(out, tr)
 
 
-def task_train_td(cfg: dict, seed: int, moves: int, checkpoints: list[int], sim: str, camera: str, som: str,
-                  folder: str, out: str) -> None:
-    from .perceiver import load_sofm
-    from .training import train_td
-
-    t0 = time.perf_counter()
-    snaps = train_td(from_dict(cfg), load_sofm(som), moves, seed, sim, camera, checkpoints=checkpoints)
+def _save_checkpoints(snaps: dict, folder: str) -> None:
     Path(folder).mkdir(parents=True, exist_ok=True)
     for n, nav in snaps.items():
         nav.save(Path(folder) / f"td-{n}.npz")
-    atomic_write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps),
-                            "seconds": time.perf_counter() - t0})
 
 
-def task_train_td_lockstep(cfg: dict, seeds: list[int], moves: int, checkpoints: list[int], soms: list[str],
-                           folders: list[str], outs: list[str]) -> None:
-    """The fast path's TD runs of all seeds in lock step (the same navigators as one run per seed)."""
-    from .lockstep import train_td_lockstep
-    from .perceiver import load_sofm
-
+def task_train_td(cfg: dict, seed: int, moves: int, checkpoints: list[int], backends: Backends, som: str,
+                  folder: str, out: str) -> None:
     t0 = time.perf_counter()
-    runs = train_td_lockstep(from_dict(cfg), [load_sofm(p) for p in soms], moves, seeds, checkpoints)
+    snaps = train_td(from_dict(cfg), load_sofm(som), moves, seed, backends, checkpoints=checkpoints)
+    _save_checkpoints(snaps, folder)
+    io.write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps),
+                        "seconds": time.perf_counter() - t0})
+
+
+def task_train_td_lockstep(cfg: dict, seeds: list[int], moves: int, checkpoints: list[int], backends: Backends,
+                           soms: list[str], folders: list[str], outs: list[str]) -> None:
+    """The fast path's TD runs of all seeds in lock step (the same navigators as one run per seed)."""
+    t0 = time.perf_counter()
+    runs = train_td_seeds(from_dict(cfg), [load_sofm(p) for p in soms], moves, seeds, backends, checkpoints)
     seconds = time.perf_counter() - t0
     for seed, snaps, folder, out in zip(seeds, runs, folders, outs):  # the last seed's done.json is the task's file
-        Path(folder).mkdir(parents=True, exist_ok=True)
-        for n, nav in snaps.items():
-            nav.save(Path(folder) / f"td-{n}.npz")
-        atomic_write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps),
-                                "seconds": seconds / len(seeds), "lockstep_seeds": seeds})
+        _save_checkpoints(snaps, folder)
+        io.write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps),
+                            "seconds": seconds / len(seeds), "lockstep_seeds": seeds})
 
 
-def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, sim: str, camera: str,
+def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, backends: Backends,
                   seed_dir: str, out: str) -> None:
-    from .episodes import summarise
-
     config = from_dict(cfg)
     som, nav = _navigator(config, method, size, Path(seed_dir), seed)
     t0 = time.perf_counter()
-    eps = run_test_episodes(config, som, nav, episodes, seed, sim, camera)
+    eps = evaluate(config, som, nav, episodes, seed, backends, workers=1)
     row = {"method": method, "training_size": size, "seed": seed, **summarise(eps),
-           "sim": sim, "camera": camera, **strategy_summary(config, eps[: config.evaluation.strategy_episodes]),
+           "sim": backends.sim, "camera": backends.camera,
+           **strategy_summary(config, eps[: config.evaluation.strategy_episodes]),
            "seconds": time.perf_counter() - t0}
-    atomic_write_json(out, row)
+    io.write_json(out, row)
 
 
 def strategy_summary(cfg: Config, episodes) -> dict:
     """Search-strategy shares and the mean water-maze measures of ``episodes`` (metrics.py)."""
-    from .metrics import STRATEGIES, episode_metrics
-
     ms = [episode_metrics(e, cfg) for e in episodes]
     if not ms:
         return {}
@@ -129,23 +127,7 @@ def strategy_summary(cfg: Config, episodes) -> dict:
             "strategy_episodes": len(ms), "measures": mean}
 
 
-def run_test_episodes(cfg: Config, som, nav, episodes: int, seed: int, sim: str, camera: str):
-    """Test episodes, in lock step on the fast path (bitwise equal; tests/test_lockstep.py)."""
-    if sim == "kinematic" and camera == "analytic":
-        from .lockstep import evaluate_lockstep
-
-        return evaluate_lockstep(cfg, som, nav, episodes, seed)
-    from .training import evaluate
-
-    return evaluate(cfg, som, nav, episodes, seed, sim, camera, workers=1)
-
-
 def _navigator(cfg: Config, method: str, size: int, seed_dir: Path, seed: int):
-    from navigation import RandomNavigator, load_navigator
-
-    from .perceiver import load_sofm
-    from .training import load_transitions, oracle_navigator
-
     som = load_sofm(seed_dir / "som.npz")
     if method == "graph":
         tr = load_transitions(seed_dir / "transitions.npz", som)
@@ -153,10 +135,6 @@ def _navigator(cfg: Config, method: str, size: int, seed_dir: Path, seed: int):
     if method == "td":
         return som, load_navigator(seed_dir / "td" / f"td-{size}.npz", expect_nodes=som.n_nodes)
     if method == "hybrid":
-        from navigation import HybridNavigator
-
-        from .training import td_navigator
-
         graph = load_transitions(seed_dir / "transitions.npz", som).graph(cfg.graph.normalisation, n=size)
         td = load_navigator(seed_dir / "td" / f"td-{size}.npz", expect_nodes=som.n_nodes)
         initial = td_navigator(cfg, som.n_nodes, seed).q  # TD's initial values, rebuilt from its seed
@@ -169,15 +147,14 @@ def _navigator(cfg: Config, method: str, size: int, seed_dir: Path, seed: int):
 # --------------------------------------------------------------------------- the run
 
 
-def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed: int = 0, sim: str = "physics",
-              camera: str = "rendered", executor: str = "local", ray_address: str | None = None,
+def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed: int = 0,
+              backends: Backends = Backends(), executor: str = "local", ray_address: str | None = None,
               workers: int | None = None, video: bool = True, table1: bool = True, progress: bool = True) -> dict:
     """Run (or resume) a reproduction into ``out``; returns the run summary written to run.json.
 
     ``scale``: "quick", "paper" or a :class:`Scale` (tests use tiny ones)."""
     sc = scale if isinstance(scale, Scale) else SCALES[check_choice("scale", scale, SCALES)]
     scale = scale if isinstance(scale, str) else "custom"
-    check_choice("sim", sim, SIMS), check_choice("camera", camera, CAMERAS)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = [seed + k for k in range(seeds)]
@@ -186,29 +163,25 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
     run = dict(executor=executor, workers=workers, ray_address=ray_address, progress=progress)
 
     t = time.perf_counter()
-    _maps(cfg, out, seed_list, camera, workers, progress)
+    _maps(cfg, out, seed_list, backends.camera, workers, progress)
     timings["maps"] = time.perf_counter() - t
 
     # one pipeline: an evaluation starts as soon as its navigator's training task is done
     t = time.perf_counter()
-    run_tasks(_training_tasks(cfg, out, seed_list, sc, sim, camera) +
-              _evaluation_tasks(cfg, out, seed_list, sc, sim, camera), desc="training + evaluation", **run)
+    run_tasks(_training_tasks(cfg, out, seed_list, sc, backends) +
+              _evaluation_tasks(cfg, out, seed_list, sc, backends), desc="training + evaluation", **run)
     timings["training + evaluation"] = time.perf_counter() - t
 
     rows = [json.loads(p.read_text()) for p in sorted((out / "results").glob("*.json"))]
-    from ..reports.fig6 import aggregate, claims, plot_fig6, write_fig6_csv
-
     write_fig6_csv(out / "fig6.csv", rows)
-    from ..reports.fig6 import write_strategies_csv
-
     write_strategies_csv(out / "strategies.csv", rows)
     points = aggregate(rows)
-    plot_fig6(points, out / "fig6.png", title=f"{scale} scale, {len(seed_list)} seed(s), {sim} + {camera}")
+    plot_fig6(points, out / "fig6.png", title=f"{scale} scale, {len(seed_list)} seed(s), {backends}")
 
     table1_md, figures = None, {"Fig. 6": "fig6.png"}
     if table1:
         t = time.perf_counter()
-        table1_md = _table1(cfg, out, seed_list[0], sc, camera, workers, progress)
+        table1_md = _table1(cfg, out, seed_list[0], sc, backends.camera, workers, progress)
         figures.update({"Fig. 3: one camera's segment of an 8 x 8 SOFM": "fig3.png",
                         "Fig. 4: the poses of one node of a 20 x 20 SOFM": "fig4.png",
                         "Fig. 7: the poses of one node of an 8 x 8 SOFM": "fig7.png",
@@ -216,21 +189,20 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
         timings["table1"] = time.perf_counter() - t
     if video:
         t = time.perf_counter()
-        _video(cfg, out, seed_list[0], max(sc.sizes), sim, camera, sc.video_episodes)
+        _video(cfg, out, seed_list[0], max(sc.sizes), backends, sc.video_episodes)
         figures["Trial video: the graph navigator after the largest training size"] = "trial.mp4"
         timings["video"] = time.perf_counter() - t
 
-    from ..reports.report import git_commit, versions, write_report
-
-    write_report(out, scale=scale, seeds=seed_list, sim=sim, camera=camera, episodes=sc.episodes, points=points,
-                 claim_list=claims(points), table1_md=table1_md, figures=figures, timings=timings, rows=rows)
+    write_report(out, scale=scale, seeds=seed_list, sim=backends.sim, camera=backends.camera, episodes=sc.episodes,
+                 points=points, claim_list=claims(points), table1_md=table1_md, figures=figures, timings=timings,
+                 rows=rows)
     summary = {"scale": scale, "scale_settings": {"sizes": list(sc.sizes), "episodes": sc.episodes,
                                                    "table1_vectors": sc.table1_vectors},
-               "seeds": seed_list, "sim": sim, "camera": camera, "executor": executor, "config": to_dict(cfg),
-               "versions": versions(), "commit": git_commit(), "timings_s": timings,
+               "seeds": seed_list, "sim": backends.sim, "camera": backends.camera, "executor": executor,
+               "config": to_dict(cfg), "versions": versions(), "commit": git_commit(), "timings_s": timings,
                "task_seconds": _task_seconds(out, seed_list, rows),
                "claims": [c.__dict__ for c in claims(points)]}
-    atomic_write_json(out / "run.json", summary)
+    io.write_json(out / "run.json", summary)
     return summary
 
 
@@ -246,12 +218,8 @@ def _seed_dir(out: Path, seed: int) -> Path:
 
 
 def _maps(cfg: Config, out: Path, seeds: list[int], camera: str, workers: int | None, progress: bool) -> None:
-    """Each seed's SOFM, as :func:`~watermaze_mj.experiments.perceiver.train_sofm` makes it, with the
+    """Each seed's SOFM, as :func:`~watermaze_mj.experiments.maps.train_sofm` makes it, with the
     vectors cached in ``out/cache`` (a rerun after an interrupt does not render them again)."""
-    from perception.sofm import SOFM
-
-    from .coverage import cached_samples
-
     for s in seeds:
         path = _seed_dir(out, s) / "som.npz"
         if not path.exists():
@@ -264,12 +232,13 @@ def _maps(cfg: Config, out: Path, seeds: list[int], camera: str, workers: int | 
 TD_LOCKSTEP = "td-lockstep"  # the key of the fast path's one TD task for all seeds
 
 
-def _td_key(seed: int, seeds: list[int], sim: str, camera: str) -> str:
-    """The training task a seed's TD checkpoints come from."""
-    return TD_LOCKSTEP if sim == "kinematic" and camera == "analytic" and len(seeds) > 1 else f"td-{seed}"
+def _td_key(seed: int, seeds: list[int], backends: Backends) -> str:
+    """The training task a seed's TD checkpoints come from: on the fast path all seeds' runs move
+    in lock step in one task (``backends.lockstep``), else one task per seed, in parallel."""
+    return TD_LOCKSTEP if backends.lockstep and len(seeds) > 1 else f"td-{seed}"
 
 
-def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: str, camera: str) -> list[Task]:
+def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backends: Backends) -> list[Task]:
     top = max(sc.sizes)
     tasks = []
     if top == 0:
@@ -277,25 +246,25 @@ def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: st
     for s in seeds:
         d = _seed_dir(out, s)
         som = str(d / "som.npz")
-        common = {"cfg": to_dict(cfg), "seed": s, "sim": sim, "camera": camera, "som": som}
+        common = {"cfg": to_dict(cfg), "seed": s, "backends": backends, "som": som}
         tasks.append(Task(f"collect-{s}", f"{__name__}:task_collect", str(d / "transitions.npz"),
                           {**common, "n": top, "out": str(d / "transitions.npz")}))
-        if _td_key(s, seeds, sim, camera) != TD_LOCKSTEP:
+        if _td_key(s, seeds, backends) != TD_LOCKSTEP:
             tasks.append(Task(f"td-{s}", f"{__name__}:task_train_td", str(d / "td" / "done.json"),
                               {**common, "moves": top, "checkpoints": list(sc.sizes), "folder": str(d / "td"),
                                "out": str(d / "td" / "done.json")}))
-    if _td_key(seeds[0], seeds, sim, camera) == TD_LOCKSTEP:
+    if _td_key(seeds[0], seeds, backends) == TD_LOCKSTEP:
         dirs = [_seed_dir(out, s) for s in seeds]
         outs = [str(d / "td" / "done.json") for d in dirs]
         tasks.append(Task(TD_LOCKSTEP, f"{__name__}:task_train_td_lockstep", outs[-1],
                           {"cfg": to_dict(cfg), "seeds": seeds, "moves": top, "checkpoints": list(sc.sizes),
-                           "soms": [str(d / "som.npz") for d in dirs], "folders": [str(d / "td") for d in dirs],
-                           "outs": outs}))
+                           "backends": backends, "soms": [str(d / "som.npz") for d in dirs],
+                           "folders": [str(d / "td") for d in dirs], "outs": outs}))
     # the long sequential TD runs first, so that the rest fills the workers around them
     return sorted(tasks, key=lambda t: not t.key.startswith("td-"))
 
 
-def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: str, camera: str) -> list[Task]:
+def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backends: Backends) -> list[Task]:
     tasks = []
     points = [(m, n) for m in ("graph", "td", "hybrid") for n in sc.sizes] + [("random", 0), ("oracle", 0)]
     # the costliest first (untrained navigators walk the full 50 moves), so the pool ends evenly
@@ -305,21 +274,18 @@ def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, sim: 
             if method in ("td", "hybrid") and n == 0 and max(sc.sizes) == 0:
                 continue
             path = out / "results" / f"{method}-{n}-seed{s}.json"
-            td_key = _td_key(s, seeds, sim, camera)
+            td_key = _td_key(s, seeds, backends)
             needs = {"graph": (f"collect-{s}",), "td": (td_key,), "hybrid": (f"collect-{s}", td_key)}.get(method, ()) \
                 if max(sc.sizes) > 0 else ()
             tasks.append(Task(f"{method}-{n}-{s}", f"{__name__}:task_evaluate", str(path),
                               {"cfg": to_dict(cfg), "seed": s, "method": method, "size": n,
-                               "episodes": sc.episodes, "sim": sim, "camera": camera,
+                               "episodes": sc.episodes, "backends": backends,
                                "seed_dir": str(_seed_dir(out, s)), "out": str(path)}, after=needs))
     return tasks
 
 
 def _table1(cfg: Config, out: Path, seed: int, sc: Scale, camera: str, workers: int | None, progress: bool) -> str:
-    from ..reports.sofm_figures import table1_figures
-    from .coverage import cached_samples, table1_markdown, table1_rows, train_maps, write_table1
-
-    poses, vectors, _ = cached_samples(cfg, sc.table1_vectors, seed + 10_000 if sc.table1_own_poses else seed,
+    poses, vectors, _ = cached_samples(cfg, sc.table1_vectors, seed + TABLE1_OFFSET if sc.table1_own_poses else seed,
                                        camera, out / "cache", workers=workers, progress=progress)
     train_n = min(cfg.sofm.train_samples, len(vectors))
     maps = train_maps(vectors, sc.table1_sizes, train_n, seed, progress=progress)
@@ -332,8 +298,6 @@ def _table1(cfg: Config, out: Path, seed: int, sc: Scale, camera: str, workers: 
         table1_markdown(rows)
 
 
-def _video(cfg: Config, out: Path, seed: int, size: int, sim: str, camera: str, episodes: int) -> None:
-    from ..reports.video import record_trials
-
+def _video(cfg: Config, out: Path, seed: int, size: int, backends: Backends, episodes: int) -> None:
     som, nav = _navigator(cfg, "graph", size, _seed_dir(out, seed), seed)
-    record_trials(cfg, som, nav, episodes, seed, sim, camera, out / "trial.mp4", label=f"graph, {size:,} transitions")
+    record_trials(cfg, som, nav, episodes, seed, backends, out / "trial.mp4", label=f"graph, {size:,} transitions")

@@ -1,13 +1,17 @@
-"""Motion primitives through the wheel actuators under MuJoCo physics.
+"""The physics locomotion backend: motion primitives through the wheel actuators under MuJoCo.
 
 A move is the paper's primitive: turn in place by the action's angle, then
 drive 0.5 m, both closed-loop on the simulated state (the free joint's pose).
 While driving, the robot watches its range finder: when a wall is within
 ``avoid_distance`` it brakes, estimates the wall's direction from the range
-readings alone (:func:`estimate_walls`), and turns in place until its forward
-axis points ``avoid_beyond`` degrees beyond parallel with the wall, away from
-it. The platform is checked at every control step: the move ends the moment
-the robot's centre is on it.
+readings alone (:func:`~watermaze_mj.robot.walls.estimate_walls`), and turns
+in place until its forward axis points ``avoid_beyond`` degrees beyond
+parallel with the wall, away from it. The platform is checked at every
+control step: the move ends the moment the robot's centre is on it.
+
+:class:`WheelRobot` drives one ``MjData``; :class:`PhysicsLocomotion` is the
+backend of :class:`~watermaze_mj.maze.BatchedMaze`: ``n`` robots, each with
+its own ``MjData`` of one shared model, moved one after the other.
 """
 
 from __future__ import annotations
@@ -18,127 +22,19 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .config import Config
-from .world import quat_of_yaw, yaw_of_quat
+from ..config import Config
+from ..world import quat_of_yaw, yaw_of_quat
+from .common import Moves, SimulationError
+from .walls import avoidance_heading, estimate_walls, wrap
 
 TURN_TOLERANCE = math.radians(0.05)  # rad: a turn ends this close to its target ...
 STILL_RATE = 0.02  # rad/s: ... turning slower than this
 DRIVE_TOLERANCE = 0.001  # m: a drive ends this close to its goal
-WALL_SEGMENT_RESIDUAL = 0.02  # m: points within this of a fitted line belong to its wall
-NEAR_WALL = 1.0  # m: walls this close are considered when choosing the avoidance turn
-
-
-def wrap(angle: float) -> float:
-    """``angle`` wrapped to [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
-@dataclass(frozen=True)
-class Wall:
-    """A wall seen by the range finder, in the robot frame."""
-
-    distance: float  # perpendicular distance from the robot's centre, m
-    normal: float  # direction from the wall towards the robot, radians in the robot frame
-
-
-def estimate_walls(ranges: np.ndarray, angles: np.ndarray, max_range: float = 3.0) -> list[Wall]:
-    """Straight walls in one scan, nearest first.
-
-    ``ranges`` (n,) metres along rays at ``angles`` (n,) radians (robot frame);
-    readings < 0 (no hit) or beyond ``max_range`` are ignored. The scan is split
-    into runs of consecutive points lying on one line: a point further than
-    ``WALL_SEGMENT_RESIDUAL`` from the line through its run's first and last
-    points starts a new run (with the run's last point, the corner). Each run of
-    at least 3 points is a wall, fitted by total least squares.
-    """
-    ok = ((ranges > 0) & (ranges < max_range)).tolist()
-    pts, runs = _runs((ranges * np.cos(angles)).tolist(), (ranges * np.sin(angles)).tolist(), ok)
-    walls = [_wall_of(pts[r]) for r in runs]
-    return sorted(walls, key=lambda w: w.distance)
-
-
-def estimate_walls_many(scans: np.ndarray, angles: np.ndarray, max_range: float = 3.0) -> list[list[Wall]]:
-    """:func:`estimate_walls` of each scan (m, n), the same walls bit for bit: the line fits of all
-    runs of one length go through one batched SVD (numpy's gufunc fits each matrix as a single
-    call does; ``tests/test_avoidance.py`` compares the two)."""
-    scans = np.asarray(scans, float)
-    oks = ((scans > 0) & (scans < max_range)).tolist()
-    xs, ys = (scans * np.cos(angles)).tolist(), (scans * np.sin(angles)).tolist()  # elementwise: the same bits
-    found = [_runs(x, y, ok) for x, y, ok in zip(xs, ys, oks)]
-    groups: dict[int, list[tuple[int, int, np.ndarray]]] = {}
-    for i, (pts, runs) in enumerate(found):
-        for j, r in enumerate(runs):
-            groups.setdefault(len(r), []).append((i, j, pts[r]))
-    walls: list[list] = [[None] * len(runs) for _, runs in found]
-    for items in groups.values():
-        stack = np.stack([p for _, _, p in items])  # (g, k, 2)
-        centre = stack.mean(axis=1)
-        _, _, vt = np.linalg.svd(stack - centre[:, None, :], full_matrices=False)
-        for (i, j, _), c, v in zip(items, centre, vt):
-            walls[i][j] = _wall_from(c, v[1])
-    return [sorted(w, key=lambda w: w.distance) for w in walls]
-
-
-def _runs(xs: list, ys: list, ok: list) -> tuple[np.ndarray, list[list[int]]]:
-    """A scan's points (n, 2) and its runs of at least 3 collinear points (estimate_walls)."""
-    runs, run = [], []
-    for i in range(len(xs)):
-        if not ok[i]:
-            runs.append(run)
-            run = []
-        elif len(run) >= 2 and _off_line(xs, ys, run[0], run[-1], i) > WALL_SEGMENT_RESIDUAL:
-            runs.append(run)
-            run = [run[-1], i]
-        else:
-            run.append(i)
-    runs.append(run)
-    return np.column_stack([xs, ys]), [r for r in runs if len(r) >= 3]
-
-
-def _off_line(xs: list, ys: list, a: int, b: int, i: int) -> float:
-    """Distance (m) of point i from the line through points a and b."""
-    dx, dy = xs[b] - xs[a], ys[b] - ys[a]
-    return abs(dx * (ys[i] - ys[a]) - dy * (xs[i] - xs[a])) / math.hypot(dx, dy)
-
-
-def _wall_of(pts: np.ndarray) -> Wall:
-    centre = pts.mean(axis=0)
-    _, _, vt = np.linalg.svd(pts - centre, full_matrices=False)
-    return _wall_from(centre, vt[1])
-
-
-def _wall_from(centre: np.ndarray, n: np.ndarray) -> Wall:
-    """The wall through ``centre`` with unit normal ``n`` (the second right singular vector)."""
-    dist = float(centre @ n)
-    if dist < 0:  # orient the normal from the robot to the wall
-        n, dist = -n, -dist
-    return Wall(distance=dist, normal=math.atan2(-n[1], -n[0]))
-
-
-def avoidance_heading(walls: list[Wall], beyond: float) -> float | None:
-    """The turn (radians, robot frame) that points ``beyond`` past parallel with the nearest wall.
-
-    Of the two headings at ``beyond`` from the nearest wall's line, turned away
-    from it, choose the smaller turn unless it leads towards another near wall.
-    ``None`` when no wall is seen.
-    """
-    if not walls:
-        return None
-    primary = walls[0]
-    # directions along the wall, tilted away from it by `beyond`
-    candidates = [wrap(primary.normal + s * (math.pi / 2 - beyond)) for s in (1.0, -1.0)]
-    others = [w for w in walls[1:] if w.distance < NEAR_WALL]
-
-    def into_others(heading: float) -> float:
-        # how strongly the heading points at the other walls (positive = towards one)
-        return max([-math.cos(heading - w.normal) for w in others] + [0.0])
-
-    return min(candidates, key=lambda h: (into_others(h) > 0.05, abs(h)))
 
 
 @dataclass
 class MoveOutcome:
-    """What one primitive did (filled in by :class:`Robot`)."""
+    """What one primitive did (filled in by :class:`WheelRobot`)."""
 
     on_platform: bool = False
     avoided: bool = False
@@ -147,8 +43,8 @@ class MoveOutcome:
     steps: int = 0
 
 
-class Robot:
-    """Drives the robot of ``model``/``data`` with the wheel velocity servos.
+class WheelRobot:
+    """Drives the robot of ``model``/``data`` with the wheel velocity servos (one robot, one ``MjData``).
 
     The control loops run once per ``motion.control_every`` physics steps and
     read the state through numpy views of ``data`` (no copies in the loop).
@@ -218,9 +114,6 @@ class Robot:
         self._q[0:3] = (x, y, self.rest_height)
         self._q[3:7] = quat_of_yaw(heading)
         mujoco.mj_forward(m, d)
-
-    def sync(self) -> None:
-        """Bring ``data`` up to date with the robot's pose (physics: always is)."""
 
     def settle(self, seconds: float = 1.0) -> float:
         """Let the robot rest on the floor; returns the chassis height it settles at (m)."""
@@ -328,3 +221,69 @@ class Robot:
     def _avoidance_turn(self) -> float | None:
         walls = estimate_walls(self.ranges, self.ray_angles)
         return avoidance_heading(walls, math.radians(self.cfg.motion.avoid_beyond))
+
+
+def rest_height(cfg: Config, model: mujoco.MjModel) -> float:
+    """The chassis height (m) at which the robot rests on the floor: placed at the room's centre
+    and left to settle for one simulated second."""
+    robot = WheelRobot(cfg, model, mujoco.MjData(model))
+    robot.place(cfg.room.width / 2, cfg.room.depth / 2, 0.0)
+    return robot.settle(1.0)
+
+
+class PhysicsLocomotion:
+    """``n`` robots under MuJoCo physics, each with its own ``MjData`` (``datas[i]``), which always
+    holds robot ``i``'s true state. Poses are read from the free joint."""
+
+    def __init__(self, cfg: Config, model: mujoco.MjModel, n: int):
+        self.cfg, self.model = cfg, model
+        height = rest_height(cfg, model)
+        self.datas = [mujoco.MjData(model) for _ in range(n)]
+        self.controllers = [WheelRobot(cfg, model, d) for d in self.datas]
+        for robot in self.controllers:
+            robot.rest_height = height
+            robot.place(cfg.room.width / 2, cfg.room.depth / 2, 0.0)
+
+    def place(self, robots: np.ndarray, poses: np.ndarray) -> None:
+        """Put robots ``robots`` (m,) at rest at ``poses`` (m, 3)."""
+        for i, (x, y, h) in zip(robots.tolist(), poses.tolist()):
+            self.controllers[i].place(x, y, h)
+
+    def poses(self, robots: np.ndarray) -> np.ndarray:
+        """(m, 3) poses (x m, y m, heading rad) of ``robots``."""
+        return np.array([self.controllers[i].pose for i in robots.tolist()], np.float64).reshape(-1, 3)
+
+    def move(self, robots: np.ndarray, actions: np.ndarray) -> Moves:
+        """One move of each robot of ``robots`` (m,), one after the other."""
+        m = len(robots)
+        on, avoided, timed_out, sim_time = (np.zeros(m, bool), np.zeros(m, bool), np.zeros(m, bool),
+                                            np.zeros(m))
+        for j, (i, a) in enumerate(zip(robots.tolist(), actions.tolist())):
+            robot, data = self.controllers[i], self.datas[i]
+            out = robot.move(a)
+            mujoco.mj_forward(self.model, data)
+            self._check_stable(i)
+            on[j] = out.on_platform or self._platform_sensor(data)
+            avoided[j], timed_out[j], sim_time[j] = out.avoided, out.timed_out, out.sim_time
+        return Moves(self.poses(robots), on, avoided, sim_time, timed_out)
+
+    def data(self, robot: int) -> mujoco.MjData:
+        """Robot ``robot``'s ``MjData`` (always up to date under physics)."""
+        return self.datas[robot]
+
+    def ranges(self, robot: int) -> np.ndarray:
+        """The range finder's readings (n_rays,) of one robot, metres; -1 for no hit."""
+        return self.controllers[robot].ranges
+
+    def _platform_sensor(self, data: mujoco.MjData) -> bool:
+        xy = data.sensor("platform_pos").data[:2]
+        return bool(math.hypot(xy[0], xy[1]) <= self.cfg.platform.radius)
+
+    def _check_stable(self, robot: int) -> None:
+        """MuJoCo counts instabilities in ``data.warning``; a move that caused one is an error."""
+        counts = self.datas[robot].warning.number
+        if counts.any():
+            bad = [mujoco.mjtWarning(i).name for i in range(len(counts)) if counts[i]]
+            raise SimulationError(f"the simulation became unstable ({', '.join(bad)}) at pose "
+                                  f"{self.controllers[robot].pose}; try a smaller motion.timestep "
+                                  f"(now {self.cfg.motion.timestep} s)")

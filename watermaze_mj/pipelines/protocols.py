@@ -13,7 +13,8 @@ Then, with the platform of the config at first:
     episodes of three navigators: TD (learning on), the graph with its old
     transitions plus those of its own new episodes, and a graph rebuilt from
     its new episodes only. A learning graph adds an episode's transitions
-    when the episode ends (it plans on a fixed map during a trial). Re-acquisition: the first episode ``e`` after the
+    when the episode ends (``update="episode"``: it plans on a fixed map
+    during a trial). Re-acquisition: the first episode ``e`` after the
     move such that episodes ``e .. e + window - 1`` average at most
     ``criterion`` (1.2) times the navigator's pre-move mean (the rebuilt
     graph is held to the old graph's).
@@ -30,26 +31,37 @@ Then, with the platform of the config at first:
     and 2 m from the day before), learning on. Savings: trial 1 minus trial
     ``trials`` moves, per day.
 
-Seeds of the protocols: key ``(3, p, ...)`` of
-:func:`~watermaze_mj.experiments.training.stream` (``p`` = 0 reversal,
-1 probe, 2 dmp); every navigator of a seed meets the same starts.
+Seeds of the protocols: key ``(PROTOCOL, p, ...)`` of ``watermaze_mj/seeds.py``
+(``p`` = 0 reversal, 1 probe, 2 dmp); every navigator of a seed meets the same
+starts. The navigators of one phase are independent, so they run in lock step
+on the robots of one maze (``experiments/runner.py``), each on its own streams.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import time
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
+from navigation import GraphNavigator, RandomNavigator
 
+from .. import io, seeds
 from ..config import Config, from_dict, to_dict
-from .executor import Task, atomic_write_json, run_tasks
+from ..maze import Backends, BatchedMaze
+from ..task import Task, random_start
+from ..experiments.episodes import write_episodes_csv
+from ..experiments.executor import Task as PipelineTask, run_tasks
+from ..experiments.maps import train_sofm
+from ..experiments.metrics import episode_metrics
+from ..experiments.runner import EpisodeSpec, Job, run
+from ..experiments.training import collect_transitions, robots_for, td_navigator, train_td
+from ..reports.protocols import write_protocol_outputs
+from ..reports.report import git_commit, versions
 
 PROTOCOLS = ("reversal", "probe", "dmp")
-PROTOCOL_KEY = 3
-STARTS, DECISIONS, PLACES = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -85,77 +97,60 @@ def check_protocol(name: str) -> str:
 # --------------------------------------------------------------------------- one seed
 
 
-def _prepare(cfg: Config, seed: int, sim: str, camera: str, train: int):
+def _prepare(cfg: Config, seed: int, backends: Backends, train: int):
     """The seed's SOFM, graph (first ``train`` transitions) and TD (``train`` training moves)."""
-    from navigation import GraphNavigator
-
-    from .perceiver import train_sofm
-    from .training import collect_transitions, td_navigator, train_td
-
-    som = train_sofm(cfg, seed, camera)
+    som = train_sofm(cfg, seed, backends.camera)
     if train == 0:
         return som, GraphNavigator(som.n_nodes, cfg.graph.normalisation), td_navigator(cfg, som.n_nodes, seed)
-    graph = collect_transitions(cfg, som, train, seed, sim, camera).graph(cfg.graph.normalisation)
-    td = train_td(cfg, som, train, seed, sim, camera)[train]
+    graph = collect_transitions(cfg, som, train, seed, backends).graph(cfg.graph.normalisation)
+    td = train_td(cfg, som, train, seed, backends)[train]
     return som, graph, td
 
 
 class _Runner:
-    """Episodes of navigators in one maze per platform placement (learning as the navigator is set)."""
+    """Phases of a protocol: the navigators' episodes in lock step, one maze per platform placement."""
 
-    def __init__(self, cfg: Config, som, sim: str, camera: str, seed: int, protocol: int):
-        from .perceiver import Perceiver
-
-        self.cfg, self.som, self.sim, self.seed, self.protocol = cfg, som, sim, seed, protocol
-        self.state = Perceiver(som, camera)
+    def __init__(self, cfg: Config, som, backends: Backends, seed: int, protocol: int):
+        self.cfg, self.som, self.backends, self.seed, self.protocol = cfg, som, backends, seed, protocol
         self._mazes: dict = {}
 
-    def maze(self, cfg: Config):
-        from ..maze import WaterMaze
-
-        key = json.dumps(to_dict(cfg.platform), sort_keys=True)
+    def _maze(self, cfg: Config, robots: int) -> tuple[BatchedMaze, Task]:
+        key = (json.dumps(to_dict(cfg.platform), sort_keys=True), robots)
         if key not in self._mazes:
-            self._mazes[key] = WaterMaze(cfg, seed=0, sim=self.sim)
+            self._mazes[key] = (BatchedMaze(cfg, robots, self.backends), Task(cfg))
         return self._mazes[key]
 
     def start(self, cfg: Config, index: int):
-        from ..maze import random_start
-        from .training import generator
+        return random_start(cfg, seeds.generator(self.seed, seeds.PROTOCOL, self.protocol, seeds.STARTS, index))
 
-        return random_start(cfg, generator(self.seed, PROTOCOL_KEY, self.protocol, STARTS, index))
+    def phase(self, cfg: Config, navs: dict, indices, streams, starts=None, cap: int | None = None) -> dict:
+        """Episodes ``indices`` of each navigator of ``navs`` (name -> navigator; ``streams``: the
+        decision stream of each), learning as each is set: ``{name: [Episode]}``. ``starts``: one
+        pose per index instead of the random starts; ``cap``: moves per episode (default
+        ``episode.max_moves``)."""
+        cap = cfg.episode.max_moves if cap is None else cap
 
-    def episode(self, cfg: Config, nav, index: int, stream: int, start=None, max_moves=None):
-        """One episode; a learning graph adds the episode's transitions when it ends (it plans on a
-        fixed map during a trial: one new plan per trial, not per move)."""
-        from navigation import GraphNavigator
+        def specs(stream: int):
+            for j, i in enumerate(indices):
+                rng = seeds.generator(self.seed, seeds.PROTOCOL, self.protocol, seeds.DECISIONS, stream, i)
+                yield EpisodeSpec(self.start(cfg, i) if starts is None else starts[j], rng, cap)
 
-        from .episodes import run_episode
-        from .training import generator
-
-        rng = generator(self.seed, PROTOCOL_KEY, self.protocol, DECISIONS, stream, index)
-        between = isinstance(nav, GraphNavigator) and nav.learning
-        nav.learning = nav.learning and not between
-        try:
-            ep = run_episode(self.maze(cfg), nav, rng, self.state, start=start or self.start(cfg, index),
-                             max_moves=max_moves)
-        finally:
-            nav.learning = nav.learning or between
-        if between:
-            nav.add_transitions(ep.nodes[:-1], ep.actions, ep.nodes[1:])
-        return ep
+        jobs = [Job(nav, specs(k), self.som) for nav, k in zip(navs.values(), streams)]
+        maze, task = self._maze(cfg, robots_for(self.backends, len(jobs)))
+        run(maze, task, jobs)
+        return {name: job.results for name, job in zip(navs, jobs)}
 
     def close(self):
-        for m in self._mazes.values():
-            m.close()
+        for maze, _ in self._mazes.values():
+            maze.close()
 
 
-def run_seed(name: str, cfg: dict, seed: int, sim: str, camera: str, settings: dict, folder: str, out: str) -> None:
+def run_seed(name: str, cfg: dict, seed: int, backends: Backends, settings: dict, folder: str, out: str) -> None:
     """One seed of protocol ``name`` (a task): writes ``folder/trajectories-NAV.csv`` and ``out`` (JSON)."""
-    from .episodes import write_episodes_csv
-
     config, st = from_dict(cfg), ProtocolSettings(**settings)
-    som, graph, td = _prepare(config, seed, sim, camera, st.train)
-    runner = _Runner(config, som, sim, camera, seed, PROTOCOLS.index(name))
+    som, graph, td = _prepare(config, seed, backends, st.train)
+    graph.update = "episode"  # a learning graph plans on a fixed map during a trial
+    runner = _Runner(config, som, backends, seed, PROTOCOLS.index(name))
     try:
         result, episodes = {"reversal": _reversal, "probe": _probe, "dmp": _dmp}[name](config, st, runner, graph, td)
     finally:
@@ -163,30 +158,28 @@ def run_seed(name: str, cfg: dict, seed: int, sim: str, camera: str, settings: d
     Path(folder).mkdir(parents=True, exist_ok=True)
     for nav_name, eps in episodes.items():
         write_episodes_csv(Path(folder) / f"trajectories-{nav_name}.csv", eps)
-    atomic_write_json(out, {"protocol": name, "seed": seed, "sim": sim, "camera": camera, **result})
+    io.write_json(out, {"protocol": name, "seed": seed, "sim": backends.sim, "camera": backends.camera, **result})
 
 
 def _reversal(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
-    from navigation import GraphNavigator
-
     pl, room = cfg.platform, cfg.room
     moved = cfg.replace(platform={"x": room.width - pl.x, "y": room.depth - pl.y})
     navs = {"td": td, "graph (old + new)": graph}
-    records, episodes = [], {}
-    pre = {}
-    for k, (name, nav) in enumerate(navs.items()):
+    records, episodes, pre = [], {}, {}
+    for nav in navs.values():
         nav.learning = True
-        eps = [run.episode(cfg, nav, i, k) for i in range(st.baseline)]
+    before = run.phase(cfg, navs, range(st.baseline), streams=range(len(navs)))
+    for name, eps in before.items():
         pre[name] = float(np.mean([e.moves for e in eps]))
         records += [_rec(name, "before", i, e) for i, e in enumerate(eps)]
         episodes[_slug(name) + "-before"] = eps
     fresh = GraphNavigator(graph.n_nodes, cfg.graph.normalisation)
+    fresh.update = "episode"
     navs["graph (new only)"] = fresh
     pre["graph (new only)"] = pre["graph (old + new)"]
+    after = run.phase(moved, navs, range(st.baseline, st.baseline + st.after), streams=[10 + k for k in range(3)])
     reacquired = {}
-    for k, (name, nav) in enumerate(navs.items()):
-        nav.learning = True
-        eps = [run.episode(moved, nav, st.baseline + i, 10 + k) for i in range(st.after)]
+    for name, eps in after.items():
         records += [_rec(name, "after", i, e) for i, e in enumerate(eps)]
         episodes[_slug(name) + "-after"] = eps
         reacquired[name] = reacquisition([e.moves for e in eps], pre[name], st.window, st.criterion)
@@ -213,36 +206,28 @@ def probe_starts(cfg: Config) -> dict[str, tuple[float, float, float]]:
 
 
 def _probe(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
-    from navigation import RandomNavigator
-
-    from .metrics import episode_metrics
-
     pl = cfg.platform
     goal = (pl.x, pl.y, pl.radius)
     removed = cfg.replace(platform={"radius": 1e-6})
     navs = {"graph": graph, "td": td, "random": RandomNavigator(graph.n_nodes)}
-    records, episodes = [], {}
-    for k, (name, nav) in enumerate(navs.items()):
+    for nav in navs.values():
         nav.learning = False
-        eps = []
-        for i, (where, start) in enumerate(probe_starts(cfg).items()):
-            ep = run.episode(removed, nav, i, k, start=start, max_moves=st.probe_moves)
+    where = probe_starts(cfg)
+    trials = run.phase(removed, navs, range(len(where)), streams=range(len(navs)), starts=list(where.values()),
+                       cap=st.probe_moves)
+    records = []
+    for name, eps in trials.items():
+        for start, ep in zip(where, eps):
             m = episode_metrics(ep, cfg, goal=goal)
-            records.append({"navigator": name, "start": where, "moves_made": len(ep.actions),
+            records.append({"navigator": name, "start": start, "moves_made": len(ep.actions),
                             **{key: m[key] for key in ("target_share", "crossings", "proximity", "path_length",
                                                         "quadrant_NE", "quadrant_NW", "quadrant_SW", "quadrant_SE",
                                                         "strategy")}})
-            eps.append(ep)
-        episodes[name] = eps
-    return {"records": records, "former_platform": list(goal)}, episodes
+    return {"records": records, "former_platform": list(goal)}, trials
 
 
 def _dmp(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
-    from navigation import RandomNavigator
-
-    from .training import generator
-
-    rng = generator(run.seed, PROTOCOL_KEY, run.protocol, PLACES)
+    rng = seeds.generator(run.seed, seeds.PROTOCOL, run.protocol, seeds.PLACES)
     W, D = cfg.room.width, cfg.room.depth
     places, prev = [], (cfg.platform.x, cfg.platform.y)
     while len(places) < st.days:
@@ -251,19 +236,19 @@ def _dmp(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
             places.append((float(x), float(y)))
             prev = (x, y)
     navs = {"td": td, "graph": graph, "random": RandomNavigator(graph.n_nodes)}
-    records, episodes = [], {}
-    for k, (name, nav) in enumerate(navs.items()):
+    for nav in navs.values():
         nav.learning = True
-        eps = []
-        for d, (x, y) in enumerate(places):
-            day = cfg.replace(platform={"x": x, "y": y})
-            for t in range(st.trials):
-                i = d * st.trials + t
-                ep = run.episode(day, nav, i, k)
-                records.append({"navigator": name, "day": d + 1, "trial": t + 1, "platform_x": x, "platform_y": y,
-                                "moves": ep.moves, "success": ep.success})
-                eps.append(ep)
-        episodes[name] = eps
+    episodes: dict[str, list] = {name: [] for name in navs}
+    records = []
+    for d, (x, y) in enumerate(places):
+        day = run.phase(cfg.replace(platform={"x": x, "y": y}), navs,
+                        range(d * st.trials, (d + 1) * st.trials), streams=range(len(navs)))
+        for name, eps in day.items():
+            episodes[name] += eps
+            records += [{"navigator": name, "day": d + 1, "trial": t + 1, "platform_x": x, "platform_y": y,
+                         "moves": ep.moves, "success": ep.success} for t, ep in enumerate(eps)]
+    order = {name: k for k, name in enumerate(navs)}
+    records.sort(key=lambda r: order[r["navigator"]])  # navigator by navigator, as the CSV lists them
     return {"records": records, "places": places}, episodes
 
 
@@ -278,30 +263,24 @@ def _slug(name: str) -> str:
 # --------------------------------------------------------------------------- the run
 
 
-def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 0, sim: str = "physics",
-                 camera: str = "rendered", settings: ProtocolSettings = ProtocolSettings(), workers: int | None = None,
+def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 0, backends: Backends = Backends(),
+                 settings: ProtocolSettings = ProtocolSettings(), workers: int | None = None,
                  executor: str = "local", progress: bool = True) -> dict:
     """Run (or resume) protocol ``name`` over ``seeds`` seeds into ``out``: per-seed JSON, CSVs, a figure, report.md."""
-    import time
-
     check_protocol(name)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = [seed + k for k in range(seeds)]
     t0 = time.perf_counter()
-    tasks = [Task(f"{name}-{s}", f"{__name__}:run_seed", str(out / f"seed-{s}" / f"{name}.json"),
-                  {"name": name, "cfg": to_dict(cfg), "seed": s, "sim": sim, "camera": camera,
-                   "settings": asdict(settings), "folder": str(out / f"seed-{s}"),
-                   "out": str(out / f"seed-{s}" / f"{name}.json")}) for s in seed_list]
+    tasks = [PipelineTask(f"{name}-{s}", f"{__name__}:run_seed", str(out / f"seed-{s}" / f"{name}.json"),
+                          {"name": name, "cfg": to_dict(cfg), "seed": s, "backends": backends,
+                           "settings": asdict(settings), "folder": str(out / f"seed-{s}"),
+                           "out": str(out / f"seed-{s}" / f"{name}.json")}) for s in seed_list]
     run_tasks(tasks, executor=executor, workers=workers, desc=f"{name}: seeds", progress=progress)
     results = [json.loads(Path(t.out).read_text()) for t in tasks]
-    from ..reports.protocols import write_protocol_outputs
-
     summary = write_protocol_outputs(name, results, out, settings)
-    from ..reports.report import git_commit, versions
-
-    run = {"experiment": name, "seeds": seed_list, "sim": sim, "camera": camera, "settings": asdict(settings),
-           "config": to_dict(cfg), "versions": versions(), "commit": git_commit(),
+    run = {"experiment": name, "seeds": seed_list, "sim": backends.sim, "camera": backends.camera,
+           "settings": asdict(settings), "config": to_dict(cfg), "versions": versions(), "commit": git_commit(),
            "seconds": time.perf_counter() - t0, "summary": summary}
-    atomic_write_json(out / "run.json", run)
+    io.write_json(out / "run.json", run)
     return run

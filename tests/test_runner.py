@@ -1,0 +1,106 @@
+"""The one episode loop: many robots in lock step give exactly what one robot at a time gives."""
+
+import numpy as np
+import pytest
+
+from navigation import RandomNavigator
+from watermaze_mj import Config
+from watermaze_mj.experiments import training
+from watermaze_mj.experiments.maps import train_sofm
+from watermaze_mj.experiments.runner import EpisodeSpec, Job, run
+from watermaze_mj.experiments.training import (MazeContext, collect_transitions, evaluate, oracle_navigator,
+                                               train_td, train_td_seeds)
+from watermaze_mj.maze import FAST, BatchedMaze
+from watermaze_mj.task import Task
+
+FIELDS = ("poses", "nodes", "actions", "avoided", "on_platform", "sim_time")
+
+
+@pytest.fixture(scope="module")
+def setup():
+    cfg = Config.default().replace(sofm={"rows": 8, "cols": 8, "train_samples": 2000})
+    som = train_sofm(cfg, seed=0, camera="analytic")
+    graph = collect_transitions(cfg, som, 1500, seed=0, backends=FAST).graph()
+    td = train_td(cfg, som, 1500, seed=0, backends=FAST)[1500]
+    return cfg, som, {"graph": graph, "td": td, "random": RandomNavigator(som.n_nodes), "oracle": oracle_navigator(cfg)}
+
+
+def assert_same_episodes(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        for f in FIELDS:
+            np.testing.assert_array_equal(getattr(x, f), getattr(y, f), err_msg=f)
+        assert x.moves == y.moves
+
+
+@pytest.mark.parametrize("kind", ["graph", "td", "random", "oracle"])
+def test_episodes_in_lock_step_equal_one_robot_at_a_time(setup, kind):
+    cfg, som, navs = setup
+    together = evaluate(cfg, som, navs[kind], 40, seed=3, backends=FAST)  # 40 robots, one step for all
+    alone = evaluate(cfg, som, navs[kind], 40, seed=3, backends=FAST, chunk=1)  # one robot per episode
+    assert_same_episodes(together, alone)
+
+
+def test_a_window_of_episodes_equals_the_same_episodes_of_a_longer_run(setup):
+    cfg, som, navs = setup
+    whole = evaluate(cfg, som, navs["graph"], 30, seed=4, backends=FAST)
+    part = evaluate(cfg, som, navs["graph"], 10, seed=4, backends=FAST, lo=20)
+    assert_same_episodes(whole[20:], part)
+
+
+def test_fewer_robots_than_jobs_run_every_job_to_the_same_end(setup):
+    """A maze of 3 robots runs 11 jobs as they free up; the results do not depend on the robot count."""
+    cfg, som, navs = setup
+    td = training.snapshot(navs["td"])
+    td.learning = False  # one navigator in every job: it must not learn
+    jobs = lambda: training.test_jobs(cfg, som, td, 5, 0, 11)  # noqa: E731
+    with BatchedMaze(cfg, 3, FAST) as three, BatchedMaze(cfg, 11, FAST) as eleven:
+        a = [j.results[0] for j in run(three, Task(cfg), jobs())]
+        b = [j.results[0] for j in run(eleven, Task(cfg), jobs())]
+    assert_same_episodes(a, b)
+    td.learning = True
+    with pytest.raises(ValueError, match="a learning td navigator is in two jobs at once"):
+        run(BatchedMaze(cfg, 2, FAST), Task(cfg), jobs())
+
+
+def test_walks_in_lock_step_equal_walk_by_walk(setup):
+    """collect_transitions on the fast path moves every walk in lock step: the same arrays as one walk at
+    a time on a one-robot maze (three whole walks and a cut one)."""
+    cfg, som, _ = setup
+    cfg = cfg.replace(graph={"walk_block": 200})
+    fast = collect_transitions(cfg, som, 750, seed=5, backends=FAST)
+    ctx = MazeContext(cfg, FAST, 1, som=som)
+    parts = [training._walks_task(ctx, 5, [(w, n)])[0] for w, n in enumerate((200, 200, 200, 150))]
+    ctx.close()
+    for k in fast.ARRAYS:
+        np.testing.assert_array_equal(getattr(fast, k), np.concatenate([p[k] for p in parts]), err_msg=k)
+    assert fast.on_platform.sum() > 0 and fast.avoided.sum() > 0
+
+
+def test_td_training_of_seeds_in_lock_step_equals_one_run_per_seed(setup):
+    """Three seeds' TD runs moved in lock step: every checkpoint equals that seed's own train_td."""
+    cfg, som, _ = setup
+    soms = [som, train_sofm(cfg, seed=1, camera="analytic"), som]
+    seeds, marks = [0, 1, 7], (0, 10, 333, 900)
+    together = train_td_seeds(cfg, soms, 900, seeds, FAST, marks)
+    for s, m, got in zip(seeds, soms, together):
+        alone = train_td(cfg, m, 900, s, FAST, checkpoints=marks)
+        assert sorted(got) == sorted(alone) == list(marks)
+        for n in marks:
+            np.testing.assert_array_equal(got[n].q, alone[n].q, err_msg=f"seed {s} checkpoint {n}")
+    assert not np.array_equal(together[0][900].q, together[2][900].q)  # the seeds differ
+
+
+def test_a_budget_cuts_the_episode_in_progress_and_the_cap_ends_the_others(setup):
+    cfg, som, navs = setup
+
+    class Left:
+        def act(self, node, rng):
+            return 0  # circles in place: never the platform
+
+    specs = [EpisodeSpec((2.0, 2.0, 0.0), np.random.default_rng(0), cap=7) for _ in range(3)]
+    with BatchedMaze(cfg, 1, FAST) as maze:
+        (job,) = run(maze, Task(cfg), [Job(Left(), specs, budget=17)])
+    assert [len(e.actions) for e in job.results] == [7, 7, 3] and job.moves == 17
+    assert [e.truncated for e in job.results] == [False, False, True]
+    assert [e.moves for e in job.results] == [7, 7, 3]  # a cut episode counts the moves it made

@@ -1,0 +1,110 @@
+"""The one worker pool of the project.
+
+Workers are ``spawn``ed (a MuJoCo renderer does not survive a fork), use one
+BLAS thread each (a pool already has a process per core, and OpenBLAS
+threads that spin between calls steal the other workers' cores), leave
+Ctrl-C to the parent (which cancels what is pending), and die with their
+parent: on Linux each worker asks the kernel for SIGKILL when its parent
+dies (``PR_SET_PDEATHSIG``), so that a ``kill -9`` of the main process
+leaves no worker running (and so no orphaned resource tracker either).
+
+:func:`run_ordered` maps a function over tasks in order, either here or in
+a pool whose workers each build one *context* (a maze, a camera, ...) once.
+"""
+
+from __future__ import annotations
+
+import atexit
+import ctypes
+import multiprocessing as mp
+import os
+import signal
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any, Callable, Sequence
+
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+_CONTEXT: dict[str, Any] = {}
+
+
+def one_blas_thread_per_worker() -> dict[str, str]:
+    """Make processes started from now on use one BLAS thread each (unless the user set these
+    variables). Returns the variables, for Ray's runtime environment."""
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
+    return {name: os.environ[name] for name in BLAS_THREAD_VARIABLES}
+
+
+def default_workers() -> int:
+    """All cores."""
+    return os.cpu_count() or 1
+
+
+def die_with_parent(parent: int) -> None:
+    """Ask for SIGKILL when the parent process dies (Linux); exit now if it already has."""
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+        except (OSError, AttributeError):  # no prctl: the parent's own cleanup has to do
+            pass
+    if os.getppid() != parent:  # the parent died before the request was made
+        os._exit(1)
+
+
+def _init_worker(parent: int, factory: Callable | None, args: tuple) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it cancels pending tasks
+    die_with_parent(parent)
+    if factory is not None:
+        _CONTEXT["ctx"] = factory(*args)
+        close = getattr(_CONTEXT["ctx"], "close", None)
+        if close is not None:
+            atexit.register(close)  # e.g. an OSMesa renderer left to the garbage collector complains
+
+
+def process_pool(workers: int, factory: Callable | None = None, args: tuple = ()) -> ProcessPoolExecutor:
+    """A pool of ``workers`` spawned processes (module docstring); ``factory(*args)`` builds each
+    worker's context, which tasks of :func:`run_ordered` receive as their first argument."""
+    one_blas_thread_per_worker()
+    return ProcessPoolExecutor(max_workers=max(1, workers), mp_context=mp.get_context("spawn"),
+                               initializer=_init_worker, initargs=(os.getpid(), factory, args))
+
+
+def _call_with_context(fn: Callable, task: tuple) -> Any:
+    return fn(_CONTEXT.get("ctx"), *task)
+
+
+def run_ordered(fn: Callable, tasks: Sequence[tuple], workers: int = 1, factory: Callable | None = None,
+                args: tuple = (), on_done: Callable[[int, Any], None] | None = None) -> list:
+    """``[fn(ctx, *task) for task in tasks]`` in task order, ``ctx = factory(*args)`` made once per
+    process (here when ``workers <= 1`` or there is one task; else in a :func:`process_pool`).
+
+    ``fn`` and ``factory`` are module-level functions. ``on_done(k, result)`` is called as each
+    task's result arrives, in order. An error or Ctrl-C cancels the tasks not yet started.
+    """
+    if workers <= 1 or len(tasks) <= 1:
+        ctx = factory(*args) if factory is not None else None
+        try:
+            out = []
+            for k, task in enumerate(tasks):
+                out.append(fn(ctx, *task))
+                if on_done is not None:
+                    on_done(k, out[-1])
+            return out
+        finally:
+            if ctx is not None and hasattr(ctx, "close"):
+                ctx.close()
+    pool = process_pool(min(workers, len(tasks)), factory, args)
+    try:
+        futures = [pool.submit(_call_with_context, fn, task) for task in tasks]
+        out = []
+        for k, future in enumerate(futures):
+            out.append(future.result())
+            if on_done is not None:
+                on_done(k, out[-1])
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+    return out

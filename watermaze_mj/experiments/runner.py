@@ -1,0 +1,246 @@
+"""The one episode loop: jobs of episodes, run on the robots of a batched maze in lock step.
+
+Everything that runs episodes goes through :func:`run`: the random walks of
+the graph's data, TD's training runs, test episodes, the protocols, the trial
+videos and the demo. A :class:`Job` is one navigator's sequence of episodes
+(one test episode; a seed's whole TD training run; one random walk). Each
+robot of the maze runs one job at a time; every step moves all busy robots in
+one call (``maze.move``) and computes their new nodes in one call
+(``maze.vectors``, then the SOFM), so that on the fast path a thousand test
+episodes cost little more than one.
+
+The loop talks to a navigator through its protocol (docs/navigation.md):
+``reset()`` at an episode's start; per move ``act(node, rng)`` (with
+``pose=`` the task's privileged pose for a navigator whose ``uses_pose`` is
+set: the oracle), the move, and -- while it is ``learning`` --
+``observe(node, action, next_node, reward)``, ``next_node`` being ``GOAL``
+on the platform and the reward the task's (:class:`~watermaze_mj.task.Task`);
+``end_episode(success)`` at the end. Any object with ``act(node, rng)`` works
+as a policy.
+
+An episode ends on the platform, at its cap of moves (``EpisodeSpec.cap``;
+the capped move off the platform is punished as a timeout), or when its job's
+``budget`` of moves is spent (the episode is then ``truncated``, not
+punished). Results depend only on each job's own streams (its episodes'
+starts and decision generators), never on how many robots the maze has or
+which robot ran the job.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Callable, Iterable, Iterator
+
+import numpy as np
+
+from navigation import GOAL
+
+from ..maze import BatchedMaze
+from ..task import Task
+from .episodes import NO_NODE, Episode, EpisodeRecorder
+
+
+@dataclass
+class EpisodeSpec:
+    """How one episode starts: the pose, the generator of the navigator's decisions, the cap."""
+
+    start: tuple[float, float, float]  # x m, y m, heading rad
+    rng: np.random.Generator
+    cap: int | None = 50  # most moves; None: no cap (a random walk goes on to the platform)
+
+
+@dataclass(frozen=True)
+class Move:
+    """What :func:`run` tells a job's ``on_move`` hook after each move."""
+
+    node: int  # the state the navigator acted on
+    action: int
+    next_node: int  # GOAL on the platform
+    on_platform: bool
+    avoided: bool
+    reward: float
+    moves: int  # moves made in this episode so far
+
+
+@dataclass
+class Job:
+    """One navigator's sequence of episodes on one robot.
+
+    ``episodes``: the episodes' specs, drawn lazily (the next one when the last has ended,
+    so that a job's start stream is consumed in episode order). ``som``: the SOFM that
+    turns the robot's 54-vector into its node (None: the node is ``NO_NODE`` and the
+    navigator is never told its moves). ``budget``: moves over all episodes (None: until
+    ``episodes`` is exhausted). Hooks, called in the worker that runs the job:
+    ``on_start(job, robot, node)`` when an episode has started, ``on_move(job, robot, move)``
+    after each move (once the navigator has observed it), ``on_episode(job, episode)``
+    when one ended. ``keep``: keep the episode records in ``self.episodes``.
+    """
+
+    navigator: object
+    episodes: Iterable[EpisodeSpec]
+    som: object | None = None
+    budget: int | None = None
+    on_start: Callable | None = None
+    on_move: Callable | None = None
+    on_episode: Callable | None = None
+    keep: bool = True
+    moves: int = 0  # moves made so far
+    results: list[Episode] = field(default_factory=list)
+    _specs: Iterator[EpisodeSpec] | None = field(default=None, repr=False)
+
+    def next_episode(self) -> EpisodeSpec | None:
+        if self.budget is not None and self.moves >= self.budget:
+            return None
+        if self._specs is None:
+            self._specs = iter(self.episodes)
+        return next(self._specs, None)
+
+
+def one_episode(navigator, start, rng: np.random.Generator, som=None, cap: int | None = 50, **hooks) -> Job:
+    """A job of one episode."""
+    return Job(navigator, [EpisodeSpec(tuple(start), rng, cap)], som, **hooks)
+
+
+class _Robot:
+    """What the loop keeps per busy robot."""
+
+    __slots__ = ("job", "spec", "node", "moves", "record")
+
+    def __init__(self, job: Job):
+        self.job, self.spec, self.node, self.moves, self.record = job, None, NO_NODE, 0, None
+
+
+def run(maze: BatchedMaze, task: Task, jobs: Iterable[Job], tick: Callable[[int, int], None] | None = None) -> list[Job]:
+    """Run every job on the robots of ``maze`` (module docstring); returns the jobs, in order.
+
+    ``tick(moves, episodes)`` is called after each step with the moves made and the episodes
+    ended in it (for progress bars).
+    """
+    jobs = list(jobs)
+    _check_learners(jobs)
+    waiting = deque(jobs)
+    busy: dict[int, _Robot] = {}
+    free = deque(range(maze.n))
+    while True:
+        _begin_episodes(maze, task, busy, free, waiting)
+        if not busy:
+            return jobs
+        robots = np.fromiter(busy, np.int64, len(busy))
+        actions = np.array([_act(task, busy[r], maze, r) for r in robots.tolist()], np.int64)
+        moves = maze.move(actions, robots)
+        next_nodes = _next_nodes(maze, busy, robots, moves.on_platform)
+        ended = 0
+        for j, r in enumerate(robots.tolist()):
+            ended += _after_move(task, busy[r], r, int(actions[j]), int(next_nodes[j]), moves, j)
+        if tick is not None:
+            tick(len(robots), ended)
+
+
+def _begin_episodes(maze: BatchedMaze, task: Task, busy: dict, free: deque, waiting: deque) -> None:
+    """Start an episode on every robot that has none: the next of its job, or of the next job."""
+    starting: list[int] = []
+    idle = [r for r, s in busy.items() if s.spec is None] + list(free)
+    free.clear()
+    for r in idle:
+        state = busy.get(r)
+        spec = state.job.next_episode() if state is not None else None
+        while spec is None:
+            busy.pop(r, None)
+            if not waiting:
+                free.append(r)
+                break
+            state = busy[r] = _Robot(waiting.popleft())
+            spec = state.job.next_episode()
+        if spec is not None:
+            state.spec, state.moves = spec, 0
+            starting.append(r)
+    if not starting:
+        return
+    robots = np.array(starting, np.int64)
+    maze.reset(np.array([busy[r].spec.start for r in starting], np.float64), robots)
+    nodes = _nodes(maze, busy, robots)
+    poses = maze.locomotion.poses(robots)
+    for r, node, pose in zip(starting, nodes.tolist(), poses.tolist()):
+        state = busy[r]
+        state.node = node
+        reset = getattr(state.job.navigator, "reset", None)
+        if reset is not None:
+            reset()
+        state.record = EpisodeRecorder(tuple(pose), node)
+        if state.job.on_start is not None:
+            state.job.on_start(state.job, r, node)
+
+
+def _check_learners(jobs: list[Job]) -> None:
+    """A learning navigator learns from one episode at a time: it may not be in two jobs of a run."""
+    seen: set[int] = set()
+    for job in jobs:
+        nav = job.navigator
+        if job.som is not None and getattr(nav, "learning", False):
+            if id(nav) in seen:
+                raise ValueError(f"a learning {getattr(nav, 'kind', type(nav).__name__)} navigator is in two jobs "
+                                 "at once; give each job its own navigator, or set learning = False")
+            seen.add(id(nav))
+
+
+def _nodes(maze: BatchedMaze, busy: dict, robots: np.ndarray) -> np.ndarray:
+    """(m,) int64 nodes of ``robots``: one camera call, then one ``winner`` call per SOFM."""
+    out = np.full(len(robots), NO_NODE, np.int64)
+    soms = [busy[r].job.som for r in robots.tolist()]
+    with_som = np.flatnonzero([s is not None for s in soms])
+    if len(with_som) == 0:
+        return out
+    vectors = maze.vectors(robots[with_som])
+    groups: dict[int, list[int]] = {}
+    for k in with_som.tolist():
+        groups.setdefault(id(soms[k]), []).append(k)
+    for members in groups.values():
+        rows = np.searchsorted(with_som, members)
+        out[members] = soms[members[0]].winner(vectors[rows])
+    return out
+
+
+def _next_nodes(maze: BatchedMaze, busy: dict, robots: np.ndarray, on_platform: np.ndarray) -> np.ndarray:
+    out = np.full(len(robots), GOAL, np.int64)
+    off = np.flatnonzero(~on_platform)
+    if len(off):
+        out[off] = _nodes(maze, busy, robots[off])
+    return out
+
+
+def _act(task: Task, state: _Robot, maze: BatchedMaze, robot: int) -> int:
+    nav = state.job.navigator
+    if getattr(nav, "uses_pose", False):
+        return int(nav.act(state.node, state.spec.rng, pose=task.privileged(maze.pose(robot))))
+    return int(nav.act(state.node, state.spec.rng))
+
+
+def _after_move(task: Task, state: _Robot, robot: int, action: int, next_node: int, moves, j: int) -> int:
+    """Tell the navigator, record, call the hooks; end the episode if it is over. Returns 1 if it ended."""
+    job, spec = state.job, state.spec
+    on, avoided = bool(moves.on_platform[j]), bool(moves.avoided[j])
+    state.moves += 1
+    job.moves += 1
+    reward, terminated, truncated = task.outcome(on, avoided, state.moves, spec.cap)
+    nav = job.navigator
+    if job.som is not None and getattr(nav, "learning", False):
+        nav.observe(state.node, action, next_node, reward)
+    state.record.add(tuple(moves.poses[j].tolist()), on, avoided, float(moves.sim_time[j]), action, next_node)
+    if job.on_move is not None:
+        job.on_move(job, robot, Move(state.node, action, next_node, on, avoided, reward, state.moves))
+    state.node = next_node
+    cut = job.budget is not None and job.moves >= job.budget
+    if not (terminated or truncated or cut):
+        return 0
+    end = getattr(nav, "end_episode", None)
+    if end is not None:
+        end(on)
+    episode = state.record.episode(spec.cap if spec.cap is not None else state.moves,
+                                   truncated=cut and not terminated and not truncated)
+    if job.keep:
+        job.results.append(episode)
+    if job.on_episode is not None:
+        job.on_episode(job, episode)
+    state.spec = state.record = None
+    return 1
