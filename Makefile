@@ -34,7 +34,7 @@ run: $(BASE)
 	$(VENV)/bin/watermaze reproduce --scale quick --out $(OUT)
 
 test: $(FULL)
-	$(PY) -m pytest -n 2 tests
+	$(PY) -m pytest -n 2 --dist loadgroup tests
 
 bench: $(FULL)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

@@ -7,7 +7,7 @@ ranges (bounds inclusive, exactly as ``cv2.inRange``). Red wraps around hue 0,
 so it has two ranges. Any other pixel (grey walls, floor, sky, dark or washed
 out pixels) belongs to no class.
 
-The hue of each CONTRACTS.md material colour and the lighting it tolerates:
+The hue of each material colour (docs/ARCHITECTURE.md, Conventions) and the lighting it tolerates:
 gain = factor on the material RGB, clipped at 255, for which the lit colour
 stays in its class (checked in 0.01 steps; too dark, V drops under
 ``V_MIN``; too bright, the clipped channels wash S out under ``S_MIN`` or,
@@ -51,7 +51,7 @@ class ColourClass:
         name: colour name used in blobs and errors ("green", ...).
         n_bins: bins of this colour in one camera's 18-bin vector.
         hue_ranges: inclusive OpenCV hue ranges (lo, hi), each in [0, 179].
-        material_rgb: the panel material colour from CONTRACTS.md, RGB in
+        material_rgb: the panel material colour (docs/ARCHITECTURE.md), RGB in
             [0, 1] (documentation and tests; segmentation uses the HSV box).
     """
 

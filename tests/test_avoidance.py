@@ -88,20 +88,46 @@ def test_corners_release_the_robot(maze, corner):
             assert 0.17 < res.pose[0] < 9.83 and 0.17 < res.pose[1] < 7.83
 
 
-def test_ten_thousand_random_moves_stay_in_the_room_and_end_in_bounded_time():
+def near_wall_starts(rng, n):
+    """Poses 0.42-0.75 m from a wall (every third near a corner), facing it give or take 60 degrees."""
+    out = []
+    for k in range(n):
+        d = rng.uniform(0.42, 0.75, 2)
+        sx, sy = rng.integers(2, size=2)
+        x, y = (d[0] if sx == 0 else 10 - d[0]), (d[1] if sy == 0 else 8 - d[1])
+        if k % 3:  # along one wall, anywhere
+            if rng.integers(2):
+                x = rng.uniform(0.42, 9.58)
+            else:
+                y = rng.uniform(0.42, 7.58)
+        cx, cy = (0 if x < 5 else 10), (0 if y < 4 else 8)
+        towards = math.atan2(cy - y, 0) if abs(cy - y) < abs(cx - x) else math.atan2(0, cx - x)
+        out.append((x, y, towards + rng.uniform(-math.pi / 3, math.pi / 3)))
+    return out
+
+
+def test_random_moves_near_walls_and_corners_stay_in_the_room_and_end_in_bounded_time():
+    """A soak of obstacle avoidance where it fires: 850 walks of three random moves from near-wall starts
+    (2,550 moves, about 1,200 of them avoidance, 480 in corners; 10,000 moves of a random walk through
+    the room give 1,170 and 155, at four times the cost)."""
     maze = WaterMaze(seed=7)
     rng = np.random.default_rng(7)
-    maze.reset(observe=False)
-    worst, clearance = 0.0, math.inf
-    for _ in range(10_000):
-        res = maze.move(int(rng.integers(5)))
-        x, y, _ = res.pose
-        clearance = min(clearance, x, y, 10 - x, 8 - y)
-        worst = max(worst, res.sim_time)
-        assert not res.timed_out
-        if res.on_platform:
-            maze.reset(observe=False)
-    print(f"10,000 random moves: closest approach to a wall {clearance:.3f} m, longest move {worst:.2f} s simulated")
+    worst, clearance, avoided, in_corner = 0.0, math.inf, 0, 0
+    for start in near_wall_starts(rng, 850):
+        maze.reset(pose=start, observe=False)
+        for _ in range(3):
+            res = maze.move(int(rng.integers(5)))
+            x, y, _ = res.pose
+            clearance = min(clearance, x, y, 10 - x, 8 - y)
+            worst = max(worst, res.sim_time)
+            avoided += res.avoided
+            in_corner += res.avoided and min(x, 10 - x) < 1.0 and min(y, 8 - y) < 1.0
+            assert not res.timed_out
+            if res.on_platform:
+                break
+    print(f"near-wall soak: {avoided} avoidance moves ({in_corner} in corners), closest approach to a wall "
+          f"{clearance:.3f} m, longest move {worst:.2f} s simulated")
+    assert avoided >= 1000 and in_corner >= 300  # the soak exercised what it is for
     assert clearance >= 0.35
     assert worst < maze.config.motion.max_move_time
 

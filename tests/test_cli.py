@@ -39,11 +39,28 @@ def test_help_lists_every_command():
     (["sample", "--n", "10", "--out", "OUT.csv"], "must end in .npz"),
     (["sample", "--n", "10", "--out", "OUT.npz", "--camera", "fisheye"], "argument --camera: invalid choice: 'fisheye'"),
 ])
-def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, message):
     bad = tmp_path / "bad.toml"
     bad.write_text("[platform]\nradus = 1.0\n")
     args = [str(tmp_path / "o") if a == "OUT" else str(bad) if a == "BAD" else
             a.replace("OUT", str(tmp_path / "o")) if a.startswith("OUT.") else a for a in args]
+    capsys.readouterr()
+    assert main(args) == 2  # the command's own code path, in this process (an exception would fail the test)
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert message in lines[0]
+
+
+@pytest.mark.parametrize("args,message", [
+    (["render", "--pose", "5", "4", "x", "--out", "OUT"], "argument --pose: expected a number, got 'x'"),
+    (["render", "--pose", "5", "4", "0", "--out", "OUT", "--config", "BAD"], "unknown config key 'platform.radus'"),
+    (["sample", "--n", "10", "--out", "/proc/nope/s.npz"], "--out '/proc/nope' is not a writable folder"),
+])
+def test_the_command_itself_prints_one_line_and_exits_2(tmp_path, args, message):
+    """The same in a process of its own: stderr holds the one line and no traceback."""
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[platform]\nradus = 1.0\n")
+    args = [str(tmp_path / "o") if a == "OUT" else str(bad) if a == "BAD" else a for a in args]
     res = run(*args)
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()

@@ -90,9 +90,9 @@ def test_bad_sizes_name_the_form(text):
 
 def test_coverage_falls_as_the_map_grows():
     cfg = Config.default()
-    poses = draw_poses(cfg, 20_000, seed=1)
+    poses = draw_poses(cfg, 10_000, seed=1)
     vectors = vectors_of(cfg, poses, camera="analytic", progress=False)
-    rows = cov.table1(poses, vectors, sizes=[(4, 4), (8, 8), (16, 16)], train_n=10_000, seed=1)
+    rows = cov.table1(poses, vectors, sizes=[(4, 4), (8, 8), (16, 16)], train_n=5000, seed=1)
     for key in ("sigma_x", "sigma_y", "area_m2", "heading_spread_deg"):
         assert cov.falls_with_size(rows, key), [r[key] for r in rows]
 

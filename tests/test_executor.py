@@ -1,7 +1,6 @@
 """The task executor: dependencies between tasks, on every executor, and bad task lists."""
 
 import json
-import os
 import time
 from pathlib import Path
 
@@ -33,13 +32,12 @@ def chain(tmp_path, n=4):
     return tasks
 
 
-@pytest.mark.parametrize("executor,workers", [("local", 1), ("local", 2), ("ray", 2)])
-def test_a_task_starts_only_after_the_tasks_it_waits_for(tmp_path, monkeypatch, executor, workers):
-    if executor == "ray":
-        pytest.importorskip("ray")  # its workers import this module from PYTHONPATH
-        monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_task_starts_only_after_the_tasks_it_waits_for(tmp_path, workers):
+    """On the local pool; on Ray, tests/test_reproduce.py runs a whole reproduction, whose evaluations
+    read the files of the training tasks they wait for."""
     tasks = chain(tmp_path)
-    ran = run_tasks(tasks, executor=executor, workers=workers, progress=False)
+    ran = run_tasks(tasks, executor="local", workers=workers, progress=False)
     assert {t.key for t in ran} == {"z", "a0", "a1", "a2", "a3"}
     t = {k: json.loads((tmp_path / f"{k}.json").read_text())["t"] for k in ("a0", "a1", "a2", "a3", "z")}
     assert t["a0"] <= t["a1"] <= t["a2"] <= t["a3"] <= t["z"]

@@ -166,7 +166,7 @@ def test_a_walk_continues_from_each_move_and_restarts_at_the_platform(som):
     goes_on = same_walk & ~tr.on_platform[:-1]
     np.testing.assert_array_equal(tr.poses[1:][goes_on], tr.next_poses[:-1][goes_on])
     np.testing.assert_array_equal(tr.nodes[1:][goes_on], tr.next_nodes[:-1][goes_on])
-    restarts = np.flatnonzero(same_walk & tr.on_platform[:-1]) + 1  # a new random start (SPEC section 2)
+    restarts = np.flatnonzero(same_walk & tr.on_platform[:-1]) + 1  # a new random start (docs/task.md)
     start = tr.poses[restarts]
     assert np.all(np.hypot(start[:, 0] - 7.5, start[:, 1] - 6.0) > 2.0)
     assert np.all((start[:, :2] >= 0.5) & (start[:, :2] <= [9.5, 7.5]))

@@ -1,4 +1,5 @@
-"""WaterMaze-v0: Gymnasium's own checker, seeding, and the paper's reward."""
+"""WaterMaze-v0: Gymnasium's own checker, seeding, the task's reward, bad actions, and the native vector
+environment against Gymnasium's SyncVectorEnv."""
 
 import gymnasium as gym
 import numpy as np
@@ -65,3 +66,77 @@ def test_frames_and_image_observations(env):
 def test_bad_options_name_the_argument():
     with pytest.raises(ValueError, match="unknown observation 'pixels'; choose from 'vector', 'images', 'both'"):
         gym.make("WaterMaze-v0", observation="pixels")
+    with pytest.raises(ValueError, match="unknown camera 'fast'; choose from 'rendered', 'analytic'"):
+        gym.make("WaterMaze-v0", camera="fast")
+
+
+@pytest.mark.parametrize("action", [2.5, "2", True, -1, 5, np.float64(2.0)])
+def test_actions_are_integers_0_to_4_as_the_maze_takes_them(action):
+    e = gym.make("WaterMaze-v0", sim="kinematic", camera="analytic").unwrapped
+    e.reset(seed=0)
+    with pytest.raises(ValueError, match="action must be an integer in 0..4"):
+        e.step(action)
+    e.step(np.int64(2))
+    e.close()
+
+
+def test_a_finished_episode_cannot_be_stepped_and_a_numpy_pose_starts_one():
+    e = gym.make("WaterMaze-v0", sim="kinematic", camera="analytic").unwrapped
+    e.reset(seed=0, options={"pose": np.array([6.4, 6.0, 0.0])})
+    _, reward, terminated, _, _ = e.step(2)
+    assert terminated and reward == pytest.approx(1.0)
+    with pytest.raises(RuntimeError, match="call reset"):
+        e.step(2)  # no reward to farm after the end
+    e.close()
+    with pytest.raises(ValueError, match="closed"):
+        e.reset(seed=0)
+
+
+# --------------------------------------------------------------------------- the native vector env
+
+FAST = {"sim": "kinematic", "camera": "analytic"}
+
+
+def _roll(envs, actions):
+    out = [envs.reset(seed=7)[0]]
+    for a in actions:
+        obs, reward, terminated, truncated, _ = envs.step(a)
+        out.append((obs, reward, terminated, truncated))
+    return out
+
+
+def test_the_vector_env_equals_gymnasiums_sync_vector_env_of_the_single_env():
+    """Same seed, same actions: the batched maze gives what N single environments give, autoresets included."""
+    n = 6
+    native = gym.make_vec("WaterMaze-v0", num_envs=n, vectorization_mode="vector_entry_point", **FAST)
+    sync = gym.make_vec("WaterMaze-v0", num_envs=n, vectorization_mode="sync", **FAST)
+    assert native.metadata["autoreset_mode"] == sync.metadata["autoreset_mode"]
+    rng = np.random.default_rng(0)
+    actions = [rng.integers(0, 5, n) for _ in range(130)]  # long enough for episodes to end and restart
+    a, b = _roll(native, actions), _roll(sync, actions)
+    np.testing.assert_array_equal(a[0], b[0])
+    ended = 0
+    for x, y in zip(a[1:], b[1:]):
+        for u, v in zip(x, y):
+            np.testing.assert_array_equal(u, v)
+        ended += int((x[2] | x[3]).sum())
+    assert ended >= n  # truncations at 50 moves at least, then the next step resets
+    for obs, *_ in a[1:]:
+        assert native.observation_space.contains(obs)
+    assert native.single_action_space == gym.spaces.Discrete(5) and native.action_space.shape == (n,)
+    native.close()
+    sync.close()
+
+
+def test_the_step_after_the_end_resets_that_robot_only():
+    envs = gym.make_vec("WaterMaze-v0", num_envs=2, vectorization_mode="vector_entry_point", **FAST).unwrapped
+    envs.reset(seed=0)
+    envs.maze.reset([[6.4, 6.0, 0.0]], np.array([0]))  # robot 0 faces the platform's edge
+    _, reward, terminated, _, info = envs.step(np.array([2, 2]))
+    assert terminated.tolist() == [True, False] and reward[0] == pytest.approx(1.0)
+    _, reward, terminated, truncated, info = envs.step(np.array([2, 2]))
+    assert reward[0] == 0.0 and not terminated[0] and not truncated[0]  # the reset step
+    assert info["moves"].tolist() == [0, 2]
+    with pytest.raises(ValueError, match="actions must be 2 integers in 0..4"):
+        envs.step(np.array([2.0, 1.0]))
+    envs.close()

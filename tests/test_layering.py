@@ -1,13 +1,111 @@
-"""Data flows one way: perception/ and navigation/ import neither mujoco nor watermaze_mj."""
+"""Layers point one way (docs/ARCHITECTURE.md): no import cycle, imports at the top of modules, and
+each layer importing only the layers below it. perception/ and navigation/ import neither mujoco nor
+watermaze_mj."""
 
+import ast
+import importlib
 import pkgutil
 import subprocess
 import sys
+import types
 from pathlib import Path
 
+import networkx as nx
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("watermaze_mj", "perception", "navigation")
+MAX_FUNCTION_LEVEL = 10
+
+LAYERS = [
+    ("perception", "navigation"),
+    ("watermaze_mj._gl", "watermaze_mj.config", "watermaze_mj.io", "watermaze_mj.seeds"),
+    ("watermaze_mj.world",),
+    ("watermaze_mj.robot", "watermaze_mj.analytic", "watermaze_mj.cameras"),
+    ("watermaze_mj.task", "watermaze_mj.maze"),
+    ("watermaze_mj.frames", "watermaze_mj.gym_env"),
+    ("watermaze_mj.experiments",),
+    ("watermaze_mj.reports",),
+    ("watermaze_mj.pipelines",),
+    ("watermaze_mj.commands", "watermaze_mj.cli"),
+]
+"""Bottom to top: a module may import its own layer and the layers below (the package root
+``watermaze_mj/__init__.py`` sits above them all)."""
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for package in PACKAGES:
+        for path in (ROOT / package).rglob("*.py"):
+            parts = list(path.relative_to(ROOT).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            out[".".join(parts)] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _targets(module: str, node: ast.AST, is_package: bool) -> list[str]:
+    """The project modules an import statement names (``from P import sub`` names ``P.sub``)."""
+    if isinstance(node, ast.Import):
+        names = [a.name for a in node.names]
+    else:
+        base = module.split(".") if is_package else module.split(".")[:-1]
+        if node.level:
+            base = base[: len(base) - node.level + 1]
+            source = ".".join(base + ([node.module] if node.module else []))
+        else:
+            source = node.module
+        subs = [f"{source}.{a.name}" for a in node.names if f"{source}.{a.name}" in MODULES]
+        names = subs if len(subs) == len(node.names) else [source, *subs]
+    return [n for n in names if n.split(".")[0] in PACKAGES and n in MODULES]
+
+
+def _imports() -> list[tuple[str, str, int, bool]]:
+    """(importer, imported, line, at the module's top level) for every import of a project module."""
+    edges = []
+    for module, path in MODULES.items():
+        tree = ast.parse(path.read_text())
+        top = {id(n) for n in tree.body}
+        top |= {id(n) for stmt in tree.body if isinstance(stmt, (ast.If, ast.Try)) for n in ast.walk(stmt)}
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                for target in _targets(module, node, path.name == "__init__.py"):
+                    edges.append((module, target, node.lineno, id(node) in top))
+    return edges
+
+
+def _layer(module: str) -> int:
+    for k, layer in enumerate(LAYERS):
+        if any(module == m or module.startswith(m + ".") for m in layer):
+            return k
+    return len(LAYERS)  # the package root
+
+
+def test_no_import_cycles_counting_imports_inside_functions():
+    graph = nx.DiGraph((a, b) for a, b, _, _ in _imports() if a != b)
+    cycles = [sorted(c) for c in nx.strongly_connected_components(graph) if len(c) > 1]
+    assert cycles == []
+
+
+def test_few_function_level_imports_each_with_its_reason():
+    inner = [(a, b, line) for a, b, line, top in _imports() if not top]
+    assert len(inner) <= MAX_FUNCTION_LEVEL, inner
+    for module, target, line in inner:
+        text = MODULES[module].read_text().splitlines()
+        assert "#" in text[line - 1] or text[line - 2].strip().startswith("#"), \
+            f"{module}:{line} imports {target} inside a function without a comment saying why"
+
+
+def test_each_layer_imports_only_itself_and_the_layers_below():
+    upward = [(a, b) for a, b, _, _ in _imports() if _layer(b) > _layer(a)]
+    assert upward == []
+
+
+def test_every_module_has_a_layer():
+    assert [m for m in MODULES if _layer(m) == len(LAYERS) and m != "watermaze_mj"] == []
 
 
 @pytest.mark.parametrize("package", ["perception", "navigation"])
@@ -22,3 +120,15 @@ def test_package_does_not_import_the_simulator(package):
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == ""
+
+
+def test_no_package_attribute_hides_a_module():
+    """``perception.blobs`` is the module: no name a package imports shadows one of its submodules."""
+    hidden = []
+    for module in MODULES:
+        parent, _, name = module.rpartition(".")
+        if parent in MODULES:
+            importlib.import_module(module)
+            if not isinstance(getattr(importlib.import_module(parent), name), types.ModuleType):
+                hidden.append(module)
+    assert hidden == []

@@ -33,8 +33,11 @@ def test_probe_starts_are_wall_middles_facing_the_centre():
 
 @pytest.mark.parametrize("name", ["reversal", "probe", "dmp"])
 def test_each_protocol_runs_and_repeats_exactly(tmp_path, name):
-    a = run_protocol(CFG, name, tmp_path / "a", seeds=2, settings=TINY, **FAST)
-    b = run_protocol(CFG, name, tmp_path / "b", seeds=2, settings=TINY, **FAST)
+    """Two seeds, twice: the same results. The reversal's first run has a worker process per seed (the
+    task goes through the pool); the others run in this process."""
+    pool = {"workers": 2 if name == "reversal" else 1}
+    a = run_protocol(CFG, name, tmp_path / "a", seeds=2, settings=TINY, **{**FAST, **pool})
+    b = run_protocol(CFG, name, tmp_path / "b", seeds=2, settings=TINY, **{**FAST, "workers": 1})
     assert json.dumps(a["summary"]) == json.dumps(b["summary"])  # (NaN intervals where a seed never re-acquires)
     for s in (0, 1):
         ra = json.loads((tmp_path / "a" / f"seed-{s}" / f"{name}.json").read_text())

@@ -15,6 +15,8 @@ from watermaze_mj import Config
 from watermaze_mj.maze import FAST, Backends
 from watermaze_mj.pipelines.reproduce import Scale, reproduce
 
+pytestmark = pytest.mark.xdist_group("reproduce")  # one worker: the clean run (and Ray) is made once
+
 TINY = Scale(sizes=(0, 30, 300), episodes=8, table1_vectors=1500, table1_sizes=((4, 4), (8, 8), (20, 20)),
              video_episodes=1)
 OVERRIDES = {"sofm": {"train_samples": 1500}, "graph": {"walk_block": 100}}
@@ -73,28 +75,32 @@ def test_rerun_skips_what_is_done(clean, tmp_path):
     assert before == after
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
-def test_interrupted_run_resumes_to_the_same_csv(clean, tmp_path, sig):
+def test_a_run_interrupted_by_sigint_and_then_by_sigkill_resumes_to_the_same_csv(clean, tmp_path):
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-c", RUN, str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            start_new_session=True)
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list((out / "results").glob("*.json"))) < 3:
-        time.sleep(0.05)
-    if sig == signal.SIGKILL:
-        os.killpg(proc.pid, sig)  # the whole group: no cleanup anywhere
-    else:
-        proc.send_signal(sig)
-    proc.wait(timeout=60)
-    for f in (out / "results").glob("*.json"):  # whatever is on disk is whole
-        json.loads(f.read_text())
-    assert not (out / "fig6.csv").exists() or proc.returncode == 0
+    done = 0
+    for sig in (signal.SIGINT, signal.SIGKILL):
+        proc = subprocess.Popen([sys.executable, "-c", RUN, str(out)], stdout=subprocess.DEVNULL,
+                                stderr=subprocess.PIPE, start_new_session=True)
+        deadline = time.time() + 120
+        while time.time() < deadline and len(list((out / "results").glob("*.json"))) < done + 3:
+            time.sleep(0.05)
+        assert proc.poll() is None, "the run ended before it could be interrupted"
+        if sig == signal.SIGKILL:
+            os.killpg(proc.pid, sig)  # the whole group: no cleanup anywhere
+        else:
+            proc.send_signal(sig)
+        proc.wait(timeout=60)
+        results = list((out / "results").glob("*.json"))
+        assert proc.returncode != 0 and not (out / "fig6.csv").exists()  # the signal landed mid-run ...
+        assert done + 3 <= len(results) < len(rows(clean / "fig6.csv"))  # ... after progress, before the end
+        for f in results:  # whatever is on disk is whole
+            json.loads(f.read_text())
+        done = len(results)
     subprocess.run([sys.executable, "-c", RUN, str(out)], check=True, capture_output=True, timeout=300)
     assert (out / "fig6.csv").read_text() == (clean / "fig6.csv").read_text()
 
 
-def test_ray_gives_the_same_results_as_the_local_pool(clean, tmp_path):
-    pytest.importorskip("ray")
+def test_ray_gives_the_same_results_as_the_local_pool(clean, tmp_path, ray_cluster):
     out = tmp_path / "ray"
     run_tiny(out, executor="ray")
     assert (out / "fig6.csv").read_text() == (clean / "fig6.csv").read_text()

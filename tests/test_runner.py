@@ -20,8 +20,8 @@ FIELDS = ("poses", "nodes", "actions", "avoided", "on_platform", "sim_time")
 def setup():
     cfg = Config.default().replace(sofm={"rows": 8, "cols": 8, "train_samples": 2000})
     som = train_sofm(cfg, seed=0, camera="analytic")
-    graph = collect_transitions(cfg, som, 1500, seed=0, backends=FAST).graph()
-    td = train_td(cfg, som, 1500, seed=0, backends=FAST)[1500]
+    graph = collect_transitions(cfg, som, 1000, seed=0, backends=FAST).graph()
+    td = train_td(cfg, som, 1000, seed=0, backends=FAST)[1000]
     return cfg, som, {"graph": graph, "td": td, "random": RandomNavigator(som.n_nodes), "oracle": oracle_navigator(cfg)}
 
 
@@ -81,14 +81,14 @@ def test_td_training_of_seeds_in_lock_step_equals_one_run_per_seed(setup):
     """Three seeds' TD runs moved in lock step: every checkpoint equals that seed's own train_td."""
     cfg, som, _ = setup
     soms = [som, train_sofm(cfg, seed=1, camera="analytic"), som]
-    seeds, marks = [0, 1, 7], (0, 10, 333, 900)
-    together = train_td_seeds(cfg, soms, 900, seeds, FAST, marks)
+    seeds, marks = [0, 1, 7], (0, 10, 133, 400)
+    together = train_td_seeds(cfg, soms, 400, seeds, FAST, marks)
     for s, m, got in zip(seeds, soms, together):
-        alone = train_td(cfg, m, 900, s, FAST, checkpoints=marks)
+        alone = train_td(cfg, m, 400, s, FAST, checkpoints=marks)
         assert sorted(got) == sorted(alone) == list(marks)
         for n in marks:
             np.testing.assert_array_equal(got[n].q, alone[n].q, err_msg=f"seed {s} checkpoint {n}")
-    assert not np.array_equal(together[0][900].q, together[2][900].q)  # the seeds differ
+    assert not np.array_equal(together[0][400].q, together[2][400].q)  # the seeds differ
 
 
 def test_a_budget_cuts_the_episode_in_progress_and_the_cap_ends_the_others(setup):

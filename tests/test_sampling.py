@@ -20,7 +20,7 @@ def test_analytic_sample_file_holds_poses_vectors_and_config(tmp_path):
     assert meta["camera"] == "analytic" and meta["seed"] == 3
     with np.load(out, allow_pickle=False) as z:  # plain arrays only
         assert sorted(z.files) == ["meta", "poses", "vectors"]
-    # SPEC section 2 starts: 0.5 m from the walls, off the platform
+    # the random starts of docs/task.md: 0.5 m from the walls, off the platform
     assert poses[:, 0].min() >= 0.5 and poses[:, 0].max() <= 9.5
     assert np.all(np.hypot(poses[:, 0] - 7.5, poses[:, 1] - 6.0) > 0.8)
 

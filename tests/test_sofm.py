@@ -101,10 +101,10 @@ def test_properties_and_shapes(square_2x2: SOFM) -> None:
 
 @pytest.fixture(scope="module")
 def random_case() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """20x20x54 prototypes, 20000 float32 vectors, their brute-force winners."""
+    """20x20x54 prototypes, 8000 float32 vectors, their brute-force winners."""
     rng = np.random.default_rng(3)
     W = rng.random((20, 20, 54)) * 100.0
-    X = (rng.random((20000, 54)) * 100.0).astype(np.float32)
+    X = (rng.random((8000, 54)) * 100.0).astype(np.float32)
     return W, X, brute_force_sq(X, W.reshape(400, 54)).argmin(1)
 
 

@@ -209,6 +209,10 @@ class BatchedMaze:
     def _robots(self, robots) -> np.ndarray:
         if robots is None:
             return self._all
+        if isinstance(robots, np.ndarray) and robots.dtype == np.int64 and robots.ndim == 1 and len(robots) == 1:
+            if not 0 <= int(robots[0]) < self.n:  # one robot: a Python comparison, not two reductions
+                raise ValueError(f"robot indices must be in 0..{self.n - 1}, got {robots.tolist()}")
+            return robots
         idx = np.asarray(robots)
         if idx.ndim != 1 or (idx.size and idx.dtype.kind not in "iu"):
             raise ValueError(f"robots must be a 1-d array of robot indices, got {robots!r}")

@@ -7,7 +7,7 @@ import math
 import time
 from pathlib import Path
 
-from ..experiments.demo import pose_images, run_demo
+from ..pipelines.demo import pose_images, run_demo
 from ..experiments.sampling import sample
 from ..reports.images import write_pose_images
 from . import backend_arguments, command, finite, load_cfg, out_dir, out_file, pos_int

@@ -33,7 +33,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 from tqdm import tqdm
 
 from perception.sofm import SOFM
@@ -189,6 +188,8 @@ def hull_area(points: np.ndarray) -> float:
     distinct = np.unique(points, axis=0)
     if len(distinct) < 3:
         return 0.0
+    from scipy.spatial import ConvexHull, QhullError  # scipy.spatial: 0.3 s to import, for Table I only
+
     try:
         return float(ConvexHull(distinct).volume)  # in 2-d Qhull's "volume" is the area
     except QhullError:  # all collinear: a flat initial simplex

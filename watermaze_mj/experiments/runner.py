@@ -121,9 +121,11 @@ def run(maze: BatchedMaze, task: Task, jobs: Iterable[Job], tick: Callable[[int,
     _check_learners(jobs)
     waiting = deque(jobs)
     busy: dict[int, _Robot] = {}
-    free = deque(range(maze.n))
+    idle = list(range(maze.n))  # robots without an episode: their job's next, or the next job's
     while True:
-        _begin_episodes(maze, task, busy, free, waiting)
+        if idle:
+            _begin_episodes(maze, busy, idle, waiting)
+            idle = []  # a robot left without an episode now has no job left to run
         if not busy:
             return jobs
         robots = np.fromiter(busy, np.int64, len(busy))
@@ -131,24 +133,26 @@ def run(maze: BatchedMaze, task: Task, jobs: Iterable[Job], tick: Callable[[int,
         moves = maze.move(actions, robots)
         next_nodes = _next_nodes(maze, busy, robots, moves.on_platform)
         ended = 0
-        for j, r in enumerate(robots.tolist()):
-            ended += _after_move(task, busy[r], r, int(actions[j]), int(next_nodes[j]), moves, j)
+        for r, a, nxt, on, avoided, t, pose in zip(robots.tolist(), actions.tolist(), next_nodes.tolist(),
+                                                   moves.on_platform.tolist(), moves.avoided.tolist(),
+                                                   moves.sim_time.tolist(), moves.poses.tolist()):
+            if _after_move(task, busy[r], r, a, nxt, on, avoided, t, pose):
+                ended += 1
+                idle.append(r)
         if tick is not None:
             tick(len(robots), ended)
 
 
-def _begin_episodes(maze: BatchedMaze, task: Task, busy: dict, free: deque, waiting: deque) -> None:
-    """Start an episode on every robot that has none: the next of its job, or of the next job."""
+def _begin_episodes(maze: BatchedMaze, busy: dict, idle: list[int], waiting: deque) -> None:
+    """Start an episode on each of ``idle``: the next of its job, or of the next waiting job
+    (a robot with neither leaves ``busy`` for good)."""
     starting: list[int] = []
-    idle = [r for r, s in busy.items() if s.spec is None] + list(free)
-    free.clear()
     for r in idle:
         state = busy.get(r)
         spec = state.job.next_episode() if state is not None else None
         while spec is None:
             busy.pop(r, None)
             if not waiting:
-                free.append(r)
                 break
             state = busy[r] = _Robot(waiting.popleft())
             spec = state.job.next_episode()
@@ -186,11 +190,14 @@ def _check_learners(jobs: list[Job]) -> None:
 
 def _nodes(maze: BatchedMaze, busy: dict, robots: np.ndarray) -> np.ndarray:
     """(m,) int64 nodes of ``robots``: one camera call, then one ``winner`` call per SOFM."""
-    out = np.full(len(robots), NO_NODE, np.int64)
     soms = [busy[r].job.som for r in robots.tolist()]
+    first = soms[0]
+    if all(s is first for s in soms):  # the common case: one SOFM (or none) for every robot
+        if first is None:
+            return np.full(len(robots), NO_NODE, np.int64)
+        return first.winner(maze.vectors(robots)).astype(np.int64, copy=False)
+    out = np.full(len(robots), NO_NODE, np.int64)
     with_som = np.flatnonzero([s is not None for s in soms])
-    if len(with_som) == 0:
-        return out
     vectors = maze.vectors(robots[with_som])
     groups: dict[int, list[int]] = {}
     for k in with_som.tolist():
@@ -216,17 +223,17 @@ def _act(task: Task, state: _Robot, maze: BatchedMaze, robot: int) -> int:
     return int(nav.act(state.node, state.spec.rng))
 
 
-def _after_move(task: Task, state: _Robot, robot: int, action: int, next_node: int, moves, j: int) -> int:
+def _after_move(task: Task, state: _Robot, robot: int, action: int, next_node: int, on: bool, avoided: bool,
+                sim_time: float, pose: list) -> int:
     """Tell the navigator, record, call the hooks; end the episode if it is over. Returns 1 if it ended."""
     job, spec = state.job, state.spec
-    on, avoided = bool(moves.on_platform[j]), bool(moves.avoided[j])
     state.moves += 1
     job.moves += 1
     reward, terminated, truncated = task.outcome(on, avoided, state.moves, spec.cap)
     nav = job.navigator
     if job.som is not None and getattr(nav, "learning", False):
         nav.observe(state.node, action, next_node, reward)
-    state.record.add(tuple(moves.poses[j].tolist()), on, avoided, float(moves.sim_time[j]), action, next_node)
+    state.record.add(pose, on, avoided, sim_time, action, next_node)
     if job.on_move is not None:
         job.on_move(job, robot, Move(state.node, action, next_node, on, avoided, reward, state.moves))
     state.node = next_node

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
+
+from .intervals import t_half_width
 
 PAPER_UNTRAINED = {"graph": 36.2, "td": 36.4}
 COLUMNS = ("method", "training_size", "seed", "mean_moves", "success_rate", "episodes", "ci_low", "ci_high")
@@ -96,7 +97,7 @@ def aggregate(rows: list[dict]) -> dict[tuple[str, int], Point]:
         if len(rs) == 1:
             low, high = rs[0]["ci_low"], rs[0]["ci_high"]
         else:
-            half = stats.t.ppf(0.975, len(rs) - 1) * means.std(ddof=1) / math.sqrt(len(rs))
+            half = t_half_width(means)
             low, high = means.mean() - half, means.mean() + half
         points[(method, size)] = Point(method, size, float(means.mean()), float(low), float(high), len(rs))
     return points

@@ -7,9 +7,9 @@ import math
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
 
 from .. import io
+from .intervals import t_half_width
 
 
 def interval(values) -> tuple[float, float, float, int]:
@@ -20,7 +20,7 @@ def interval(values) -> tuple[float, float, float, int]:
     m = float(v.mean())
     if len(v) < 2:
         return m, float("nan"), float("nan"), 1
-    half = float(stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
+    half = float(t_half_width(v))
     return m, m - half, m + half, len(v)
 
 
@@ -91,7 +91,7 @@ def _reversal(results: list[dict], out: Path, st) -> dict:
             mean = smooth.mean(axis=0)
             ax.plot(x, mean, color=colours.get(n), label=n)
             if len(m) > 1:
-                half = stats.t.ppf(0.975, len(m) - 1) * smooth.std(axis=0, ddof=1) / math.sqrt(len(m))
+                half = t_half_width(smooth)
                 ax.fill_between(x, mean - half, mean + half, color=colours.get(n), alpha=0.2)
             pre = summary[n]["pre_move_mean"][0]
             ax.axhline(st.criterion * pre, color=colours.get(n), ls=":", lw=1)

@@ -7,14 +7,17 @@ Shared by the SOFM figures and the trial videos.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.patches import Circle, Rectangle
 
 from perception.colours import COLOUR_TABLE
 
 from ..config import Config
 from ..world import WALL_THICKNESS, panel_layout
+
+if TYPE_CHECKING:  # matplotlib is imported by the drawing functions when they run (0.4 s)
+    from matplotlib.axes import Axes
 
 PANEL_RGB = {c.name: c.material_rgb for c in COLOUR_TABLE}
 """Colour name -> the panel material's RGB in [0, 1]."""
@@ -56,6 +59,8 @@ def _draw_grid(ax: Axes, W: float, D: float) -> None:
 
 def _draw_walls(ax: Axes, W: float, D: float) -> None:
     """The walls as a grey frame of the walls' thickness around the floor."""
+    from matplotlib.patches import Rectangle
+
     t = WALL_THICKNESS
     frame = [(-t, -t, W + 2 * t, t), (-t, D, W + 2 * t, t), (-t, 0, t, D), (W, 0, t, D)]
     for x, y, w, h in frame:
@@ -71,5 +76,7 @@ def _draw_panels(ax: Axes, cfg: Config) -> None:
 
 
 def _draw_platform(ax: Axes, cfg: Config) -> None:
+    from matplotlib.patches import Circle
+
     pl = cfg.platform
     ax.add_patch(Circle((pl.x, pl.y), pl.radius, fill=False, linestyle="--", edgecolor="0.2", lw=1.2, zorder=2))

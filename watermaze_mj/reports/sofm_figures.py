@@ -19,13 +19,9 @@ bounding box), so a figure's pixel size is its ``*_SIZE`` times ``DPI``.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
-from matplotlib.patches import Rectangle
-from matplotlib.ticker import MaxNLocator
 
 from perception.colours import COLOUR_TABLE, N_BINS
 from perception.sofm import SOFM
@@ -33,6 +29,12 @@ from perception.sofm import SOFM
 from .. import seeds
 from ..config import Config
 from .roommap import draw_room
+
+if TYPE_CHECKING:  # matplotlib takes 0.4 s to import: the drawing functions import it when they run
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
 
 DPI = 100
 FIG3_SIZE = (10.0, 8.0)  # inches: 1000 x 800 pixels
@@ -68,6 +70,8 @@ def _save(fig: Figure, path: Path) -> Path:
 
 def prototypes_figure(som: SOFM, path: Path, camera: str = "forward") -> Path:
     """Fig. 3: ``camera``'s segment of every prototype of ``som``, one small bar chart per node."""
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=FIG3_SIZE)
     ax = fig.add_axes((0.03, 0.03, 0.94, 0.90))
     draw_prototype_grid(ax, som, camera)
@@ -83,6 +87,8 @@ def draw_prototype_grid(ax: Axes, som: SOFM, camera: str, gap: float = 3.0, row_
     ``row_gap`` heights apart); bar heights are the bins (pixels) divided by
     the segment's maximum over the map.
     """
+    from matplotlib.patches import Rectangle
+
     k = camera_index(camera)
     seg = som.weights[:, :, k * N_BINS : (k + 1) * N_BINS]  # (rows, cols, 18) pixels
     top = seg.max()
@@ -115,6 +121,8 @@ def node_figure(cfg: Config, som: SOFM, poses: np.ndarray, vectors: np.ndarray, 
     drawn (a seeded random subset; the terciles use all of the node's
     vectors). Returns the path and the node drawn.
     """
+    from matplotlib.figure import Figure
+
     winners = som.winner(vectors) if winners is None else winners
     node = busiest_node(winners, som.n_nodes) if node is None else _check_node(node, som.n_nodes)
     mine = np.flatnonzero(winners == node)
@@ -164,6 +172,8 @@ def draw_pose_arrows(ax: Axes, poses: np.ndarray, tercile: np.ndarray) -> list[L
 
     ``poses`` (m, 3), ``tercile`` (m,) in 0, 1, 2; returns legend handles for the three colours.
     """
+    from matplotlib.lines import Line2D
+
     for t in (2, 1, 0):
         p = poses[tercile == t]
         ax.quiver(p[:, 0], p[:, 1], np.cos(p[:, 2]), np.sin(p[:, 2]), color=TERCILE_COLOURS[t],
@@ -188,6 +198,9 @@ def draw_prototype_bars(ax: Axes, prototype: np.ndarray) -> None:
 
 def umatrix_figure(som: SOFM, path: Path) -> Path:
     """The U-matrix of ``som``: mean distance of each prototype to its 4 grid neighbours (pixels)."""
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
+
     fig = Figure(figsize=UMATRIX_SIZE)
     ax = fig.add_axes((0.08, 0.08, 0.72, 0.82))
     cax = fig.add_axes((0.84, 0.08, 0.04, 0.82))

@@ -15,9 +15,9 @@ from ..config import Config
 from ..maze import WaterMaze
 from ..reports.images import write_pose_images
 from ..task import Task
-from .episodes import mean_interval, write_episodes_csv
-from .runner import run
-from .training import test_jobs
+from ..experiments.episodes import mean_interval, write_episodes_csv
+from ..experiments.runner import run
+from ..experiments.training import test_jobs
 
 
 class UniformRandom:
