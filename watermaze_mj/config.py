@@ -28,6 +28,14 @@ class ConfigError(ValueError):
     """A setting that is unknown, mistyped or makes the set-up impossible."""
 
 
+def check_choice(name: str, value, choices) -> str:
+    """``value`` if it is one of ``choices``, else a one-line ValueError that lists them
+    (``unknown camera 'fast'; choose from 'rendered', 'analytic'``)."""
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"unknown {name} {value!r}; choose from {', '.join(map(repr, choices))}")
+    return value
+
+
 @dataclass(frozen=True)
 class RoomConfig:
     width: float  # x extent, m
@@ -465,5 +473,7 @@ def _validate_experiments(cfg: Config) -> None:
 
 
 def _choice(value: str, key: str, choices: tuple[str, ...]) -> None:
-    if value not in choices:
-        raise ConfigError(f"config key {key!r} is {value!r}; choose from {', '.join(map(repr, choices))}")
+    try:
+        check_choice(key, value, choices)
+    except ValueError:
+        raise ConfigError(f"config key {key!r} is {value!r}; choose from {', '.join(map(repr, choices))}") from None

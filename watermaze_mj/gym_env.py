@@ -39,9 +39,9 @@ from gymnasium.vector.utils import batch_space
 
 from perception import perceive
 
-from .config import Config
+from .config import Config, check_choice
 from .frames import Caption, FrameMaker
-from .maze import Backends, BatchedMaze, check_choice
+from .maze import Backends, BatchedMaze
 from .task import Task, random_start
 
 OBSERVATIONS = ("vector", "images", "both")

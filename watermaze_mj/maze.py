@@ -35,7 +35,7 @@ import numpy as np
 
 from .analytic import AnalyticCamera
 from .cameras import RenderedCamera
-from .config import Config, load_config
+from .config import Config, check_choice, load_config
 from .robot import LOCOMOTION, Moves, SimulationError
 from .task import random_start
 from .world import build_model
@@ -48,13 +48,6 @@ CAMERAS = ("rendered", "analytic")
 
 __all__ = ["ACTION_NAMES", "CAMERAS", "SIMS", "Backends", "BatchedMaze", "MoveResult", "Observation",
            "SimulationError", "WaterMaze"]
-
-
-def check_choice(name: str, value, choices) -> str:
-    """``value`` if it is one of ``choices``, else a one-line ValueError that lists them."""
-    if not isinstance(value, str) or value not in choices:
-        raise ValueError(f"unknown {name} {value!r}; choose from {', '.join(map(repr, choices))}")
-    return value
 
 
 @dataclass(frozen=True)

@@ -23,8 +23,8 @@ from tqdm import tqdm
 
 from .. import io, seeds
 from ..analytic import AnalyticCamera
-from ..config import Config, from_dict, to_dict
-from ..maze import CAMERAS, Backends, BatchedMaze, check_choice
+from ..config import Config, check_choice, from_dict, to_dict
+from ..maze import CAMERAS, Backends, BatchedMaze
 from ..task import random_poses
 from .pool import default_workers, run_ordered
 

@@ -49,7 +49,7 @@ import numpy as np
 from navigation import GraphNavigator, RandomNavigator
 
 from .. import io, seeds
-from ..config import Config, from_dict, to_dict
+from ..config import Config, check_choice, from_dict, to_dict
 from ..maze import Backends, BatchedMaze
 from ..task import Task, random_start
 from ..experiments.episodes import write_episodes_csv
@@ -89,9 +89,7 @@ class ProtocolSettings:
 
 
 def check_protocol(name: str) -> str:
-    if name not in PROTOCOLS:
-        raise ValueError(f"unknown experiment {name!r}; choose from {', '.join(map(repr, PROTOCOLS))}")
-    return name
+    return check_choice("experiment", name, PROTOCOLS)
 
 
 # --------------------------------------------------------------------------- one seed

@@ -34,8 +34,8 @@ from navigation import HybridNavigator, RandomNavigator, load_navigator
 from perception.sofm import SOFM
 
 from .. import io
-from ..config import Config, from_dict, to_dict
-from ..maze import Backends, check_choice
+from ..config import Config, check_choice, from_dict, to_dict
+from ..maze import Backends
 from ..seeds import TABLE1_OFFSET
 from ..experiments.coverage import cached_samples, table1_markdown, table1_rows, train_maps, write_table1
 from ..experiments.episodes import summarise
