@@ -10,6 +10,8 @@ from watermaze_mj.analytic import AnalyticCamera
 from watermaze_mj.experiments.sampling import draw_poses, render_vectors_here
 
 
+pytestmark = pytest.mark.xdist_group("test_analytic")  # one worker builds the module's fixtures, once
+
 @pytest.fixture(scope="module")
 def both():
     cfg = Config.default()

@@ -34,6 +34,8 @@ from watermaze_mj.maze import Backends, BatchedMaze
 from watermaze_mj.seeds import stream
 from watermaze_mj.task import Task
 
+pytestmark = pytest.mark.xdist_group("test_experiments")  # one worker builds the module's fixtures, once
+
 FAST = dict(backends=FAST_PATH)
 TINY = {"sofm": {"rows": 4, "cols": 4, "train_samples": 300}, "graph": {"walk_block": 40},
         "evaluation": {"chunk": 3}}

@@ -9,6 +9,8 @@ from watermaze_mj import WaterMaze
 from watermaze_mj.robot import wrap
 
 
+pytestmark = pytest.mark.xdist_group("test_kinematic")  # one worker builds the module's fixtures, once
+
 @pytest.fixture(scope="module")
 def pairs():
     phys, kin = WaterMaze(seed=0, sim="physics"), WaterMaze(seed=0, sim="kinematic")

@@ -13,6 +13,8 @@ from watermaze_mj.experiments.training import (MazeContext, collect_transitions,
 from watermaze_mj.maze import FAST, BatchedMaze
 from watermaze_mj.task import Task
 
+pytestmark = pytest.mark.xdist_group("test_runner")  # one worker builds the module's fixtures, once
+
 FIELDS = ("poses", "nodes", "actions", "avoided", "on_platform", "sim_time")
 
 

@@ -17,6 +17,8 @@ from perception.sofm import FORMAT_NAME, SOFM, SOFMFileError
 # ---- helpers -------------------------------------------------------------
 
 
+pytestmark = pytest.mark.xdist_group("test_sofm")  # one worker builds the module's fixtures, once
+
 def brute_force_sq(X: np.ndarray, W: np.ndarray) -> np.ndarray:
     """sum((x - w)^2) for every pair, float64: (n, K)."""
     X = np.asarray(X, dtype=np.float64)
