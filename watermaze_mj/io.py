@@ -17,11 +17,13 @@ small readers (those packages do not import this one; docs/ARCHITECTURE.md).
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import zipfile
+from io import StringIO
 from pathlib import Path
-from typing import IO, Any, Callable, Mapping
+from typing import IO, Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -62,6 +64,15 @@ def write_text(path: str | Path, text: str) -> Path:
 def write_json(path: str | Path, obj: Any) -> Path:
     """Write ``obj`` as indented, key-sorted JSON atomically."""
     return write_text(path, json.dumps(obj, indent=1, sort_keys=True) + "\n")
+
+
+def write_csv(path: str | Path, header: Sequence[str], rows: Iterable[Sequence]) -> Path:
+    """Write a CSV (the ``csv`` module's default dialect) atomically."""
+    buffer = StringIO(newline="")
+    writer = csv.writer(buffer)
+    writer.writerow(header)
+    writer.writerows(rows)
+    return write_text(path, buffer.getvalue())
 
 
 def save_npz(path: str | Path, arrays: Mapping[str, np.ndarray], header: Mapping[str, Any] | None = None,

@@ -27,7 +27,6 @@ file, ``vectors-<camera>-<n>-<seed>.npz``, written by
 
 from __future__ import annotations
 
-import csv
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,7 +36,7 @@ from tqdm import tqdm
 
 from perception.sofm import SOFM
 
-from .. import seeds
+from .. import io, seeds
 from ..config import Config, to_dict
 from .sampling import VECTOR_SECTIONS, load_samples, sample
 
@@ -234,11 +233,8 @@ def write_table1(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
     """Write ``table1.csv`` (:data:`COLUMNS`) and ``table1.md`` into ``out_dir``; return both paths."""
     out_dir = Path(out_dir)
     csv_path, md_path = out_dir / "table1.csv", out_dir / "table1.md"
-    with open(csv_path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(COLUMNS)
-        w.writerows([[_csv_value(row[k]) for k in COLUMNS] for row in rows])
-    md_path.write_text(table1_markdown(rows))
+    io.write_csv(csv_path, COLUMNS, ([_csv_value(row[k]) for k in COLUMNS] for row in rows))
+    io.write_text(md_path, table1_markdown(rows))
     return csv_path, md_path
 
 

@@ -15,6 +15,8 @@ from typing import Iterable
 
 import numpy as np
 
+from .. import io
+
 NO_NODE = -1
 """The node recorded when no state function is used; also the node after the move onto
 the platform (``navigation.GOAL`` is -1 too)."""
@@ -79,17 +81,17 @@ def write_episodes_csv(path: Path, episodes: Iterable[Episode]) -> None:
     are 0/1 for the move that ended there. Floats are written exactly (``repr``), so
     :func:`read_episodes_csv` gives back the same arrays.
     """
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(EPISODE_COLUMNS)
+    def rows():
         for e, ep in enumerate(episodes):
             t = np.concatenate([[0.0], np.cumsum(ep.sim_time)])
             for s, (x, y, h) in enumerate(ep.poses):
                 move = s - 1
-                w.writerow([e, s, repr(float(t[s])), repr(float(x)), repr(float(y)), repr(float(h)),
-                            int(ep.actions[move]) if s else -1, int(ep.nodes[s]),
-                            int(ep.on_platform[move]) if s else 0, int(ep.avoided[move]) if s else 0,
-                            repr(float(ep.sim_time[move])) if s else "0.0"])
+                yield [e, s, repr(float(t[s])), repr(float(x)), repr(float(y)), repr(float(h)),
+                       int(ep.actions[move]) if s else -1, int(ep.nodes[s]),
+                       int(ep.on_platform[move]) if s else 0, int(ep.avoided[move]) if s else 0,
+                       repr(float(ep.sim_time[move])) if s else "0.0"]
+
+    io.write_csv(path, EPISODE_COLUMNS, rows())
 
 
 def read_episodes_csv(path: Path) -> dict[str, np.ndarray]:

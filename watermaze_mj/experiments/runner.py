@@ -74,7 +74,7 @@ class Job:
     ``episodes`` is exhausted). Hooks, called in the worker that runs the job:
     ``on_start(job, robot, node)`` when an episode has started, ``on_move(job, robot, move)``
     after each move (once the navigator has observed it), ``on_episode(job, episode)``
-    when one ended. ``keep``: keep the episode records in ``self.episodes``.
+    when one ended. ``keep``: keep the episode records in ``results``.
     """
 
     navigator: object

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import io
 from .intervals import t_half_width
 
 PAPER_UNTRAINED = {"graph": 36.2, "td": 36.4}
@@ -34,11 +35,7 @@ class Point:
 
 def write_fig6_csv(path: Path, rows: list[dict]) -> None:
     rows = sorted(rows, key=lambda r: (r["method"], r["training_size"], r["seed"]))
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS, extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
+    io.write_csv(path, COLUMNS, ([f"{r[k]:.6g}" if isinstance(r[k], float) else r[k] for k in COLUMNS] for r in rows))
 
 
 STRATEGY_COLUMNS = ("method", "training_size", "seed", "strategy", "share", "episodes")
@@ -47,12 +44,8 @@ STRATEGY_COLUMNS = ("method", "training_size", "seed", "strategy", "share", "epi
 def write_strategies_csv(path: Path, rows: list[dict]) -> None:
     """One row per (method, size, seed, strategy): the share of the classified test episodes."""
     rows = sorted((r for r in rows if "strategies" in r), key=lambda r: (r["method"], r["training_size"], r["seed"]))
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(STRATEGY_COLUMNS)
-        for r in rows:
-            for name, share in r["strategies"].items():
-                w.writerow([r["method"], r["training_size"], r["seed"], name, f"{share:.6g}", r["strategy_episodes"]])
+    io.write_csv(path, STRATEGY_COLUMNS, ([r["method"], r["training_size"], r["seed"], name, f"{share:.6g}",
+                                           r["strategy_episodes"]] for r in rows for name, share in r["strategies"].items()))
 
 
 def strategy_shares(rows: list[dict]) -> dict[tuple[str, int], dict[str, float]]:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -34,11 +33,8 @@ def _fmt(t, spec: str = ".2f") -> str:
 def _write_csv(path: Path, rows: list[dict]) -> None:
     if not rows:
         return
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+    header = list(rows[0])
+    io.write_csv(path, header, ([repr(r[k]) if isinstance(r[k], float) else r[k] for k in header] for r in rows))
 
 
 def write_protocol_outputs(name: str, results: list[dict], out: Path, settings) -> dict:
