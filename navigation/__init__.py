@@ -23,6 +23,7 @@ from navigation.hybrid import HybridNavigator
 from navigation.oracle import OracleNavigator
 from navigation.random_nav import RandomNavigator
 from navigation.td import TDNavigator
+from navigation.errors import NavigatorError
 
 REGISTRY: dict[str, type[Navigator]] = {c.kind: c for c in (GraphNavigator, TDNavigator, RandomNavigator,
                                                             OracleNavigator)}
@@ -39,7 +40,7 @@ def load_navigator(path: str | os.PathLike, expect_nodes: int | None = None) -> 
     kind = header.get("kind")
     if kind not in REGISTRY:
         listed = ", ".join(f"'{k}'" for k in sorted(REGISTRY))
-        raise ValueError(f"{os.fspath(path)!r}: unknown navigator kind {kind!r}; choose from {listed}")
+        raise NavigatorError(f"{os.fspath(path)!r}: unknown navigator kind {kind!r}; choose from {listed}")
     return REGISTRY[kind].load(path, expect_nodes=expect_nodes)
 
 
@@ -49,6 +50,7 @@ __all__ = [
     "GOAL",
     "N_ACTIONS",
     "NORMALISATIONS",
+    "NavigatorError",
     "STEP_M",
     "GraphNavigator",
     "HybridNavigator",

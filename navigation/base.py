@@ -16,6 +16,7 @@ from typing import ClassVar
 import numpy as np
 
 from navigation import storage
+from navigation.errors import NavigatorError
 
 GOAL: int = -1
 """The extra GOAL node: ``next_node`` of a move that ended on the platform.
@@ -38,11 +39,11 @@ STEP_M: float = 0.5
 def _as_int(name: str, value: object) -> int:
     """``value`` as a Python int, or a one-line ValueError naming ``name``."""
     if isinstance(value, bool | np.bool_):
-        raise ValueError(f"{name} must be an integer, got bool {value!r}")
+        raise NavigatorError(f"{name} must be an integer, got bool {value!r}")
     try:
         return operator.index(value)
     except TypeError:
-        raise ValueError(
+        raise NavigatorError(
             f"{name} must be an integer, got {type(value).__name__} {value!r}"
         ) from None
 
@@ -51,7 +52,7 @@ def check_count(name: str, value: object) -> int:
     """A positive integer such as ``n_nodes``."""
     n = _as_int(name, value)
     if n < 1:
-        raise ValueError(f"{name} must be a positive integer, got {n}")
+        raise NavigatorError(f"{name} must be a positive integer, got {n}")
     return n
 
 
@@ -60,7 +61,7 @@ def check_node(value: object, n_nodes: int | None, name: str = "node") -> int:
     node = _as_int(name, value)
     upper = "n_nodes-1" if n_nodes is None else str(n_nodes - 1)
     if node < 0 or (n_nodes is not None and node >= n_nodes):
-        raise ValueError(f"{name} {node} is out of range; allowed 0..{upper}")
+        raise NavigatorError(f"{name} {node} is out of range; allowed 0..{upper}")
     return node
 
 
@@ -71,7 +72,7 @@ def check_next_node(value: object, n_nodes: int | None) -> int:
         return GOAL
     upper = "n_nodes-1" if n_nodes is None else str(n_nodes - 1)
     if node < 0 or (n_nodes is not None and node >= n_nodes):
-        raise ValueError(
+        raise NavigatorError(
             f"next_node {node} is out of range; allowed 0..{upper} or GOAL ({GOAL})"
         )
     return node
@@ -81,7 +82,7 @@ def check_action(value: object, name: str = "action") -> int:
     """An action id in ``0..4``."""
     action = _as_int(name, value)
     if not 0 <= action < N_ACTIONS:
-        raise ValueError(
+        raise NavigatorError(
             f"{name} {action} is out of range; allowed 0..{N_ACTIONS - 1} "
             "(0 hard left, 1 left, 2 forward, 3 right, 4 hard right)"
         )
@@ -93,9 +94,9 @@ def check_reward(value: object) -> float:
     try:
         reward = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise ValueError(f"reward must be a number, got {type(value).__name__} {value!r}") from None
+        raise NavigatorError(f"reward must be a number, got {type(value).__name__} {value!r}") from None
     if not math.isfinite(reward):
-        raise ValueError(f"reward must be finite, got {reward}")
+        raise NavigatorError(f"reward must be finite, got {reward}")
     return reward
 
 
@@ -103,14 +104,14 @@ def check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
     """A named option looked up in ``choices``; the error lists them."""
     if value not in choices:
         listed = ", ".join(f"'{c}'" for c in sorted(choices))
-        raise ValueError(f"unknown {name} {value!r}; choose from {listed}")
+        raise NavigatorError(f"unknown {name} {value!r}; choose from {listed}")
     return str(value)
 
 
 def check_rng(rng: object) -> np.random.Generator:
     """The generator passed to ``act``; the global ``np.random`` is never used."""
     if not isinstance(rng, np.random.Generator):
-        raise ValueError(
+        raise NavigatorError(
             f"rng must be a numpy.random.Generator, got {type(rng).__name__}; "
             "use np.random.default_rng(seed)"
         )

@@ -46,6 +46,7 @@ from navigation.base import (
     check_node,
     check_rng,
 )
+from navigation.errors import NavigatorError
 
 UPDATES: tuple[str, ...] = ("move", "episode")
 """When observed moves are counted: ``"move"`` at once (default); ``"episode"`` when the episode
@@ -342,7 +343,7 @@ class GraphNavigator(Navigator):
         """
         a, c, b = (np.asarray(x).reshape(-1) for x in (nodes, actions, next_nodes))
         if not (a.shape == c.shape == b.shape):
-            raise ValueError(
+            raise NavigatorError(
                 "nodes, actions and next_nodes must have equal lengths, "
                 f"got {a.size}, {c.size}, {b.size}"
             )
@@ -354,7 +355,7 @@ class GraphNavigator(Navigator):
         """Check each array with the scalar checks on its first bad entry."""
         for array in (a, c, b):
             if array.size and not np.issubdtype(array.dtype, np.integer):
-                raise ValueError(f"transitions must be integer arrays, got {array.dtype}")
+                raise NavigatorError(f"transitions must be integer arrays, got {array.dtype}")
         bad_a = (a < 0) | (a >= self.n_nodes)
         bad_c = (c < 0) | (c >= N_ACTIONS)
         bad_b = ((b < 0) & (b != GOAL)) | (b >= self.n_nodes)
@@ -468,6 +469,6 @@ class GraphNavigator(Navigator):
         nav = cls(header["n_nodes"], header.get("normalisation", "state-action"), header.get("update", "move"))
         counts = storage.check_array(name, arrays, "counts", nav._counts.shape)
         if not np.issubdtype(counts.dtype, np.integer) or (counts < 0).any():
-            raise ValueError(f"{name!r}: 'counts' must be non-negative integers")
+            raise NavigatorError(f"{name!r}: 'counts' must be non-negative integers")
         nav._counts[...] = counts
         return nav

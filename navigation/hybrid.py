@@ -23,6 +23,7 @@ import numpy as np
 from navigation.base import N_ACTIONS, Navigator, check_node, check_rng
 from navigation.graph import GraphNavigator
 from navigation.td import TDNavigator
+from navigation.errors import NavigatorError
 
 
 class HybridNavigator(Navigator):
@@ -30,12 +31,12 @@ class HybridNavigator(Navigator):
 
     def __init__(self, graph: GraphNavigator, td: TDNavigator, learned: np.ndarray, min_count: int = 5) -> None:
         if graph.n_nodes != td.n_nodes:
-            raise ValueError(f"the graph has {graph.n_nodes} nodes but TD has {td.n_nodes}; give parts of one SOFM")
+            raise NavigatorError(f"the graph has {graph.n_nodes} nodes but TD has {td.n_nodes}; give parts of one SOFM")
         learned = np.asarray(learned, bool)
         if learned.shape != (td.n_nodes,):
-            raise ValueError(f"learned must be ({td.n_nodes},) bools, got {learned.dtype} {learned.shape}")
+            raise NavigatorError(f"learned must be ({td.n_nodes},) bools, got {learned.dtype} {learned.shape}")
         if isinstance(min_count, bool) or not isinstance(min_count, (int, np.integer)) or min_count < 1:
-            raise ValueError(f"min_count must be an integer >= 1, got {min_count!r}")
+            raise NavigatorError(f"min_count must be an integer >= 1, got {min_count!r}")
         super().__init__(graph.n_nodes)
         self.graph, self.td, self.learned, self.min_count = graph, td, learned, int(min_count)
         self.graph.learning = self.td.learning = False
@@ -72,4 +73,4 @@ class HybridNavigator(Navigator):
                 "random": float((~self.use_graph & ~self.learned).mean())}
 
     def save(self, path: str) -> None:
-        raise ValueError("a hybrid is not saved: save its graph and TD parts, and rebuild it with from_parts")
+        raise NavigatorError("a hybrid is not saved: save its graph and TD parts, and rebuild it with from_parts")

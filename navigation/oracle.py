@@ -21,6 +21,7 @@ import numpy as np
 
 from navigation import storage
 from navigation.base import ACTION_TURNS, N_ACTIONS, STEP_M, Navigator, check_node, check_rng
+from navigation.errors import NavigatorError
 
 D_STEP = 0.1
 """Grid spacing of ``V`` in distance, m."""
@@ -89,9 +90,9 @@ def _check_platform(platform) -> tuple[float, float, float]:
     try:
         x, y, r = (float(v) for v in platform)
     except (TypeError, ValueError):
-        raise ValueError(f"platform must be (x m, y m, radius m), got {platform!r}") from None
+        raise NavigatorError(f"platform must be (x m, y m, radius m), got {platform!r}") from None
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(r) and r > 0):
-        raise ValueError(f"platform must be finite with radius > 0, got {platform!r}")
+        raise NavigatorError(f"platform must be finite with radius > 0, got {platform!r}")
     return x, y, r
 
 
@@ -99,9 +100,9 @@ def _check_pose(pose) -> tuple[float, float, float]:
     try:
         x, y, heading = (float(v) for v in pose)
     except (TypeError, ValueError):
-        raise ValueError(f"pose must be (x m, y m, heading rad), got {pose!r}") from None
+        raise NavigatorError(f"pose must be (x m, y m, heading rad), got {pose!r}") from None
     if not all(math.isfinite(v) for v in (x, y, heading)):
-        raise ValueError(f"pose must be finite, got {pose!r}")
+        raise NavigatorError(f"pose must be finite, got {pose!r}")
     return x, y, heading
 
 
@@ -131,12 +132,12 @@ class OracleNavigator(Navigator):
         self.platform = _check_platform(platform)
         self.turns = tuple(float(t) for t in turns)
         if len(self.turns) != N_ACTIONS:
-            raise ValueError(f"turns must have {N_ACTIONS} angles (rad), got {len(self.turns)}")
+            raise NavigatorError(f"turns must have {N_ACTIONS} angles (rad), got {len(self.turns)}")
         self.step = float(step)
         if not (math.isfinite(self.step) and self.step > 0):
-            raise ValueError(f"step must be a positive length (m), got {step!r}")
+            raise NavigatorError(f"step must be a positive length (m), got {step!r}")
         if lookahead not in (1, 2, 3, 4):
-            raise ValueError(f"lookahead must be 1, 2, 3 or 4 moves, got {lookahead!r}")
+            raise NavigatorError(f"lookahead must be 1, 2, 3 or 4 moves, got {lookahead!r}")
         self.lookahead = int(lookahead)
         self._pose: tuple[float, float, float] | None = None
 
@@ -155,7 +156,7 @@ class OracleNavigator(Navigator):
         if pose is not None:
             self.set_pose(pose)
         if self._pose is None:
-            raise ValueError(
+            raise NavigatorError(
                 "OracleNavigator needs the pose: call set_pose(pose) or act(node, rng, pose=pose)"
             )
         pose, self._pose = self._pose, None

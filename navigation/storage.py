@@ -17,6 +17,7 @@ import os
 import zipfile
 
 import numpy as np
+from navigation.errors import NavigatorError
 
 FORMAT_NAME = "watermaze-mj navigator"
 FORMAT_VERSION = 1
@@ -44,12 +45,12 @@ def read_navigator(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray]
     """The header and the arrays of a navigator file; one-line ValueError if it is not one."""
     name = os.fspath(path)
     if not os.path.isfile(name):
-        raise ValueError(f"navigator file {name!r} does not exist")
+        raise NavigatorError(f"navigator file {name!r} does not exist")
     try:
         with np.load(name, allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise ValueError(f"{name!r} is not a navigator file (npz): {exc}") from None
+        raise NavigatorError(f"{name!r} is not a navigator file (npz): {exc}") from None
     header = _parse_header(name, arrays.pop("header", None))
     return header, arrays
 
@@ -57,15 +58,15 @@ def read_navigator(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray]
 def _parse_header(name: str, raw: np.ndarray | None) -> dict:
     """Decode and check the JSON header of ``name``."""
     if raw is None:
-        raise ValueError(f"{name!r} is not a navigator file: it has no 'header' entry")
+        raise NavigatorError(f"{name!r} is not a navigator file: it has no 'header' entry")
     try:
         header = json.loads(str(raw))
     except json.JSONDecodeError as exc:
-        raise ValueError(f"{name!r} has a corrupt header: {exc}") from None
+        raise NavigatorError(f"{name!r} has a corrupt header: {exc}") from None
     if not isinstance(header, dict) or header.get("format") != FORMAT_NAME:
-        raise ValueError(f"{name!r} is not a navigator file (format {FORMAT_NAME!r} expected)")
+        raise NavigatorError(f"{name!r} is not a navigator file (format {FORMAT_NAME!r} expected)")
     if header.get("version") != FORMAT_VERSION:
-        raise ValueError(
+        raise NavigatorError(
             f"{name!r} has navigator format version {header.get('version')!r}; "
             f"this code reads version {FORMAT_VERSION}"
         )
@@ -75,7 +76,7 @@ def _parse_header(name: str, raw: np.ndarray | None) -> dict:
 def check_kind(name: str, header: dict, kind: str) -> None:
     """The file holds a navigator of ``kind``."""
     if header.get("kind") != kind:
-        raise ValueError(
+        raise NavigatorError(
             f"{name!r} holds a {header.get('kind')!r} navigator, not a {kind!r} one; "
             "use navigation.load_navigator to load any kind"
         )
@@ -85,7 +86,7 @@ def check_nodes(name: str, header: dict, expect_nodes: int | None) -> None:
     """The file was made for ``expect_nodes`` SOFM nodes (when given)."""
     got = header.get("n_nodes")
     if expect_nodes is not None and got != expect_nodes:
-        raise ValueError(
+        raise NavigatorError(
             f"{name!r} was made for {got} SOFM nodes, but {expect_nodes} are expected; "
             "train it again for this SOFM"
         )
@@ -94,8 +95,8 @@ def check_nodes(name: str, header: dict, expect_nodes: int | None) -> None:
 def check_array(name: str, arrays: dict, key: str, shape: tuple[int, ...]) -> np.ndarray:
     """``arrays[key]`` exists and has ``shape``."""
     if key not in arrays:
-        raise ValueError(f"{name!r} is missing the array {key!r}")
+        raise NavigatorError(f"{name!r} is missing the array {key!r}")
     array = arrays[key]
     if array.shape != shape:
-        raise ValueError(f"{name!r}: array {key!r} has shape {array.shape}, expected {shape}")
+        raise NavigatorError(f"{name!r}: array {key!r} has shape {array.shape}, expected {shape}")
     return array

@@ -33,6 +33,7 @@ from navigation.base import (
     check_node,
     check_rng,
 )
+from navigation.errors import NavigatorError
 
 UPDATES: tuple[str, ...] = ("episode", "online")
 EXPLORATIONS: tuple[str, ...] = ("epsilon", "softmax")
@@ -46,7 +47,7 @@ def _as_float(name: str, value: object) -> float:
     try:
         return float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {type(value).__name__} {value!r}") from None
+        raise NavigatorError(f"{name} must be a number, got {type(value).__name__} {value!r}") from None
 
 
 def _check_unit(name: str, value: float, low_open: bool = False) -> float:
@@ -54,7 +55,7 @@ def _check_unit(name: str, value: float, low_open: bool = False) -> float:
     value = _as_float(name, value)
     if not (0.0 < value <= 1.0 if low_open else 0.0 <= value <= 1.0):
         allowed = "(0, 1]" if low_open else "[0, 1]"
-        raise ValueError(f"{name} must be in {allowed}, got {value}")
+        raise NavigatorError(f"{name} must be in {allowed}, got {value}")
     return value
 
 
@@ -63,7 +64,7 @@ def _check_positive(name: str, value: float, allow_zero: bool = False) -> float:
     value = _as_float(name, value)
     if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
         allowed = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name} must be finite and {allowed}, got {value}")
+        raise NavigatorError(f"{name} must be finite and {allowed}, got {value}")
     return value
 
 
@@ -154,7 +155,7 @@ class TDNavigator(Navigator):
     def _check_continues(self, node: int) -> None:
         """A move of an episode starts where the previous one ended."""
         if self._expect is not None and node != self._expect:
-            raise ValueError(
+            raise NavigatorError(
                 f"node {node} does not continue the episode: the last move ended in node "
                 f"{self._expect}; call reset() or end_episode() between episodes"
             )
@@ -236,10 +237,10 @@ class TDNavigator(Navigator):
         storage.check_nodes(name, header, expect_nodes)
         missing = [k for k in cls.SETTINGS if k not in header]
         if missing:
-            raise ValueError(f"{name!r} lacks the TD settings {', '.join(missing)}")
+            raise NavigatorError(f"{name!r} lacks the TD settings {', '.join(missing)}")
         nav = cls(**{k: header[k] for k in cls.SETTINGS})
         q = storage.check_array(name, arrays, "q", nav.q.shape)
         if not np.issubdtype(q.dtype, np.floating) or not np.isfinite(q).all():
-            raise ValueError(f"{name!r}: 'q' must be finite floats")
+            raise NavigatorError(f"{name!r}: 'q' must be finite floats")
         nav.q[...] = q
         return nav

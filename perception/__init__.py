@@ -19,6 +19,7 @@ from perception.colours import (
     class_map,
     classify_rgb,
 )
+from perception.errors import PerceptionError
 from perception.blobs import (
     DEFAULT_PARAMS,
     N_CAMERAS,
@@ -42,6 +43,7 @@ __all__ = [
     "N_CAMERAS",
     "N_FEATURES",
     "OVERFLOW_RULES",
+    "PerceptionError",
     "Blob",
     "ColourClass",
     "SegmentParams",

@@ -63,6 +63,7 @@ from perception.colours import (
     N_BINS,
     class_flags,
 )
+from perception.errors import PerceptionError
 
 N_CAMERAS = 3
 """Cameras per pose: left, forward, right."""
@@ -140,7 +141,7 @@ def _check_overflow(overflow: str) -> Callable[[list[Row], int], list[Row]]:
         return OVERFLOW_RULES[overflow]
     except (KeyError, TypeError):
         choices = ", ".join(repr(k) for k in OVERFLOW_RULES)
-        raise ValueError(f"unknown overflow rule {overflow!r}; choose from {choices}") from None
+        raise PerceptionError(f"unknown overflow rule {overflow!r}; choose from {choices}") from None
 
 
 @dataclass(frozen=True)
@@ -166,9 +167,9 @@ class SegmentParams:
         for name in ("min_width", "min_height", "min_area"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise ValueError(f"SegmentParams.{name} must be an integer >= 1, got {value!r}")
+                raise PerceptionError(f"SegmentParams.{name} must be an integer >= 1, got {value!r}")
         if self.connectivity not in (4, 8) or isinstance(self.connectivity, bool):
-            raise ValueError(f"SegmentParams.connectivity must be 4 or 8, got {self.connectivity!r}")
+            raise PerceptionError(f"SegmentParams.connectivity must be 4 or 8, got {self.connectivity!r}")
         _check_overflow(self.overflow)
 
 
@@ -200,7 +201,7 @@ def _as_uint8_images(images: object, layout: str, ndim: int) -> np.ndarray:
         what = "a uint8 image" if ndim == 3 else "uint8 images"
         empty = " with H, W >= 1" if arr.ndim == ndim and 0 in shape[-3:-1] else ""
         hint = "; drop the alpha channel with [..., :3]" if arr.ndim == ndim and shape[-1] == 4 else ""
-        raise ValueError(f"expected {what} of shape {layout}{empty}, got {_describe(arr)}{hint}")
+        raise PerceptionError(f"expected {what} of shape {layout}{empty}, got {_describe(arr)}{hint}")
     return arr
 
 
@@ -361,7 +362,7 @@ def fill_bins(blobs: Iterable[Blob], *, overflow: str = "largest") -> np.ndarray
     groups: dict[str, list[Row]] = {name: [] for name in COLOURS}
     for b in blobs:
         if b.colour not in groups:
-            raise ValueError(f"unknown blob colour {b.colour!r}; choose from {', '.join(COLOURS)}")
+            raise PerceptionError(f"unknown blob colour {b.colour!r}; choose from {', '.join(COLOURS)}")
         groups[b.colour].append((b.x0, b.cx, b.y0, b.y1, b.area, b.x1))
     return _fill(groups, select)
 

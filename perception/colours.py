@@ -35,6 +35,7 @@ from collections.abc import Mapping, Sequence
 
 import cv2
 import numpy as np
+from perception.errors import PerceptionError
 
 S_MIN = 120
 """Smallest saturation (0..255, OpenCV scale) of a panel pixel."""
@@ -152,13 +153,13 @@ def _rgb_to_uint8(rgb: Sequence[float] | np.ndarray) -> np.ndarray:
     """One RGB colour as a (1, 1, 3) uint8 image; floats in [0, 1] are scaled by 255 and rounded."""
     arr = np.asarray(rgb)
     if arr.shape != (3,) or not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)):
-        raise ValueError(f"expected an RGB colour of 3 numbers, got {arr.dtype} {arr.shape}")
+        raise PerceptionError(f"expected an RGB colour of 3 numbers, got {arr.dtype} {arr.shape}")
     if np.issubdtype(arr.dtype, np.floating):
         if not np.all((arr >= 0.0) & (arr <= 1.0)):
-            raise ValueError(f"expected float RGB in [0, 1], got {arr.tolist()}")
+            raise PerceptionError(f"expected float RGB in [0, 1], got {arr.tolist()}")
         arr = np.rint(arr * 255.0)
     elif not np.all((arr >= 0) & (arr <= 255)):
-        raise ValueError(f"expected integer RGB in [0, 255], got {arr.tolist()}")
+        raise PerceptionError(f"expected integer RGB in [0, 255], got {arr.tolist()}")
     return arr.astype(np.uint8).reshape(1, 1, 3)
 
 

@@ -67,6 +67,7 @@ import zipfile
 from typing import Any
 
 import numpy as np
+from perception.errors import PerceptionError
 
 __all__ = ["SOFM", "SOFMFileError", "FORMAT_NAME", "FORMAT_VERSION"]
 
@@ -83,7 +84,7 @@ _RECHECK_ROWS = 128  # samples per block in the exact re-check
 _FLOAT32_SAFE = 1e18  # |x - c| + |w - c| below this cannot overflow float32
 
 
-class SOFMFileError(ValueError):
+class SOFMFileError(PerceptionError):
     """A saved SOFM file that cannot be read: one line, naming the file."""
 
 
@@ -113,7 +114,7 @@ def _check_choice(name: str, value: Any, choices: tuple) -> Any:
     """Return ``value`` if it is one of ``choices``, else a ValueError."""
     if value not in choices:
         allowed = ", ".join(repr(c) for c in choices)
-        raise ValueError(f"unknown {name} {value!r}; choose from {allowed}")
+        raise PerceptionError(f"unknown {name} {value!r}; choose from {allowed}")
     return value
 
 
@@ -122,9 +123,9 @@ def _check_int(name: str, value: Any, minimum: int) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(
         value, (int, np.integer)
     ):
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        raise PerceptionError(f"{name} must be an integer >= {minimum}, got {value!r}")
     if value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value}")
+        raise PerceptionError(f"{name} must be an integer >= {minimum}, got {value}")
     return int(value)
 
 
@@ -138,7 +139,7 @@ def _check_positive(name: str, value: Any, upper: float | None = None) -> float:
         ok = np.isfinite(value) and value > 0 and (upper is None or value <= upper)
     if not ok:
         bound = f" and <= {upper:g}" if upper is not None else ""
-        raise ValueError(f"{name} must be a finite number > 0{bound}, got {value!r}")
+        raise PerceptionError(f"{name} must be a finite number > 0{bound}, got {value!r}")
     return value
 
 
@@ -150,11 +151,11 @@ def _as_data(X: Any, dim: int | None = None) -> np.ndarray:
     """
     arr = np.asarray(X)
     if arr.dtype.kind not in "iuf":
-        raise ValueError(f"X must be a real numeric array, got dtype {arr.dtype}")
+        raise PerceptionError(f"X must be a real numeric array, got dtype {arr.dtype}")
     if arr.ndim != 2:
-        raise ValueError(f"X must be 2-D (n, d), got shape {arr.shape}")
+        raise PerceptionError(f"X must be 2-D (n, d), got shape {arr.shape}")
     if dim is not None and arr.shape[1] != dim:
-        raise ValueError(
+        raise PerceptionError(
             f"X has {arr.shape[1]} features per vector, the map expects {dim}"
             f" (expected shape (n, {dim}), got {arr.shape})"
         )
@@ -164,7 +165,7 @@ def _as_data(X: Any, dim: int | None = None) -> np.ndarray:
     if not np.isfinite(arr.sum(dtype=np.float64)):
         bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
         if len(bad):
-            raise ValueError(f"X must be finite; row {bad[0]} holds NaN or inf")
+            raise PerceptionError(f"X must be finite; row {bad[0]} holds NaN or inf")
     return arr
 
 
@@ -498,7 +499,7 @@ class SOFM:
         iterations: int | None = None,
     ) -> None:
         if rng is not None and not isinstance(rng, np.random.Generator):
-            raise ValueError(
+            raise PerceptionError(
                 f"rng must be a numpy.random.Generator, got {type(rng).__name__}"
             )
         rows = _check_int("rows", rows, 1)
@@ -536,12 +537,12 @@ class SOFM:
         """
         W = np.asarray(weights)
         if W.dtype.kind not in "iuf" or W.ndim != 3 or min(W.shape) < 1:
-            raise ValueError(
+            raise PerceptionError(
                 "weights must be a real array of shape (rows, cols, d) with all"
                 f" sizes >= 1, got {W.dtype} {W.shape}"
             )
         if not np.isfinite(W).all():
-            raise ValueError("weights must be finite; found NaN or inf")
+            raise PerceptionError("weights must be finite; found NaN or inf")
         som = cls(W.shape[0], W.shape[1], **settings)
         som._set_weights(W.reshape(W.shape[0] * W.shape[1], -1).astype(np.float64))
         return som
@@ -592,7 +593,7 @@ class SOFM:
     def _fitted_W(self) -> np.ndarray:
         """The (K, d) prototypes, or a ValueError if there are none yet."""
         if self._W is None:
-            raise ValueError(
+            raise PerceptionError(
                 "this SOFM has no prototypes yet; call fit(X), SOFM.load(path)"
                 " or SOFM.from_weights(weights)"
             )
@@ -609,7 +610,7 @@ class SOFM:
         """Initialise and train on X (n, d) real, finite; returns self."""
         X = _as_data(X)
         if len(X) < 1:
-            raise ValueError("X must hold at least one vector, got shape (0, d)")
+            raise PerceptionError("X must hold at least one vector, got shape (0, d)")
         s = self._settings
         rng = self._rng if self._rng is not None else np.random.default_rng(s.seed)
         if s.init == "pca":
@@ -659,11 +660,11 @@ class SOFM:
         if nodes is not None:
             nodes = np.asarray(nodes)
             if nodes.shape != (len(X),) or nodes.dtype.kind not in "iu":
-                raise ValueError(
+                raise PerceptionError(
                     f"nodes must be ({len(X)},) integers, got {nodes.dtype} {nodes.shape}"
                 )
             if len(nodes) and (nodes.min() < 0 or nodes.max() >= self.n_nodes):
-                raise ValueError(f"nodes must lie in 0..{self.n_nodes - 1}")
+                raise PerceptionError(f"nodes must lie in 0..{self.n_nodes - 1}")
             diff = X.astype(np.float64, copy=False) - W[nodes]
             return np.sqrt(np.einsum("nd,nd->n", diff, diff))
         out = np.empty((len(X), self.n_nodes))
@@ -676,7 +677,7 @@ class SOFM:
         """Mean Euclidean distance from each vector to its winner's prototype."""
         X = self._data(X)
         if len(X) == 0:
-            raise ValueError("X must hold at least one vector, got shape (0, d)")
+            raise PerceptionError("X must hold at least one vector, got shape (0, d)")
         return float(self.distances(X, self.winner(X)).mean())
 
     def topographic_error(self, X: Any, connectivity: int = 4) -> float:
@@ -690,9 +691,9 @@ class SOFM:
         _check_choice("connectivity", connectivity, CONNECTIVITIES)
         X = self._data(X)
         if len(X) == 0:
-            raise ValueError("X must hold at least one vector, got shape (0, d)")
+            raise PerceptionError("X must hold at least one vector, got shape (0, d)")
         if self.n_nodes < 2:
-            raise ValueError("the topographic error needs at least 2 nodes; map is 1x1")
+            raise PerceptionError("the topographic error needs at least 2 nodes; map is 1x1")
         best, second = self._lookup.best_two(X, second=True)
         adjacent = _are_neighbours(best, second, self.cols, connectivity)
         return float(1.0 - adjacent.mean())

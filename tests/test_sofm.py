@@ -398,12 +398,13 @@ def test_bad_query_data(square_2x2: SOFM) -> None:
 
 
 def test_module_imports_only_numpy_and_stdlib() -> None:
+    """(and perception.errors, the package's error class: no OpenCV, no simulator)"""
     tree = ast.parse(Path(sofm_module.__file__).read_text())
     names = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             names |= {a.name.split(".")[0] for a in node.names}
         elif isinstance(node, ast.ImportFrom) and node.module:
-            names.add(node.module.split(".")[0])
-    allowed = {"numpy", "__future__", "dataclasses", "json", "os", "tempfile", "zipfile", "typing"}
+            names.add(node.module if node.module == "perception.errors" else node.module.split(".")[0])
+    allowed = {"numpy", "__future__", "dataclasses", "json", "os", "tempfile", "zipfile", "typing", "perception.errors"}
     assert names <= allowed, names - allowed

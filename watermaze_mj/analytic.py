@@ -33,6 +33,7 @@ from perception.blobs import DEFAULT_PARAMS, SegmentParams
 
 from .config import Config
 from .world import panel_layout
+from .errors import InputError
 
 CHUNK = 512  # poses per vectorised block (bounds the temporary arrays)
 NEAR = 0.05  # m: points nearer than this to the camera plane are clipped (MuJoCo's znear is ~0.06 m here)
@@ -80,7 +81,7 @@ class AnalyticCamera:
         """(n, 54) float32 perception vectors of poses (n, 3) = (x m, y m, heading rad)."""
         poses = np.asarray(poses, float)
         if poses.ndim != 2 or poses.shape[1] != 3 or not np.all(np.isfinite(poses)):
-            raise ValueError(f"expected finite poses of shape (n, 3), got {poses.dtype} {poses.shape}")
+            raise InputError(f"expected finite poses of shape (n, 3), got {poses.dtype} {poses.shape}")
         out = np.zeros((len(poses), len(self.yaws) * N_BINS), np.float32)
         for lo in range(0, len(poses), CHUNK):
             out[lo : lo + CHUNK] = self._vectors(poses[lo : lo + CHUNK])

@@ -1,8 +1,17 @@
 """The ``watermaze`` command. ``watermaze --help`` lists the commands.
 
-Every command takes ``--config FILE.toml`` and ``--seed N``. Bad input is one
-line on stderr and exit code 2, never a traceback. The commands themselves
-live in :mod:`watermaze_mj.commands`, one module per group.
+Every command takes ``--config FILE.toml`` and ``--seed N``. Exit codes:
+
+- 0: done;
+- 2: bad input: an argument, a config key, a file that cannot be used or a path
+  that cannot be read or written (``InputError``, ``NavigatorError``,
+  ``PerceptionError``, and ``OSError`` on a named file): one line on stderr
+  saying what and why, nothing already computed lost;
+- 1: the environment failed (no usable OpenGL, an unstable simulation): one line;
+  or a bug: any other exception, with its traceback;
+- 130: interrupted (Ctrl-C); what was written so far is kept and a rerun resumes.
+
+The commands themselves live in :mod:`watermaze_mj.commands`, one module per group.
 """
 
 from __future__ import annotations
@@ -13,10 +22,14 @@ import pkgutil
 import sys
 from typing import Sequence
 
+from navigation import NavigatorError
+from perception import PerceptionError
+
 from . import commands
 from ._gl import GLError
 from .commands import COMMANDS, UsageError, common_arguments
-from .config import ConfigError
+from .errors import InputError
+from .robot import SimulationError
 
 EXIT_USAGE = 2
 
@@ -50,16 +63,26 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.print_help()
             return EXIT_USAGE
         COMMANDS[args.command][1](args)
-    except (UsageError, ConfigError, ValueError) as exc:
-        print(f"watermaze: error: {exc}" if not str(exc).startswith("watermaze") else f"{exc}", file=sys.stderr)
+    except (InputError, NavigatorError, PerceptionError) as exc:
+        _say(exc)
         return EXIT_USAGE
-    except GLError as exc:
-        print(f"watermaze: error: {exc}", file=sys.stderr)
+    except OSError as exc:
+        if exc.filename is None:  # not about a file the user named: a bug or the system's, with its traceback
+            raise
+        _say(f"{exc.filename!r}: {exc.strerror or exc}")
+        return EXIT_USAGE
+    except (GLError, SimulationError) as exc:
+        _say(exc)
         return 1
     except KeyboardInterrupt:
         print("watermaze: interrupted; results written so far are kept", file=sys.stderr)
         return 130
     return 0
+
+
+def _say(message) -> None:
+    text = str(message).splitlines()[0] if str(message) else type(message).__name__
+    print(text if text.startswith("watermaze") else f"watermaze: error: {text}", file=sys.stderr)
 
 
 if __name__ == "__main__":

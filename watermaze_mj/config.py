@@ -20,11 +20,12 @@ from typing import Any, Mapping
 DEFAULT_PATH = Path(__file__).with_name("default.toml")
 
 from perception.colours import BINS_PER_COLOUR  # the most panels a colour may have
+from .errors import InputError
 
 WALLS = ("north", "east", "south", "west")
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError):
     """A setting that is unknown, mistyped or makes the set-up impossible."""
 
 
@@ -32,7 +33,7 @@ def check_choice(name: str, value, choices) -> str:
     """``value`` if it is one of ``choices``, else a one-line ValueError that lists them
     (``unknown camera 'fast'; choose from 'rendered', 'analytic'``)."""
     if not isinstance(value, str) or value not in choices:
-        raise ValueError(f"unknown {name} {value!r}; choose from {', '.join(map(repr, choices))}")
+        raise InputError(f"unknown {name} {value!r}; choose from {', '.join(map(repr, choices))}")
     return value
 
 

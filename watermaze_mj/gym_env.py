@@ -43,6 +43,7 @@ from .config import Config, check_choice
 from .frames import Caption, FrameMaker
 from .maze import Backends, BatchedMaze
 from .task import Task, random_start
+from .errors import InputError
 
 OBSERVATIONS = ("vector", "images", "both")
 ENV_ID = "WaterMaze-v0"
@@ -58,9 +59,9 @@ def _spaces(cfg: Config, observation: str) -> spaces.Space:
 def _check(observation: str, backends: Backends, render_mode) -> None:
     check_choice("observation", observation, OBSERVATIONS)
     if render_mode not in (None, "rgb_array"):
-        raise ValueError(f"unknown render_mode {render_mode!r}; choose from None, 'rgb_array'")
+        raise InputError(f"unknown render_mode {render_mode!r}; choose from None, 'rgb_array'")
     if backends.camera == "analytic" and observation != "vector":
-        raise ValueError("camera 'analytic' gives vectors only; use observation='vector' or camera='rendered'")
+        raise InputError("camera 'analytic' gives vectors only; use observation='vector' or camera='rendered'")
 
 
 def _start_pose(options: dict | None):
@@ -74,7 +75,7 @@ def _action(action) -> int:
     if isinstance(action, np.ndarray) and action.shape == () and action.dtype.kind in "iu":
         action = action.item()
     if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)) or not 0 <= action <= 4:
-        raise ValueError(f"action must be an integer in 0..4, got {action!r}")
+        raise InputError(f"action must be an integer in 0..4, got {action!r}")
     return int(action)
 
 
@@ -184,7 +185,7 @@ class WaterMazeVectorEnv(VectorEnv):
         seeds = [None] * self.num_envs if seed is None else \
             [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
         if len(seeds) != self.num_envs:
-            raise ValueError(f"reset(seed=...) needs one seed per environment ({self.num_envs}), got {len(seeds)}")
+            raise InputError(f"reset(seed=...) needs one seed per environment ({self.num_envs}), got {len(seeds)}")
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
         self._start(np.arange(self.num_envs))
         return self._observe(), self._infos(np.zeros(self.num_envs, bool))
@@ -194,7 +195,7 @@ class WaterMazeVectorEnv(VectorEnv):
             raise RuntimeError("call reset() before step()")
         a = np.asarray(actions)
         if a.shape != (self.num_envs,) or a.dtype.kind not in "iu" or a.min() < 0 or a.max() > 4:
-            raise ValueError(f"actions must be {self.num_envs} integers in 0..4, got {actions!r}")
+            raise InputError(f"actions must be {self.num_envs} integers in 0..4, got {actions!r}")
         restart = np.flatnonzero(self._ended)
         going = np.flatnonzero(~self._ended)
         reward = np.zeros(self.num_envs, np.float64)

@@ -27,10 +27,12 @@ from typing import IO, Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from .errors import InputError
+
 HEADER_KEY = "meta"
 
 
-class ArtifactError(ValueError):
+class ArtifactError(InputError):
     """A file that cannot be used: one line saying which file and why."""
 
 

@@ -39,6 +39,7 @@ from .config import Config, check_choice, load_config
 from .robot import LOCOMOTION, Moves, SimulationError
 from .task import random_start
 from .world import build_model
+from .errors import InputError
 
 ACTION_NAMES = ("hard left", "left", "forward", "right", "hard right")
 SIMS = tuple(LOCOMOTION)
@@ -116,9 +117,9 @@ class BatchedMaze:
 
     def __init__(self, config: Config | None = None, n: int = 1, backends: Backends = Backends()):
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-            raise ValueError(f"n (robots) must be an integer >= 1, got {n!r}")
+            raise InputError(f"n (robots) must be an integer >= 1, got {n!r}")
         if not isinstance(backends, Backends):
-            raise ValueError(f"backends must be a Backends(sim, camera), got {backends!r}")
+            raise InputError(f"backends must be a Backends(sim, camera), got {backends!r}")
         self.config = config if config is not None else Config.default()
         self.n, self.backends = int(n), backends
         self.model = build_model(self.config)
@@ -197,31 +198,31 @@ class BatchedMaze:
     # ------------------------------------------------------------------ checks
     def _check_open(self) -> None:
         if self._closed:
-            raise ValueError("this maze is closed; make a new one")
+            raise InputError("this maze is closed; make a new one")
 
     def _robots(self, robots) -> np.ndarray:
         if robots is None:
             return self._all
         if isinstance(robots, np.ndarray) and robots.dtype == np.int64 and robots.ndim == 1 and len(robots) == 1:
             if not 0 <= int(robots[0]) < self.n:  # one robot: a Python comparison, not two reductions
-                raise ValueError(f"robot indices must be in 0..{self.n - 1}, got {robots.tolist()}")
+                raise InputError(f"robot indices must be in 0..{self.n - 1}, got {robots.tolist()}")
             return robots
         idx = np.asarray(robots)
         if idx.ndim != 1 or (idx.size and idx.dtype.kind not in "iu"):
-            raise ValueError(f"robots must be a 1-d array of robot indices, got {robots!r}")
+            raise InputError(f"robots must be a 1-d array of robot indices, got {robots!r}")
         idx = idx.astype(np.int64)
         if idx.size and (idx.min() < 0 or idx.max() >= self.n):
-            raise ValueError(f"robot indices must be in 0..{self.n - 1}, got {idx.tolist()}")
+            raise InputError(f"robot indices must be in 0..{self.n - 1}, got {idx.tolist()}")
         return idx
 
     def checked_actions(self, actions, m: int) -> np.ndarray:
         """``actions`` as (m,) int64 in 0..4, or a one-line ValueError."""
         a = np.asarray(actions)
         if a.shape != (m,) or (m and (a.dtype.kind not in "iu")):
-            raise ValueError(f"actions must be {m} integers in 0..4 ({', '.join(ACTION_NAMES)}), got {actions!r}")
+            raise InputError(f"actions must be {m} integers in 0..4 ({', '.join(ACTION_NAMES)}), got {actions!r}")
         a = a.astype(np.int64)
         if m and (a.min() < 0 or a.max() > 4):
-            raise ValueError(f"actions must be integers in 0..4 ({', '.join(ACTION_NAMES)}), got {a.tolist()}")
+            raise InputError(f"actions must be integers in 0..4 ({', '.join(ACTION_NAMES)}), got {a.tolist()}")
         return a
 
     def checked_poses(self, poses, m: int) -> np.ndarray:
@@ -229,14 +230,14 @@ class BatchedMaze:
         try:
             p = np.array(poses, np.float64).reshape(m, 3)
         except (TypeError, ValueError):
-            raise ValueError(f"poses must be {m} x (x m, y m, heading rad), got {poses!r}") from None
+            raise InputError(f"poses must be {m} x (x m, y m, heading rad), got {poses!r}") from None
         if not np.isfinite(p).all():
-            raise ValueError(f"pose must be finite, got {tuple(p[~np.isfinite(p).all(axis=1)][0].tolist())!r}")
+            raise InputError(f"pose must be finite, got {tuple(p[~np.isfinite(p).all(axis=1)][0].tolist())!r}")
         room, r = self.config.room, self._radius
         inside = (p[:, 0] >= r) & (p[:, 0] <= room.width - r) & (p[:, 1] >= r) & (p[:, 1] <= room.depth - r)
         if not inside.all():
             bad = tuple(p[np.argmin(inside)].tolist())
-            raise ValueError(f"pose {bad!r} is outside the room: allowed {r:g} <= x <= {room.width - r:g}, "
+            raise InputError(f"pose {bad!r} is outside the room: allowed {r:g} <= x <= {room.width - r:g}, "
                              f"{r:g} <= y <= {room.depth - r:g} (m; the robot's radius is {r:g} m)")
         p[:, 2] = (p[:, 2] + math.pi) % (2 * math.pi) - math.pi
         return p
@@ -321,7 +322,7 @@ class WaterMaze:
     def move(self, action: int) -> MoveResult:
         """One of the five actions: 0 hard left, 1 left, 2 forward, 3 right, 4 hard right."""
         if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)) or not 0 <= action <= 4:
-            raise ValueError(f"action must be an integer in 0..4 ({', '.join(ACTION_NAMES)}), got {action!r}")
+            raise InputError(f"action must be an integer in 0..4 ({', '.join(ACTION_NAMES)}), got {action!r}")
         m = self._maze.move(np.array([int(action)]))
         x, y, h = m.poses[0].tolist()
         return MoveResult((x, y, h), bool(m.on_platform[0]), bool(m.avoided[0]), float(m.sim_time[0]),
@@ -350,5 +351,5 @@ def _pose_tuple(pose) -> tuple[float, float, float]:
     try:
         x, y, h = (float(v) for v in pose)
     except (TypeError, ValueError):
-        raise ValueError(f"pose must be (x m, y m, heading rad), got {pose!r}") from None
+        raise InputError(f"pose must be (x m, y m, heading rad), got {pose!r}") from None
     return (x, y, h)

@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from .config import Config
+from .errors import InputError
 
 MAX_START_TRIES = 10_000
 """Rejection sampling of a start gives up after this many draws (the config forbids a start
@@ -37,7 +38,7 @@ def random_start(cfg: Config, rng: np.random.Generator) -> tuple[float, float, f
         y = rng.uniform(m, cfg.room.depth - m)
         if math.hypot(x - pl.x, y - pl.y) > pl.radius:
             return (float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
-    raise ValueError(f"no start found off the platform in {MAX_START_TRIES} tries: the region "
+    raise InputError(f"no start found off the platform in {MAX_START_TRIES} tries: the region "
                      f"start.wall_margin = {m} leaves is covered by the platform")
 
 
@@ -54,7 +55,7 @@ def random_poses(cfg: Config, rng: np.random.Generator, n: int) -> np.ndarray:
         h = rng.uniform(-math.pi, math.pi, k)
         keep = np.hypot(x - pl.x, y - pl.y) > pl.radius
         out = np.concatenate([out, np.column_stack([x, y, h])[keep]])
-    raise ValueError(f"could not draw {n} starts off the platform: the start region is (almost) covered by it")
+    raise InputError(f"could not draw {n} starts off the platform: the start region is (almost) covered by it")
 
 
 class Task:

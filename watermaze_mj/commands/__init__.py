@@ -13,10 +13,11 @@ from pathlib import Path
 from typing import Callable
 
 from ..config import Config, load_config
+from ..errors import InputError
 from ..maze import CAMERAS, SIMS, Backends
 
 
-class UsageError(Exception):
+class UsageError(InputError):
     """Bad input from the command line: printed as one line, exit code 2."""
 
 

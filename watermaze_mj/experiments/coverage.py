@@ -39,6 +39,7 @@ from perception.sofm import SOFM
 from .. import io, seeds
 from ..config import Config, to_dict
 from .sampling import VECTOR_SECTIONS, load_samples, sample
+from ..errors import InputError
 
 PAPER_SIZES: tuple[tuple[int, int], ...] = ((4, 4), (8, 8), (12, 12), (14, 14), (16, 16), (20, 20))
 """The six map sizes of the paper's Table I, (rows, cols)."""
@@ -58,7 +59,7 @@ def parse_size(text: str) -> tuple[int, int]:
     """``"20x20"`` -> ``(20, 20)``; a ValueError names the allowed form ``ROWSxCOLS``."""
     m = _SIZE_RE.match(text)
     if not m or int(m[1]) < 1 or int(m[2]) < 1:
-        raise ValueError(f"expected ROWSxCOLS with positive integers (e.g. 20x20), got {text!r}")
+        raise InputError(f"expected ROWSxCOLS with positive integers (e.g. 20x20), got {text!r}")
     return int(m[1]), int(m[2])
 
 
@@ -67,10 +68,10 @@ def parse_sizes(text: str) -> list[tuple[int, int]]:
     try:
         sizes = [parse_size(part) for part in text.split(",")]
     except ValueError:
-        raise ValueError("expected a comma-separated list of ROWSxCOLS with positive integers "
+        raise InputError("expected a comma-separated list of ROWSxCOLS with positive integers "
                          f"(e.g. 4x4,8x8), got {text!r}") from None
     if len(set(sizes)) != len(sizes):
-        raise ValueError(f"expected each ROWSxCOLS once, got {text!r}")
+        raise InputError(f"expected each ROWSxCOLS once, got {text!r}")
     return sizes
 
 
@@ -149,11 +150,11 @@ def _check_assignment(nodes, poses, n_nodes: int) -> tuple[np.ndarray, np.ndarra
     """Validated (n,) int64 nodes and (n, 3) float64 poses."""
     nodes, poses = np.asarray(nodes), np.asarray(poses, np.float64)
     if poses.ndim != 2 or poses.shape[1] != 3:
-        raise ValueError(f"poses must be (n, 3) (x, y, heading), got shape {poses.shape}")
+        raise InputError(f"poses must be (n, 3) (x, y, heading), got shape {poses.shape}")
     if nodes.shape != (len(poses),) or nodes.dtype.kind not in "iu":
-        raise ValueError(f"nodes must be ({len(poses)},) integers, got {nodes.dtype} {nodes.shape}")
+        raise InputError(f"nodes must be ({len(poses)},) integers, got {nodes.dtype} {nodes.shape}")
     if len(nodes) and (nodes.min() < 0 or nodes.max() >= n_nodes):
-        raise ValueError(f"node ids must lie in 0..{n_nodes - 1}, got {nodes.min()}..{nodes.max()}")
+        raise InputError(f"node ids must lie in 0..{n_nodes - 1}, got {nodes.min()}..{nodes.max()}")
     return nodes.astype(np.int64), poses
 
 
@@ -201,7 +202,7 @@ def hull_area(points: np.ndarray) -> float:
 def training_subset(vectors: np.ndarray, n: int, seed: int) -> np.ndarray:
     """(n, 54) seeded random subset of ``vectors`` (in their order); all when n == len."""
     if not 1 <= n <= len(vectors):
-        raise ValueError(f"training size must lie in 1..{len(vectors)} (the vectors available), got {n}")
+        raise InputError(f"training size must lie in 1..{len(vectors)} (the vectors available), got {n}")
     if n == len(vectors):
         return vectors
     rng = seeds.tagged(seed, seeds.SUBSET)
@@ -283,6 +284,6 @@ def cached_samples(cfg: Config, n: int, seed: int, camera: str, cache_dir: Path,
     differ = [k for k in VECTOR_SECTIONS if theirs.get(k) != ours[k]]
     if differ or meta.get("camera") != camera or meta.get("seed") != seed or len(poses) != n:
         what = f"config sections {', '.join(differ)}" if differ else "camera, seed or size"
-        raise ValueError(f"cached vectors {str(path)!r} were made with another {what}; "
+        raise InputError(f"cached vectors {str(path)!r} were made with another {what}; "
                          "delete the file or choose another --cache folder")
     return poses, vectors, path

@@ -16,6 +16,7 @@ from typing import Iterable
 import numpy as np
 
 from .. import io
+from ..errors import InputError
 
 NO_NODE = -1
 """The node recorded when no state function is used; also the node after the move onto
@@ -104,7 +105,7 @@ def read_episodes_csv(path: Path) -> dict[str, np.ndarray]:
         header = next(reader, [])
         missing = [c for c in EPISODE_COLUMNS if c not in header]
         if missing:
-            raise ValueError(f"{str(path)!r} is not a trajectory CSV: it has no {missing[0]!r} column")
+            raise InputError(f"{str(path)!r} is not a trajectory CSV: it has no {missing[0]!r} column")
         rows = list(reader)
     cols = {c: [r[header.index(c)] for r in rows] for c in EPISODE_COLUMNS}
     out = {}
@@ -113,7 +114,7 @@ def read_episodes_csv(path: Path) -> dict[str, np.ndarray]:
             out[c] = (np.array([int(x) for x in v], np.int64) if c in ints else
                       np.array([bool(int(x)) for x in v], bool) if c in bools else np.array([float(x) for x in v]))
         except ValueError as exc:
-            raise ValueError(f"{str(path)!r} column {c!r}: {exc}") from None
+            raise InputError(f"{str(path)!r} column {c!r}: {exc}") from None
     return out
 
 

@@ -26,6 +26,7 @@ from typing import Any, Iterable
 from tqdm import tqdm
 
 from .pool import one_blas_thread_per_worker, process_pool
+from ..errors import InputError
 
 EXECUTORS = ("local", "ray")
 
@@ -56,7 +57,7 @@ def run_tasks(tasks: Iterable[Task], executor: str = "local", workers: int | Non
               ray_address: str | None = None, desc: str = "tasks", progress: bool = True) -> list[Task]:
     """Run the tasks not yet done; return the ones that ran. Raises the first task error."""
     if executor not in EXECUTORS:
-        raise ValueError(f"unknown executor {executor!r}; choose from {', '.join(map(repr, EXECUTORS))}")
+        raise InputError(f"unknown executor {executor!r}; choose from {', '.join(map(repr, EXECUTORS))}")
     tasks = list(tasks)
     _check_after(tasks)
     todo = [t for t in tasks if not t.done()]
@@ -81,11 +82,11 @@ def run_tasks(tasks: Iterable[Task], executor: str = "local", workers: int | Non
 def _check_after(tasks: list[Task]) -> None:
     keys = [t.key for t in tasks]
     if len(set(keys)) != len(keys):
-        raise ValueError(f"task keys must be unique, got {sorted(k for k in set(keys) if keys.count(k) > 1)}")
+        raise InputError(f"task keys must be unique, got {sorted(k for k in set(keys) if keys.count(k) > 1)}")
     for t in tasks:
         unknown = [k for k in t.after if k not in keys]
         if unknown:
-            raise ValueError(f"task {t.key!r} waits for {unknown[0]!r}, which is not one of the tasks")
+            raise InputError(f"task {t.key!r} waits for {unknown[0]!r}, which is not one of the tasks")
     _in_dependency_order(tasks)
 
 
@@ -96,7 +97,7 @@ def _in_dependency_order(tasks: list[Task]) -> list[Task]:
     while len(out) < len(tasks):
         ready = [t for t in tasks if t.key in waiting and not waiting.intersection(t.after)]
         if not ready:
-            raise ValueError(f"tasks wait for each other in a cycle: {sorted(waiting)}")
+            raise InputError(f"tasks wait for each other in a cycle: {sorted(waiting)}")
         waiting.discard(ready[0].key)
         out.append(ready[0])
     return out
@@ -133,7 +134,7 @@ def _run_ray(todo: list[Task], workers: int, address: str | None, bar) -> None:
     try:
         import ray  # optional (the [ray] extra): imported only when asked for
     except ImportError:
-        raise ValueError("executor 'ray' needs Ray: pip install 'watermaze-mj[ray]'") from None
+        raise InputError("executor 'ray' needs Ray: pip install 'watermaze-mj[ray]'") from None
     started = not ray.is_initialized()
     if started:
         kwargs = {"address": address} if address else {"num_cpus": workers}

@@ -87,6 +87,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 
 from ..config import Config
+from ..errors import InputError
 
 STRATEGIES = ("direct path", "focal search", "directed search", "chaining", "thigmotaxis", "scanning", "random",
               "not recognised")
@@ -136,11 +137,11 @@ class Track:
     def __post_init__(self):
         t, x, y = (np.asarray(a, np.float64) for a in (self.t, self.x, self.y))
         if not (t.ndim == x.ndim == y.ndim == 1 and len(t) == len(x) == len(y) >= 1):
-            raise ValueError(f"a track needs t, x, y of one length >= 1, got shapes {t.shape}, {x.shape}, {y.shape}")
+            raise InputError(f"a track needs t, x, y of one length >= 1, got shapes {t.shape}, {x.shape}, {y.shape}")
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-            raise ValueError("a track's t, x and y must be finite")
+            raise InputError("a track's t, x and y must be finite")
         if np.any(np.diff(t) < 0):
-            raise ValueError("a track's times must not decrease")
+            raise InputError("a track's times must not decrease")
         object.__setattr__(self, "t", t), object.__setattr__(self, "x", x), object.__setattr__(self, "y", y)
 
     def resampled(self, dt: float) -> "Track":
@@ -317,7 +318,7 @@ class StrategyRules:
         known = {f.name for f in fields(cls)}
         for key in data:
             if key not in known:
-                raise ValueError(f"unknown strategy rule {key!r}; choose from {', '.join(sorted(known))}")
+                raise InputError(f"unknown strategy rule {key!r}; choose from {', '.join(sorted(known))}")
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
 
     def to_dict(self) -> dict:

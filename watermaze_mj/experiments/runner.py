@@ -39,6 +39,7 @@ from navigation import GOAL
 from ..maze import BatchedMaze
 from ..task import Task
 from .episodes import NO_NODE, Episode, EpisodeRecorder
+from ..errors import InputError
 
 
 @dataclass
@@ -183,7 +184,7 @@ def _check_learners(jobs: list[Job]) -> None:
         nav = job.navigator
         if job.som is not None and getattr(nav, "learning", False):
             if id(nav) in seen:
-                raise ValueError(f"a learning {getattr(nav, 'kind', type(nav).__name__)} navigator is in two jobs "
+                raise InputError(f"a learning {getattr(nav, 'kind', type(nav).__name__)} navigator is in two jobs "
                                  "at once; give each job its own navigator, or set learning = False")
             seen.add(id(nav))
 

@@ -58,6 +58,7 @@ from ..task import Task, random_start
 from .episodes import Episode
 from .pool import run_ordered
 from .runner import EpisodeSpec, Job, one_episode, run
+from ..errors import InputError
 
 FORMAT = "watermaze-mj transitions"
 FORMAT_VERSION = 1
@@ -72,7 +73,7 @@ TransitionsFileError = io.ArtifactError
 def check_count(name: str, value, minimum: int = 1) -> int:
     """An integer >= ``minimum`` (a one-line ValueError naming ``name`` otherwise)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
 
 
@@ -80,7 +81,7 @@ def check_nodes(navigator, som: SOFM) -> None:
     """The navigator was made for the SOFM's number of nodes (or for any)."""
     n = getattr(navigator, "n_nodes", None)
     if n is not None and n != som.n_nodes:
-        raise ValueError(f"the {navigator.kind} navigator was made for {n} SOFM nodes, "
+        raise InputError(f"the {navigator.kind} navigator was made for {n} SOFM nodes, "
                          f"but the SOFM has {som.n_nodes} ({som.rows}x{som.cols}); train it again for this SOFM")
 
 
@@ -155,7 +156,7 @@ class Transitions:
     def head(self, n: int) -> "Transitions":
         """The first ``n`` transitions (``n`` in 0..len)."""
         if not 0 <= n <= len(self):
-            raise ValueError(f"training size must be in 0..{len(self)} (the transitions collected), got {n}")
+            raise InputError(f"training size must be in 0..{len(self)} (the transitions collected), got {n}")
         return Transitions(*(getattr(self, k)[:n] for k in self.ARRAYS), meta={**self.meta, "n": n})
 
     def graph(self, normalisation: str = "state-action", n: int | None = None) -> GraphNavigator:
@@ -323,7 +324,7 @@ def train_td_seeds(cfg: Config, soms: Sequence[SOFM], moves: int, seed_list: Seq
     """
     moves = check_count("moves", moves)
     if len(soms) != len(seed_list) or not seed_list:
-        raise ValueError(f"give one SOFM per seed, got {len(soms)} for {len(seed_list)} seeds")
+        raise InputError(f"give one SOFM per seed, got {len(soms)} for {len(seed_list)} seeds")
     marks = _checkpoints(checkpoints, moves)
     navs = list(navigators) if navigators is not None else [td_navigator(cfg, m.n_nodes, s) for m, s in zip(soms, seed_list)]
     runs: list[dict] = []
@@ -356,7 +357,7 @@ def _checkpoints(checkpoints: Sequence[int], moves: int) -> set[int]:
     marks = {check_count("checkpoint", c, minimum=0) for c in checkpoints}
     late = sorted(c for c in marks if c > moves)
     if late:
-        raise ValueError(f"checkpoints must be in 0..{moves} (the training moves), got {late[0]}")
+        raise InputError(f"checkpoints must be in 0..{moves} (the training moves), got {late[0]}")
     return marks | {moves}
 
 

@@ -60,6 +60,7 @@ from ..experiments.runner import EpisodeSpec, Job, run
 from ..experiments.training import collect_transitions, robots_for, td_navigator, train_td
 from ..reports.protocols import write_protocol_outputs
 from ..reports.report import git_commit, versions
+from ..errors import InputError
 
 PROTOCOLS = ("reversal", "probe", "dmp")
 
@@ -81,11 +82,11 @@ class ProtocolSettings:
             low = 0 if f.name == "train" else 1
             if f.name == "criterion":
                 if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 1):
-                    raise ValueError(f"criterion must be a number >= 1, got {v!r}")
+                    raise InputError(f"criterion must be a number >= 1, got {v!r}")
             elif isinstance(v, bool) or not isinstance(v, int) or v < low:
-                raise ValueError(f"{f.name} must be an integer >= {low}, got {v!r}")
+                raise InputError(f"{f.name} must be an integer >= {low}, got {v!r}")
         if self.trials < 2:
-            raise ValueError(f"trials must be an integer >= 2 (savings compare the first and the last), got {self.trials}")
+            raise InputError(f"trials must be an integer >= 2 (savings compare the first and the last), got {self.trials}")
 
 
 def check_protocol(name: str) -> str:

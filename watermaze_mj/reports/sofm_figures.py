@@ -29,6 +29,7 @@ from perception.sofm import SOFM
 from .. import seeds
 from ..config import Config
 from .roommap import draw_room
+from ..errors import InputError
 
 if TYPE_CHECKING:  # matplotlib takes 0.4 s to import: the drawing functions import it when they run
     from matplotlib.axes import Axes
@@ -51,7 +52,7 @@ BIN_RGB = [c.material_rgb for c in COLOUR_TABLE for _ in range(c.n_bins)]
 def camera_index(camera: str) -> int:
     """Position of ``camera`` ("left", "forward", "right") in the 54-vector's camera order."""
     if camera not in CAMERA_NAMES:
-        raise ValueError(f"unknown camera {camera!r}; choose from {', '.join(map(repr, CAMERA_NAMES))}")
+        raise InputError(f"unknown camera {camera!r}; choose from {', '.join(map(repr, CAMERA_NAMES))}")
     return CAMERA_NAMES.index(camera)
 
 
@@ -147,7 +148,7 @@ def node_figure(cfg: Config, som: SOFM, poses: np.ndarray, vectors: np.ndarray, 
 
 def _check_node(node: int, n_nodes: int) -> int:
     if not 0 <= int(node) < n_nodes:
-        raise ValueError(f"node must lie in 0..{n_nodes - 1}, got {node}")
+        raise InputError(f"node must lie in 0..{n_nodes - 1}, got {node}")
     return int(node)
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import imageio.v2 as imageio
 import numpy as np
+from ..errors import InputError
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
@@ -18,7 +19,7 @@ class VideoWriter:
     def __init__(self, path: Path, fps: float = 4.0):
         path = Path(path)
         if path.suffix not in VIDEO_SUFFIXES:
-            raise ValueError(f"video file {str(path)!r} must end in .mp4 or .gif")
+            raise InputError(f"video file {str(path)!r} must end in .mp4 or .gif")
         self.path, self.frames = path, 0
         if path.suffix == ".mp4":
             self._writer = imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=16,

@@ -1,0 +1,12 @@
+"""The errors that mean bad input: a setting, an argument, a file that cannot be used.
+
+Each is one line that names what is wrong and what is allowed. The command line
+prints it and exits with code 2 (``watermaze_mj/cli.py``); any other exception
+is a bug, and keeps its traceback. ``perception`` and ``navigation`` have their
+own (``PerceptionError``, ``NavigatorError``), since they import nothing of this
+package; the command line treats them alike.
+"""
+
+
+class InputError(ValueError):
+    """Bad input to the application: one line, naming the value and what is allowed."""
