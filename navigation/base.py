@@ -170,9 +170,17 @@ class Navigator(abc.ABC):
             check_reward(reward),
         )
 
-    def save(self, path: str) -> None:
-        """Write the navigator to ``path`` (npz with a JSON header; see ``storage``)."""
-        storage.write_navigator(path, self.kind, self._meta(), self._arrays())
+    provenance: dict | None = None
+    """Where a loaded navigator comes from, as saved with it (``save(path, provenance=...)``):
+    e.g. the SOFM it was trained on and the world it was trained in; None if not recorded."""
+
+    def save(self, path: str, provenance: dict | None = None) -> None:
+        """Write the navigator to ``path`` (npz with a JSON header; see ``storage``); ``provenance``
+        (JSON-ready) is kept in the header and comes back as ``provenance`` on load."""
+        meta = self._meta()
+        if provenance is not None:
+            meta["provenance"] = provenance
+        storage.write_navigator(path, self.kind, meta, self._arrays())
 
     def _meta(self) -> dict:
         """JSON-serialisable settings written with the arrays."""

@@ -471,4 +471,5 @@ class GraphNavigator(Navigator):
         if not np.issubdtype(counts.dtype, np.integer) or (counts < 0).any():
             raise NavigatorError(f"{name!r}: 'counts' must be non-negative integers")
         nav._counts[...] = counts
+        nav.provenance = header.get("provenance")
         return nav

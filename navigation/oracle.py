@@ -209,5 +209,7 @@ class OracleNavigator(Navigator):
         header, _ = storage.read_navigator(name)
         storage.check_kind(name, header, cls.kind)
         storage.check_nodes(name, header, expect_nodes)
-        return cls(header["platform"], header.get("n_nodes"), tuple(header["turns"]),
-                   header["step"], header["lookahead"])
+        nav = cls(header["platform"], header.get("n_nodes"), tuple(header["turns"]), header["step"],
+                  header["lookahead"])
+        nav.provenance = header.get("provenance")
+        return nav

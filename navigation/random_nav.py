@@ -33,4 +33,6 @@ class RandomNavigator(Navigator):
         header, _ = storage.read_navigator(name)
         storage.check_kind(name, header, cls.kind)
         storage.check_nodes(name, header, expect_nodes)
-        return cls(header.get("n_nodes"))
+        nav = cls(header.get("n_nodes"))
+        nav.provenance = header.get("provenance")
+        return nav

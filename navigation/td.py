@@ -243,4 +243,5 @@ class TDNavigator(Navigator):
         if not np.issubdtype(q.dtype, np.floating) or not np.isfinite(q).all():
             raise NavigatorError(f"{name!r}: 'q' must be finite floats")
         nav.q[...] = q
+        nav.provenance = header.get("provenance")
         return nav

@@ -728,14 +728,18 @@ class SOFM:
             "settings": self.settings,
         }
 
-    def save(self, path: str | os.PathLike) -> None:
+    provenance: dict | None = None
+    """Where a loaded map comes from, as saved with it (``save(path, provenance=...)``)."""
+
+    def save(self, path: str | os.PathLike, provenance: dict | None = None) -> None:
         """Write one .npz (no pickle): ``weights`` (rows, cols, d) float64 and
-        ``meta``, a 0-d unicode array holding the JSON header. Written to a
-        temporary file beside ``path`` and renamed, so a failure never leaves
-        a half-written file at ``path``.
+        ``meta``, a 0-d unicode array holding the JSON header (with ``provenance``,
+        JSON-ready, when given). Written to a temporary file beside ``path`` and
+        renamed, so a failure never leaves a half-written file at ``path``.
         """
         weights = np.array(self.weights)
-        meta = np.array(json.dumps(self._meta(), sort_keys=True))
+        header = self._meta() if provenance is None else {**self._meta(), "provenance": provenance}
+        meta = np.array(json.dumps(header, sort_keys=True))
         path = os.fspath(path)
         folder = os.path.dirname(os.path.abspath(path))
         fd, tmp = tempfile.mkstemp(prefix=".sofm-", suffix=".npz", dir=folder)
@@ -764,6 +768,7 @@ class SOFM:
         path = os.fspath(path)
         meta, W = _read_npz(path)
         som = _from_meta(path, meta, W)
+        som.provenance = meta.get("provenance")
         if expect_shape is not None and tuple(expect_shape) != (som.rows, som.cols):
             want = "x".join(str(v) for v in expect_shape)
             raise SOFMFileError(

@@ -333,7 +333,7 @@ def made(tmp_path_factory, tiny_toml):
 
 @pytest.mark.parametrize("args,message", [
     (["collect", "--transitions", "0", "--out", "OUT"], "argument --transitions: expected a positive integer, got 0"),
-    (["train-td", "--moves", "-4", "--out", "OUT"], "argument --moves: expected a non-negative integer, got -4"),
+    (["train-td", "--moves", "-4", "--out", "OUT"], "argument --moves: expected a positive integer, got -4"),
     (["train-td", "--moves", "10", "--checkpoints", "5,20", "--out", "OUT"], "--checkpoints must be <= --moves (10)"),
     (["evaluate", "--navigator", "astar", "--out", "OUT"], "argument --navigator: invalid choice: 'astar'"),
     (["evaluate", "--navigator", "graph", "--som", "MADE/nope.npz", "--transitions", "MADE/transitions.npz",

@@ -7,6 +7,13 @@ own (``PerceptionError``, ``NavigatorError``), since they import nothing of this
 package; the command line treats them alike.
 """
 
+import sys
+
 
 class InputError(ValueError):
     """Bad input to the application: one line, naming the value and what is allowed."""
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr (a file remade, a stray file ignored); the run goes on."""
+    print(f"watermaze: warning: {message}", file=sys.stderr)

@@ -51,7 +51,10 @@ def nonneg_int(text: str) -> int:
 
 
 def pos_int(text: str) -> int:
-    value = nonneg_int(text)
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
     return value
@@ -64,6 +67,28 @@ def finite(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def input_file(flag: str, path: Path) -> Path:
+    """``path`` given to ``--flag`` is a readable file, or one line saying what it is instead."""
+    if path.is_dir():
+        raise UsageError(f"--{flag} {str(path)!r} is a folder, not a file")
+    if not path.exists():
+        raise UsageError(f"--{flag} {str(path)!r} does not exist")
+    try:
+        with open(path, "rb"):
+            pass
+    except OSError as exc:
+        raise UsageError(f"--{flag} {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+    return path
+
+
+def positive(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    value = finite(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
     return value
 
 

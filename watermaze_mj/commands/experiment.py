@@ -27,6 +27,8 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--days", type=pos_int, default=d.days, metavar="D", help="dmp: days (a new platform each)")
     p.add_argument("--trials", type=pos_int, default=d.trials, metavar="T", help="dmp: trials per day (>= 2)")
     p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
+    p.add_argument("--restart", action="store_true", help="clear the results of --out (made with other settings) "
+                                                          "and start again")
 
 
 @command("experiment", "protocols beyond the paper: reversal, probe trials, delayed matching-to-place", _configure)
@@ -40,6 +42,6 @@ def cmd_experiment(args) -> None:
     cfg, out = load_cfg(args), out_dir(args.out)
     t0 = time.perf_counter()
     run_protocol(cfg, args.name, out, seeds=args.seeds, seed=args.seed, backends=backends_of(args), settings=st,
-                 workers=args.workers)
+                 workers=args.workers, restart=args.restart)
     print(f"wrote {out}: report.md, {args.name}.png, {args.name}.csv, run.json; {time.perf_counter() - t0:.0f} s")
     print((out / "report.md").read_text())

@@ -10,19 +10,21 @@ CSV of episodes (one row per pose). See docs/experiments.md.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 from navigation import GraphNavigator, RandomNavigator, TDNavigator
 
+from .. import io
 from ..config import to_dict
 from ..experiments.episodes import summarise, write_episodes_csv
 from ..experiments.maps import load_sofm, train_sofm
 from ..experiments.pool import default_workers
-from ..experiments.training import (collect_transitions, evaluate, load_transitions, oracle_navigator,
+from ..experiments.training import (check_navigator_file, collect_transitions, evaluate, load_transitions,
+                                    navigator_provenance, oracle_navigator,
                                     save_transitions, train_td)
-from . import UsageError, backend_arguments, backends_of, command, load_cfg, nonneg_int, out_dir, pos_int
+from . import (UsageError, backend_arguments, backends_of, command, input_file, load_cfg, nonneg_int, out_dir,
+               pos_int)
 
 NAVIGATORS = ("graph", "td", "random", "oracle")
 
@@ -39,8 +41,8 @@ def _start(args) -> Path:
     """The output folder, once the input files are known to exist (named before anything is computed)."""
     for flag in ("som", "transitions", "load"):
         path = getattr(args, flag, None)
-        if isinstance(path, Path) and not path.is_file():
-            raise UsageError(f"--{flag} {str(path)!r} does not exist")
+        if isinstance(path, Path):
+            input_file(flag, path)
     return out_dir(args.out)
 
 
@@ -60,7 +62,7 @@ def _workers(args) -> int:
 
 
 def _write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    io.write_json(path, data)
     print(f"wrote {path}")
 
 
@@ -88,7 +90,7 @@ def cmd_collect(args) -> None:
     save_transitions(out / "transitions.npz", tr)
     print(f"wrote {out / 'transitions.npz'}: {len(tr)} transitions in {seconds:.1f} s")
     graph = tr.graph(cfg.graph.normalisation)
-    graph.save(out / "graph.npz")
+    graph.save(out / "graph.npz", provenance=navigator_provenance(cfg, som, backends_of(args)))
     print(f"wrote {out / 'graph.npz'}: the graph navigator of all {len(tr)} transitions")
     write_episodes_csv(out / "walks.csv", tr.segments())
     print(f"wrote {out / 'walks.csv'}")
@@ -130,7 +132,7 @@ def cmd_train_td(args) -> None:
     seconds = time.perf_counter() - t0
     files = {}
     for moves, nav in snaps.items():
-        nav.save(out / f"td-{moves}.npz")
+        nav.save(out / f"td-{moves}.npz", provenance=navigator_provenance(cfg, som, backends_of(args)))
         files[moves] = f"td-{moves}.npz"
         print(f"wrote {out / files[moves]}: TD after {moves} training moves")
     write_episodes_csv(out / "training.csv", episodes)
@@ -166,7 +168,7 @@ def _navigator(args, cfg, som):
     if kind == "graph" and args.transitions is not None:
         if args.load is not None:
             raise UsageError("--navigator graph takes --transitions FILE.npz or --load FILE.npz, not both")
-        tr = load_transitions(args.transitions, som)
+        tr = load_transitions(args.transitions, som, cfg)
         size = len(tr) if args.size is None else args.size
         return tr.graph(cfg.graph.normalisation, size), size
     if args.load is None:
@@ -177,6 +179,7 @@ def _navigator(args, cfg, som):
         raise UsageError("--size goes with --navigator graph --transitions FILE.npz")
     cls = GraphNavigator if kind == "graph" else TDNavigator
     nav = cls.load(args.load, expect_nodes=som.n_nodes)
+    check_navigator_file(str(args.load), nav, som, cfg)
     return nav, (nav.n_transitions if kind == "graph" else None)
 
 

@@ -8,7 +8,8 @@ from pathlib import Path
 
 from ..pipelines.reproduce import reproduce
 from ..pipelines.video import record_trials
-from . import UsageError, backend_arguments, backends_of, command, load_cfg, out_dir, pos_int
+from . import (UsageError, backend_arguments, backends_of, command, input_file, load_cfg, nonneg_int, out_dir,
+               pos_int, positive)
 from .navigation import NAVIGATORS, _navigator, _paths, _som
 
 
@@ -25,6 +26,8 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
     p.add_argument("--no-video", action="store_true", help="skip trial.mp4")
     p.add_argument("--no-table1", action="store_true", help="skip Table I and Figs. 3, 4, 7")
+    p.add_argument("--restart", action="store_true",
+                   help="clear the results of --out (made with other settings) and start again; cache/ is kept")
 
 
 @command("reproduce", "the main job: Fig. 6, Table I, the figures, a trial video and report.md (resumable)",
@@ -34,7 +37,7 @@ def cmd_reproduce(args) -> None:
     t0 = time.perf_counter()
     summary = reproduce(cfg, args.scale, out, seeds=args.seeds, seed=args.seed, backends=backends_of(args),
                         executor=args.executor, ray_address=args.ray_address, workers=args.workers,
-                        video=not args.no_video, table1=not args.no_table1)
+                        video=not args.no_video, table1=not args.no_table1, restart=args.restart)
     print(f"wrote {out}: fig6.csv, fig6.png, report.md, run.json"
           + ("" if args.no_table1 else ", table1.csv, fig3.png, fig4.png, fig7.png, umatrix.png")
           + ("" if args.no_video else ", trial.mp4") + f"; {time.perf_counter() - t0:.0f} s")
@@ -47,9 +50,10 @@ def _configure_video(p: argparse.ArgumentParser) -> None:
     p.add_argument("--episodes", type=pos_int, default=3, metavar="N", help="episodes to film (default 3)")
     p.add_argument("--transitions", type=Path, default=None, metavar="FILE.npz",
                    help="graph: the transitions file of `watermaze collect`")
-    p.add_argument("--size", type=int, default=None, metavar="N", help="graph: the first N transitions")
+    p.add_argument("--size", type=nonneg_int, default=None, metavar="N", help="graph: the first N transitions")
     p.add_argument("--load", type=Path, default=None, metavar="FILE.npz", help="td (or graph): a saved navigator")
-    p.add_argument("--fps", type=float, default=4.0, help="frames per second (one frame per move)")
+    p.add_argument("--fps", type=positive, default=4.0, metavar="F",
+                   help="frames per second, a finite number > 0 (one frame per pose; default 4)")
     _paths(p)
     for action in p._actions:  # --out here is the video file, not a folder
         if action.dest == "out":
@@ -64,8 +68,8 @@ def cmd_video(args) -> None:
     folder = out_dir(args.out.parent if str(args.out.parent) else Path("."))
     for flag in ("som", "transitions", "load"):
         path = getattr(args, flag, None)
-        if isinstance(path, Path) and not path.is_file():
-            raise UsageError(f"--{flag} {str(path)!r} does not exist")
+        if isinstance(path, Path):
+            input_file(flag, path)
     cfg = load_cfg(args)
     som = _som(args, cfg, folder)
     nav, size = _navigator(args, cfg, som)

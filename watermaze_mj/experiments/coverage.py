@@ -37,9 +37,9 @@ from tqdm import tqdm
 from perception.sofm import SOFM
 
 from .. import io, seeds
-from ..config import Config, to_dict
+from ..config import Config, check_choice, to_dict
 from .sampling import VECTOR_SECTIONS, load_samples, sample
-from ..errors import InputError
+from ..errors import InputError, warn
 
 PAPER_SIZES: tuple[tuple[int, int], ...] = ((4, 4), (8, 8), (12, 12), (14, 14), (16, 16), (20, 20))
 """The six map sizes of the paper's Table I, (rows, cols)."""
@@ -269,21 +269,34 @@ def cache_path(cache_dir: Path, camera: str, n: int, seed: int) -> Path:
 
 
 def cached_samples(cfg: Config, n: int, seed: int, camera: str, cache_dir: Path, workers: int | None = None,
-                   progress: bool = True) -> tuple[np.ndarray, np.ndarray, Path]:
+                   progress: bool = True, stale: str = "refuse") -> tuple[np.ndarray, np.ndarray, Path]:
     """(poses (n, 3), vectors (n, 54), path): read from the cache, or sampled and cached.
 
-    A cached file whose :data:`VECTOR_SECTIONS` of the config, camera or seed
-    differ is an error (it is not overwritten: rendered vectors are
-    expensive); delete it or choose another cache folder.
+    A cached file that cannot be read is made again, with a warning. One whose
+    :data:`VECTOR_SECTIONS` of the config, camera, seed or size differ is, with
+    ``stale="refuse"`` (a cache folder the user named), an error (it is not
+    overwritten: rendered vectors are expensive; delete it or choose another cache
+    folder); with ``stale="recompute"`` (a run's own cache) made again, with a warning.
     """
+    check_choice("stale", stale, ("refuse", "recompute"))
     path = cache_path(cache_dir, camera, n, seed)
-    if not path.exists():
-        sample(cfg, n, path, seed=seed, camera=camera, workers=workers, progress=progress)
-    poses, vectors, meta = load_samples(path)
-    theirs, ours = meta.get("config", {}), to_dict(cfg)
-    differ = [k for k in VECTOR_SECTIONS if theirs.get(k) != ours[k]]
-    if differ or meta.get("camera") != camera or meta.get("seed") != seed or len(poses) != n:
-        what = f"config sections {', '.join(differ)}" if differ else "camera, seed or size"
-        raise InputError(f"cached vectors {str(path)!r} were made with another {what}; "
-                         "delete the file or choose another --cache folder")
+    if path.exists():
+        try:
+            poses, vectors, meta = load_samples(path)
+        except InputError as exc:
+            warn(f"{exc}: making it again")
+            path.unlink()
+        else:
+            theirs, ours = meta.get("config", {}), to_dict(cfg)
+            differ = [k for k in VECTOR_SECTIONS if theirs.get(k) != ours[k]]
+            if not differ and meta.get("camera") == camera and meta.get("seed") == seed and len(poses) == n:
+                return poses, vectors, path
+            what = f"config sections {', '.join(differ)}" if differ else "camera, seed or size"
+            if stale == "refuse":
+                raise InputError(f"cached vectors {str(path)!r} were made with another {what}; "
+                                 "delete the file or choose another --cache folder")
+            warn(f"cached vectors {str(path)!r} were made with another {what}: making them again")
+            path.unlink()
+    sample(cfg, n, path, seed=seed, camera=camera, workers=workers, progress=progress)
+    poses, vectors, _ = load_samples(path)
     return poses, vectors, path

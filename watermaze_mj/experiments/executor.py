@@ -1,9 +1,13 @@
 """Run independent tasks on a local process pool or a Ray cluster, resumably.
 
 A :class:`Task` names a module-level function, its keyword arguments (plain
-values) and the file it produces. The function writes that file itself,
-atomically (``watermaze_mj/io.py``), so a file on disk is always whole;
-:func:`run_tasks` skips tasks whose file exists.
+values), the file it produces (and any others, ``files``) and its fingerprint:
+a digest of everything that determines those files (``watermaze_mj/fingerprint.py``).
+The function writes its files itself, atomically (``watermaze_mj/io.py``), each
+recording ``fingerprint.of_file(task.fingerprint, path)``. :func:`run_tasks` skips
+a task whose files exist and record exactly that; a file that cannot be read, or
+records another fingerprint (made by another task or with other settings, or
+copied over), is computed again, with one warning line naming it.
 An interrupted run therefore loses at most the tasks in flight, and a rerun
 resumes. Results depend only on each task's arguments (seeds included), so
 every executor and every number of workers gives the same files.
@@ -25,8 +29,9 @@ from typing import Any, Iterable
 
 from tqdm import tqdm
 
+from ..fingerprint import of_file, recorded
 from .pool import one_blas_thread_per_worker, process_pool
-from ..errors import InputError
+from ..errors import InputError, warn
 
 EXECUTORS = ("local", "ray")
 
@@ -41,9 +46,20 @@ class Task:
     out: str
     kwargs: dict[str, Any] = field(default_factory=dict)
     after: tuple[str, ...] = ()
+    fingerprint: str | None = None  # None: the files are trusted if they exist
+    files: tuple[str, ...] = ()  # further files the task writes (checked like ``out``)
+
+    def problem(self) -> str | None:
+        """None if the task's files are there and record its fingerprint; else what is wrong."""
+        for path in (*self.files, self.out):
+            if not Path(path).exists():
+                return "missing"
+            if self.fingerprint is not None and recorded(path) != of_file(self.fingerprint, path):
+                return f"{path} was not made by this task with these settings (its fingerprint differs or is unreadable)"
+        return None
 
     def done(self) -> bool:
-        return Path(self.out).exists()
+        return self.problem() is None
 
 
 def call(fn: str, kwargs: dict[str, Any], *_after: Any) -> Any:
@@ -60,7 +76,13 @@ def run_tasks(tasks: Iterable[Task], executor: str = "local", workers: int | Non
         raise InputError(f"unknown executor {executor!r}; choose from {', '.join(map(repr, EXECUTORS))}")
     tasks = list(tasks)
     _check_after(tasks)
-    todo = [t for t in tasks if not t.done()]
+    todo = []
+    for t in tasks:
+        problem = t.problem()
+        if problem is not None:
+            todo.append(t)
+            if problem != "missing":
+                warn(f"{problem}: computing it again")
     if not todo:
         return []
     workers = max(1, min(workers or os.cpu_count() or 1, len(todo)))

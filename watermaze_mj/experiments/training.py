@@ -52,6 +52,7 @@ from navigation import GOAL, GraphNavigator, Navigator, OracleNavigator, RandomN
 from perception.sofm import SOFM
 
 from .. import io, seeds
+from ..fingerprint import WORLD_SECTIONS, first_difference, of_file, world
 from ..config import Config, from_dict, to_dict
 from ..maze import Backends, BatchedMaze
 from ..task import Task, random_start
@@ -244,16 +245,19 @@ def sofm_id(som: SOFM) -> dict:
     return {"rows": som.rows, "cols": som.cols, "digest": digest}
 
 
-def save_transitions(path: str | Path, tr: Transitions) -> None:
-    """Write one ``.npz`` (``allow_pickle=False``): the arrays and ``meta`` (JSON), atomically."""
-    io.write_artifact(path, FORMAT, FORMAT_VERSION, tr.meta, {k: getattr(tr, k) for k in Transitions.ARRAYS})
+def save_transitions(path: str | Path, tr: Transitions, fingerprint: str | None = None) -> None:
+    """Write one ``.npz`` (``allow_pickle=False``): the arrays and ``meta`` (JSON), atomically;
+    ``fingerprint``: the task's (the file records ``fingerprint.of_file`` of it)."""
+    meta = tr.meta if fingerprint is None else {**tr.meta, "fingerprint": of_file(fingerprint, path)}
+    io.write_artifact(path, FORMAT, FORMAT_VERSION, meta, {k: getattr(tr, k) for k in Transitions.ARRAYS})
 
 
-def load_transitions(path: str | Path, som: SOFM | None = None) -> Transitions:
-    """Read a transitions file; with ``som``, check that it was collected with that map.
+def load_transitions(path: str | Path, som: SOFM | None = None, cfg: Config | None = None) -> Transitions:
+    """Read a transitions file; with ``som``, check that it was collected with that map; with ``cfg``,
+    in that world (:data:`~watermaze_mj.fingerprint.WORLD_SECTIONS`).
 
-    Any problem (missing, not a transitions file, another SOFM size or another map)
-    is a one-line :class:`TransitionsFileError`.
+    Any problem (missing, not a transitions file, another SOFM size or another map, another
+    world) is a one-line :class:`TransitionsFileError`.
     """
     name = str(path)
     meta, arrays = io.read_artifact(path, FORMAT, FORMAT_VERSION, Transitions.ARRAYS, what="transitions file")
@@ -262,7 +266,36 @@ def load_transitions(path: str | Path, som: SOFM | None = None) -> Transitions:
         raise TransitionsFileError(f"{name!r} holds arrays of unequal lengths: a damaged transitions file")
     if som is not None:
         _check_sofm(name, meta["sofm"], som)
+    if cfg is not None:
+        there = {k: meta.get("config", {}).get(k) for k in WORLD_SECTIONS}
+        diff = first_difference(there, world(cfg))
+        if diff is not None:
+            raise TransitionsFileError(f"{name!r} was collected in another world ({diff}); collect again "
+                                       "with this config, or use the config it was collected with")
     return Transitions(**arrays, meta=meta)
+
+
+def navigator_provenance(cfg: Config, som: SOFM, backends: Backends, fingerprint: str | None = None) -> dict:
+    """What a saved navigator records of its making: the SOFM's identity, the world, the backends."""
+    out = {"sofm": sofm_id(som), "world": world(cfg), "backends": {"sim": backends.sim, "camera": backends.camera}}
+    return out if fingerprint is None else {**out, "fingerprint": fingerprint}
+
+
+def check_navigator_file(name: str, nav, som: SOFM, cfg: Config) -> None:
+    """A loaded navigator was made with ``som`` in ``cfg``'s world (when its file says): else one
+    line naming the mismatch. Files saved without provenance are checked for their node count only."""
+    prov = getattr(nav, "provenance", None)
+    if not isinstance(prov, dict):
+        return
+    made = prov.get("sofm", {})
+    if made.get("digest") is not None and made.get("digest") != sofm_id(som)["digest"]:
+        raise InputError(f"{name!r} was trained with another SOFM (its prototypes differ from the map given); "
+                         "use the SOFM it was trained with, or train it again")
+    if "world" in prov:
+        diff = first_difference(prov["world"], world(cfg))
+        if diff is not None:
+            raise InputError(f"{name!r} was trained in another world ({diff}); train it again with this config, "
+                             "or use the config it was trained with")
 
 
 def _check_sofm(name: str, made: dict, som: SOFM) -> None:

@@ -54,6 +54,8 @@ from ..maze import Backends, BatchedMaze
 from ..task import Task, random_start
 from ..experiments.episodes import write_episodes_csv
 from ..experiments.executor import Task as PipelineTask, run_tasks
+from ..experiments.runfolder import claim
+from ..fingerprint import digest, of_file
 from ..experiments.maps import train_sofm
 from ..experiments.metrics import episode_metrics
 from ..experiments.runner import EpisodeSpec, Job, run
@@ -63,6 +65,8 @@ from ..reports.report import git_commit, versions
 from ..errors import InputError
 
 PROTOCOLS = ("reversal", "probe", "dmp")
+PROTOCOL_VERSION = 1
+"""The format of ``seed-S/NAME.json``."""
 
 
 @dataclass(frozen=True)
@@ -144,7 +148,8 @@ class _Runner:
             maze.close()
 
 
-def run_seed(name: str, cfg: dict, seed: int, backends: Backends, settings: dict, folder: str, out: str) -> None:
+def run_seed(name: str, cfg: dict, seed: int, backends: Backends, settings: dict, folder: str, out: str,
+             fingerprint: str) -> None:
     """One seed of protocol ``name`` (a task): writes ``folder/trajectories-NAV.csv`` and ``out`` (JSON)."""
     config, st = from_dict(cfg), ProtocolSettings(**settings)
     som, graph, td = _prepare(config, seed, backends, st.train)
@@ -157,7 +162,8 @@ def run_seed(name: str, cfg: dict, seed: int, backends: Backends, settings: dict
     Path(folder).mkdir(parents=True, exist_ok=True)
     for nav_name, eps in episodes.items():
         write_episodes_csv(Path(folder) / f"trajectories-{nav_name}.csv", eps)
-    io.write_json(out, {"protocol": name, "seed": seed, "sim": backends.sim, "camera": backends.camera, **result})
+    io.write_json(out, {"protocol": name, "seed": seed, "sim": backends.sim, "camera": backends.camera, **result,
+                        "fingerprint": of_file(fingerprint, out)})
 
 
 def _reversal(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
@@ -262,19 +268,32 @@ def _slug(name: str) -> str:
 # --------------------------------------------------------------------------- the run
 
 
+def derived(name: str) -> tuple[str, ...]:
+    """What protocol ``name`` writes into its folder (``--restart`` removes these)."""
+    return ("seed-*", f"{name}.csv", f"{name}.png", "reacquisition.csv", "report.md", "run.json")
+
+
 def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 0, backends: Backends = Backends(),
                  settings: ProtocolSettings = ProtocolSettings(), workers: int | None = None,
-                 executor: str = "local", progress: bool = True) -> dict:
-    """Run (or resume) protocol ``name`` over ``seeds`` seeds into ``out``: per-seed JSON, CSVs, a figure, report.md."""
+                 executor: str = "local", progress: bool = True, restart: bool = False) -> dict:
+    """Run (or resume) protocol ``name`` over ``seeds`` seeds into ``out``: per-seed JSON, CSVs, a figure, report.md.
+    A folder that holds a run of other settings is refused unless ``restart``."""
     check_protocol(name)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = [seed + k for k in range(seeds)]
+    run_fp = claim(out, {"command": f"experiment {name}", "seeds": seed_list, "settings": asdict(settings),
+                         "backends": {"sim": backends.sim, "camera": backends.camera}, "config": to_dict(cfg),
+                         "formats": {"protocol": PROTOCOL_VERSION}}, derived(name), restart)
     t0 = time.perf_counter()
-    tasks = [PipelineTask(f"{name}-{s}", f"{__name__}:run_seed", str(out / f"seed-{s}" / f"{name}.json"),
-                          {"name": name, "cfg": to_dict(cfg), "seed": s, "backends": backends,
-                           "settings": asdict(settings), "folder": str(out / f"seed-{s}"),
-                           "out": str(out / f"seed-{s}" / f"{name}.json")}) for s in seed_list]
+    tasks = []
+    for s in seed_list:
+        path = str(out / f"seed-{s}" / f"{name}.json")
+        fp = digest([run_fp, f"{name}-{s}"])
+        tasks.append(PipelineTask(f"{name}-{s}", f"{__name__}:run_seed", path,
+                                  {"name": name, "cfg": to_dict(cfg), "seed": s, "backends": backends,
+                                   "settings": asdict(settings), "folder": str(out / f"seed-{s}"), "out": path,
+                                   "fingerprint": fp}, fingerprint=fp))
     run_tasks(tasks, executor=executor, workers=workers, desc=f"{name}: seeds", progress=progress)
     results = [json.loads(Path(t.out).read_text()) for t in tasks]
     summary = write_protocol_outputs(name, results, out, settings)

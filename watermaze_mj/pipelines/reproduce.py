@@ -24,6 +24,7 @@ executor gives the same files. Stages 1 and 4 render in parallel themselves.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import dataclass
@@ -31,6 +32,8 @@ from pathlib import Path
 
 import numpy as np
 from navigation import HybridNavigator, RandomNavigator, load_navigator
+from navigation.storage import FORMAT_VERSION as NAVIGATOR_VERSION
+from perception.sofm import FORMAT_VERSION as SOFM_VERSION
 from perception.sofm import SOFM
 
 from .. import io
@@ -39,11 +42,16 @@ from ..maze import Backends
 from ..seeds import TABLE1_OFFSET
 from ..experiments.coverage import cached_samples, table1_markdown, table1_rows, train_maps, write_table1
 from ..experiments.episodes import summarise
+from ..errors import warn
 from ..experiments.executor import Task, run_tasks
+from ..experiments.runfolder import claim
+from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
 from ..experiments.maps import load_sofm
 from ..experiments.metrics import STRATEGIES, episode_metrics
-from ..experiments.training import (collect_transitions, evaluate, load_transitions, oracle_navigator,
-                                    save_transitions, td_navigator, train_td, train_td_seeds)
+from ..experiments.training import FORMAT_VERSION as TRANSITIONS_VERSION
+from ..experiments.training import (collect_transitions, evaluate, load_transitions, navigator_provenance,
+                                    oracle_navigator, save_transitions, td_navigator, train_td, train_td_seeds)
+from ..fingerprint import digest, of_file, recorded
 from ..reports.fig6 import aggregate, claims, plot_fig6, write_fig6_csv, write_strategies_csv
 from ..reports.report import git_commit, versions, write_report
 from ..reports.sofm_figures import table1_figures
@@ -60,6 +68,13 @@ class Scale:
     table1_own_poses: bool = True  # False: Table I reuses the first seed's SOFM training poses (no extra rendering)
 
 
+RESULT_VERSION = 1
+"""The format of ``results/*.json`` (one Fig. 6 point each)."""
+DERIVED = ("results", "seed-*", "fig6.csv", "fig6.png", "strategies.csv", "table1.csv", "table1.md", "fig3.png",
+           "fig4.png", "fig7.png", "umatrix.png", "trial.mp4", "report.md", "run.json")
+"""What a reproduction writes into its folder (``--restart`` removes these; ``cache/`` is kept: its files are
+checked against the settings whenever they are used, and made again where they differ)."""
+
 SCALES = {
     "quick": Scale(sizes=(0, 10, 100, 1000, 10_000), episodes=40, table1_vectors=10_000, table1_own_poses=False),
     "paper": Scale(sizes=(0, 10, 30, 100, 300, 1000, 3000, 10_000, 30_000, 100_000), episodes=1000,
@@ -70,40 +85,47 @@ SCALES = {
 # --------------------------------------------------------------------------- task functions (run in workers)
 
 
-def task_collect(cfg: dict, seed: int, n: int, backends: Backends, som: str, out: str) -> None:
+def task_collect(cfg: dict, seed: int, n: int, backends: Backends, som: str, out: str, fingerprint: str) -> None:
     tr = collect_transitions(from_dict(cfg), load_sofm(som), n, seed, backends, workers=1)
-    save_transitions(out, tr)
+    save_transitions(out, tr, fingerprint)
 
 
-def _save_checkpoints(snaps: dict, folder: str) -> None:
+def _save_checkpoints(cfg: Config, som: SOFM, backends: Backends, snaps: dict, folder: str, fingerprint: str) -> None:
     Path(folder).mkdir(parents=True, exist_ok=True)
     for n, nav in snaps.items():
-        nav.save(Path(folder) / f"td-{n}.npz")
+        path = Path(folder) / f"td-{n}.npz"
+        nav.save(path, provenance=navigator_provenance(cfg, som, backends, of_file(fingerprint, path)))
 
 
 def task_train_td(cfg: dict, seed: int, moves: int, checkpoints: list[int], backends: Backends, som: str,
-                  folder: str, out: str) -> None:
+                  folder: str, out: str, fingerprint: str) -> None:
     t0 = time.perf_counter()
-    snaps = train_td(from_dict(cfg), load_sofm(som), moves, seed, backends, checkpoints=checkpoints)
-    _save_checkpoints(snaps, folder)
+    config, sofm = from_dict(cfg), load_sofm(som)
+    snaps = train_td(config, sofm, moves, seed, backends, checkpoints=checkpoints)
+    _save_checkpoints(config, sofm, backends, snaps, folder, fingerprint)
     io.write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps),
-                        "seconds": time.perf_counter() - t0})
+                        "seconds": time.perf_counter() - t0, "fingerprint": of_file(fingerprint, out)})
 
 
 def task_train_td_lockstep(cfg: dict, seeds: list[int], moves: int, checkpoints: list[int], backends: Backends,
-                           soms: list[str], folders: list[str], outs: list[str]) -> None:
+                           soms: list[str], folders: list[str], outs: list[str], fingerprint: str) -> None:
     """The fast path's TD runs of all seeds in lock step (the same navigators as one run per seed)."""
     t0 = time.perf_counter()
-    runs = train_td_seeds(from_dict(cfg), [load_sofm(p) for p in soms], moves, seeds, backends, checkpoints)
+    config, maps = from_dict(cfg), [load_sofm(p) for p in soms]
+    runs = train_td_seeds(config, maps, moves, seeds, backends, checkpoints)
     seconds = time.perf_counter() - t0
-    for seed, snaps, folder, out in zip(seeds, runs, folders, outs):  # the last seed's done.json is the task's file
-        _save_checkpoints(snaps, folder)
+    for seed, sofm, snaps, folder, out in zip(seeds, maps, runs, folders, outs):  # the last done.json: the task's
+        _save_checkpoints(config, sofm, backends, snaps, folder, fingerprint)
         io.write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps),
-                            "seconds": seconds / len(seeds), "lockstep_seeds": seeds})
+                            "seconds": seconds / len(seeds), "lockstep_seeds": seeds,
+                            "fingerprint": of_file(fingerprint, out)})
+
+
+RESULT_FIELDS = ("method", "training_size", "seed", "mean_moves", "success_rate", "episodes", "ci_low", "ci_high")
 
 
 def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, backends: Backends,
-                  seed_dir: str, out: str) -> None:
+                  seed_dir: str, out: str, fingerprint: str) -> None:
     config = from_dict(cfg)
     som, nav = _navigator(config, method, size, Path(seed_dir), seed)
     t0 = time.perf_counter()
@@ -111,7 +133,7 @@ def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, b
     row = {"method": method, "training_size": size, "seed": seed, **summarise(eps),
            "sim": backends.sim, "camera": backends.camera,
            **strategy_summary(config, eps[: config.evaluation.strategy_episodes]),
-           "seconds": time.perf_counter() - t0}
+           "seconds": time.perf_counter() - t0, "fingerprint": of_file(fingerprint, out)}
     io.write_json(out, row)
 
 
@@ -147,32 +169,45 @@ def _navigator(cfg: Config, method: str, size: int, seed_dir: Path, seed: int):
 # --------------------------------------------------------------------------- the run
 
 
+def run_settings(cfg: Config, sc: Scale, seeds: list[int], backends: Backends) -> dict:
+    """Everything that determines the results of a reproduction (``settings.json``)."""
+    return json.loads(json.dumps({
+        "command": "reproduce", "scale": dataclasses.asdict(sc), "seeds": seeds,
+        "backends": {"sim": backends.sim, "camera": backends.camera}, "config": to_dict(cfg),
+        "formats": {"results": RESULT_VERSION, "transitions": TRANSITIONS_VERSION, "samples": SAMPLES_VERSION,
+                    "navigator": NAVIGATOR_VERSION, "sofm": SOFM_VERSION}}))
+
+
 def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed: int = 0,
               backends: Backends = Backends(), executor: str = "local", ray_address: str | None = None,
-              workers: int | None = None, video: bool = True, table1: bool = True, progress: bool = True) -> dict:
+              workers: int | None = None, video: bool = True, table1: bool = True, progress: bool = True,
+              restart: bool = False) -> dict:
     """Run (or resume) a reproduction into ``out``; returns the run summary written to run.json.
 
-    ``scale``: "quick", "paper" or a :class:`Scale` (tests use tiny ones)."""
+    ``scale``: "quick", "paper" or a :class:`Scale` (tests use tiny ones). A folder that holds a run
+    of other settings is refused unless ``restart`` (``experiments/runfolder.py``)."""
     sc = scale if isinstance(scale, Scale) else SCALES[check_choice("scale", scale, SCALES)]
     scale = scale if isinstance(scale, str) else "custom"
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = [seed + k for k in range(seeds)]
     cfg = cfg.replace(evaluation={"episodes": sc.episodes})
+    run_fp = claim(out, run_settings(cfg, sc, seed_list, backends), DERIVED, restart)
     timings: dict[str, float] = {}
     run = dict(executor=executor, workers=workers, ray_address=ray_address, progress=progress)
 
     t = time.perf_counter()
-    _maps(cfg, out, seed_list, backends.camera, workers, progress)
+    _maps(cfg, out, seed_list, backends.camera, workers, progress, run_fp)
     timings["maps"] = time.perf_counter() - t
 
     # one pipeline: an evaluation starts as soon as its navigator's training task is done
     t = time.perf_counter()
-    run_tasks(_training_tasks(cfg, out, seed_list, sc, backends) +
-              _evaluation_tasks(cfg, out, seed_list, sc, backends), desc="training + evaluation", **run)
+    evaluations = _evaluation_tasks(cfg, out, seed_list, sc, backends, run_fp)
+    run_tasks(_training_tasks(cfg, out, seed_list, sc, backends, run_fp) + evaluations,
+              desc="training + evaluation", **run)
     timings["training + evaluation"] = time.perf_counter() - t
 
-    rows = [json.loads(p.read_text()) for p in sorted((out / "results").glob("*.json"))]
+    rows = [json.loads(Path(task.out).read_text()) for task in evaluations]
     write_fig6_csv(out / "fig6.csv", rows)
     write_strategies_csv(out / "strategies.csv", rows)
     points = aggregate(rows)
@@ -217,16 +252,22 @@ def _seed_dir(out: Path, seed: int) -> Path:
     return out / f"seed-{seed}"
 
 
-def _maps(cfg: Config, out: Path, seeds: list[int], camera: str, workers: int | None, progress: bool) -> None:
+def _maps(cfg: Config, out: Path, seeds: list[int], camera: str, workers: int | None, progress: bool,
+          run_fp: str) -> None:
     """Each seed's SOFM, as :func:`~watermaze_mj.experiments.maps.train_sofm` makes it, with the
-    vectors cached in ``out/cache`` (a rerun after an interrupt does not render them again)."""
+    vectors cached in ``out/cache`` (a rerun after an interrupt does not render them again). A map
+    file that does not record this run's fingerprint is made again, with a warning."""
     for s in seeds:
         path = _seed_dir(out, s) / "som.npz"
-        if not path.exists():
-            _, vectors, _ = cached_samples(cfg, cfg.sofm.train_samples, s, camera, out / "cache", workers=workers,
-                                           progress=progress)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            SOFM(cfg.sofm.rows, cfg.sofm.cols, seed=s).fit(vectors).save(path)
+        fp = of_file(task_fingerprint(run_fp, f"som-{s}"), path)
+        if path.exists() and recorded(path) == fp:
+            continue
+        if path.exists():
+            warn(f"{path} was not made by this run (its fingerprint differs or is unreadable): making it again")
+        _, vectors, _ = cached_samples(cfg, cfg.sofm.train_samples, s, camera, out / "cache", workers=workers,
+                                       progress=progress, stale="recompute")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        SOFM(cfg.sofm.rows, cfg.sofm.cols, seed=s).fit(vectors).save(path, provenance={"fingerprint": fp})
 
 
 TD_LOCKSTEP = "td-lockstep"  # the key of the fast path's one TD task for all seeds
@@ -238,33 +279,50 @@ def _td_key(seed: int, seeds: list[int], backends: Backends) -> str:
     return TD_LOCKSTEP if backends.lockstep and len(seeds) > 1 else f"td-{seed}"
 
 
-def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backends: Backends) -> list[Task]:
+def task_fingerprint(run_fp: str, key: str) -> str:
+    """The fingerprint of the task ``key`` of the run of fingerprint ``run_fp``."""
+    return digest([run_fp, key])
+
+
+def _task(run_fp: str, key: str, fn: str, out: str, kwargs: dict, after: tuple = (), files: tuple = ()) -> Task:
+    fp = task_fingerprint(run_fp, key)
+    return Task(key, f"{__name__}:{fn}", out, {**kwargs, "out": out, "fingerprint": fp}, after, fp, files)
+
+
+def _checkpoint_files(seed_dir: Path, sizes) -> tuple[str, ...]:
+    return tuple(str(seed_dir / "td" / f"td-{n}.npz") for n in sorted(set(sizes)))
+
+
+def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backends: Backends,
+                    run_fp: str) -> list[Task]:
     top = max(sc.sizes)
     tasks = []
     if top == 0:
         return tasks
     for s in seeds:
         d = _seed_dir(out, s)
-        som = str(d / "som.npz")
-        common = {"cfg": to_dict(cfg), "seed": s, "backends": backends, "som": som}
-        tasks.append(Task(f"collect-{s}", f"{__name__}:task_collect", str(d / "transitions.npz"),
-                          {**common, "n": top, "out": str(d / "transitions.npz")}))
+        common = {"cfg": to_dict(cfg), "seed": s, "backends": backends, "som": str(d / "som.npz")}
+        tasks.append(_task(run_fp, f"collect-{s}", "task_collect", str(d / "transitions.npz"), {**common, "n": top}))
         if _td_key(s, seeds, backends) != TD_LOCKSTEP:
-            tasks.append(Task(f"td-{s}", f"{__name__}:task_train_td", str(d / "td" / "done.json"),
-                              {**common, "moves": top, "checkpoints": list(sc.sizes), "folder": str(d / "td"),
-                               "out": str(d / "td" / "done.json")}))
+            tasks.append(_task(run_fp, f"td-{s}", "task_train_td", str(d / "td" / "done.json"),
+                               {**common, "moves": top, "checkpoints": list(sc.sizes), "folder": str(d / "td")},
+                               files=_checkpoint_files(d, sc.sizes)))
     if _td_key(seeds[0], seeds, backends) == TD_LOCKSTEP:
         dirs = [_seed_dir(out, s) for s in seeds]
         outs = [str(d / "td" / "done.json") for d in dirs]
+        fp = task_fingerprint(run_fp, TD_LOCKSTEP)
+        files = tuple(outs[:-1]) + tuple(f for d in dirs for f in _checkpoint_files(d, sc.sizes))
         tasks.append(Task(TD_LOCKSTEP, f"{__name__}:task_train_td_lockstep", outs[-1],
                           {"cfg": to_dict(cfg), "seeds": seeds, "moves": top, "checkpoints": list(sc.sizes),
                            "backends": backends, "soms": [str(d / "som.npz") for d in dirs],
-                           "folders": [str(d / "td") for d in dirs], "outs": outs}))
+                           "folders": [str(d / "td") for d in dirs], "outs": outs, "fingerprint": fp},
+                          fingerprint=fp, files=files))
     # the long sequential TD runs first, so that the rest fills the workers around them
     return sorted(tasks, key=lambda t: not t.key.startswith("td-"))
 
 
-def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backends: Backends) -> list[Task]:
+def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backends: Backends,
+                      run_fp: str) -> list[Task]:
     tasks = []
     points = [(m, n) for m in ("graph", "td", "hybrid") for n in sc.sizes] + [("random", 0), ("oracle", 0)]
     # the costliest first (untrained navigators walk the full 50 moves), so the pool ends evenly
@@ -277,16 +335,16 @@ def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backe
             td_key = _td_key(s, seeds, backends)
             needs = {"graph": (f"collect-{s}",), "td": (td_key,), "hybrid": (f"collect-{s}", td_key)}.get(method, ()) \
                 if max(sc.sizes) > 0 else ()
-            tasks.append(Task(f"{method}-{n}-{s}", f"{__name__}:task_evaluate", str(path),
-                              {"cfg": to_dict(cfg), "seed": s, "method": method, "size": n,
-                               "episodes": sc.episodes, "backends": backends,
-                               "seed_dir": str(_seed_dir(out, s)), "out": str(path)}, after=needs))
+            tasks.append(_task(run_fp, f"{method}-{n}-{s}", "task_evaluate", str(path),
+                               {"cfg": to_dict(cfg), "seed": s, "method": method, "size": n,
+                                "episodes": sc.episodes, "backends": backends, "seed_dir": str(_seed_dir(out, s))},
+                               after=needs))
     return tasks
 
 
 def _table1(cfg: Config, out: Path, seed: int, sc: Scale, camera: str, workers: int | None, progress: bool) -> str:
     poses, vectors, _ = cached_samples(cfg, sc.table1_vectors, seed + TABLE1_OFFSET if sc.table1_own_poses else seed,
-                                       camera, out / "cache", workers=workers, progress=progress)
+                                       camera, out / "cache", workers=workers, progress=progress, stale="recompute")
     train_n = min(cfg.sofm.train_samples, len(vectors))
     maps = train_maps(vectors, sc.table1_sizes, train_n, seed, progress=progress)
     rows = table1_rows(maps, poses, vectors, progress=progress)
