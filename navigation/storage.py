@@ -35,9 +35,11 @@ def write_navigator(path: str | os.PathLike, kind: str, meta: dict, arrays: dict
         with open(tmp, "wb") as handle:
             np.savez_compressed(handle, header=np.array(json.dumps(header, sort_keys=True)), **arrays)
         os.replace(tmp, name)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError):
+            raise NavigatorError(f"cannot write {name!r}: {exc.strerror or exc}") from exc
         raise
 
 

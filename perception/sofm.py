@@ -742,14 +742,19 @@ class SOFM:
         meta = np.array(json.dumps(header, sort_keys=True))
         path = os.fspath(path)
         folder = os.path.dirname(os.path.abspath(path))
-        fd, tmp = tempfile.mkstemp(prefix=".sofm-", suffix=".npz", dir=folder)
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=".sofm-", suffix=".npz", dir=folder)
+        except OSError as exc:
+            raise SOFMFileError(f"cannot write {path!r}: {exc.strerror or exc}") from exc
         try:
             with os.fdopen(fd, "wb") as fh:
                 np.savez(fh, weights=weights, meta=meta)
             os.replace(tmp, path)
-        except BaseException:
+        except BaseException as exc:
             if os.path.exists(tmp):
                 os.unlink(tmp)
+            if isinstance(exc, OSError):
+                raise SOFMFileError(f"cannot write {path!r}: {exc.strerror or exc}") from exc
             raise
 
     @classmethod

@@ -106,7 +106,8 @@ def test_config_choices_are_the_navigators():
     ({"td": {"lam": 1.5}}, "config key 'td.lam' must be in [0, 1], got 1.5"),
     ({"td": {"update": "batch"}}, "config key 'td.update' is 'batch'; choose from 'episode', 'online'"),
     ({"graph": {"normalisation": "nodes"}}, "config key 'graph.normalisation' is 'nodes'; choose from"),
-    ({"sofm": {"rows": 0}}, "config key 'sofm.rows' must be >= 1, got 0"),
+    ({"sofm": {"rows": 0}}, "config key 'sofm.rows' must be in 1..100, got 0"),
+    ({"sofm": {"cols": 300}}, "config key 'sofm.cols' must be in 1..100, got 300"),
     ({"evaluation": {"chunk": 0}}, "config key 'evaluation.chunk' must be >= 1, got 0"),
 ])
 def test_bad_experiment_settings_name_the_key(overrides, message):

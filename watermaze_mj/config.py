@@ -224,8 +224,14 @@ def _read_toml(path: Path) -> dict[str, Any]:
             return tomllib.load(fh)
     except FileNotFoundError:
         raise ConfigError(f"config file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise ConfigError(f"config file {str(path)!r} is a folder, not a TOML file") from None
+    except OSError as exc:
+        raise ConfigError(f"config file {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"config file {str(path)!r} is not text (TOML is UTF-8)") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {' '.join(str(exc).split())}") from None
 
 
 def deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
@@ -383,7 +389,7 @@ def _validate_wall(table: WallPanels, wall: str, length: float) -> None:
         if lo1 < hi0:
             raise ConfigError(
                 f"config key '{key}.centres': panels {i0} and {i1} overlap "
-                f"({lo0:g}..{hi0:g} m and {lo1:g}.. m); panels must not overlap"
+                f"({lo0:g} to {hi0:g} m and {lo1:g} to {_hi1:g} m); panels must not overlap"
             )
 
 
@@ -414,9 +420,15 @@ def _validate_cameras(cam: CamerasConfig, room: RoomConfig) -> None:
             raise ConfigError(f"config key {key!r} must be an even number of pixels in [8, 4096], got {value}")
 
 
+MAX_RAYS = 360
+"""The most range finder rays (one sensor each in the model: the model build grows with them)."""
+MAX_MAP_SIDE = 100
+"""The most rows or columns of a SOFM (10,000 nodes; the paper's largest is 20 x 20)."""
+
+
 def _validate_rangefinder(rf: RangefinderConfig) -> None:
-    if rf.rays < 3:
-        raise ConfigError(f"config key 'rangefinder.rays' must be >= 3, got {rf.rays}")
+    if not 3 <= rf.rays <= MAX_RAYS:
+        raise ConfigError(f"config key 'rangefinder.rays' must be in 3..{MAX_RAYS}, got {rf.rays}")
     if not 0 < rf.fan <= 360:
         raise ConfigError(f"config key 'rangefinder.fan' must be in (0, 360] degrees, got {rf.fan}")
     _positive(rf.height, "rangefinder.height")
@@ -447,11 +459,24 @@ def _validate_start(cfg: Config) -> None:
             f"config key 'start.wall_margin' = {margin} must be >= motion.avoid_distance "
             f"({cfg.motion.avoid_distance}): a start may not begin inside obstacle avoidance"
         )
+    pl, W, D = cfg.platform, cfg.room.width, cfg.room.depth
+    corners = [(x, y) for x in (margin, W - margin) for y in (margin, D - margin)]
+    if all(math.hypot(x - pl.x, y - pl.y) <= pl.radius for x, y in corners):  # the disc is convex
+        raise ConfigError(
+            f"config key 'start.wall_margin' = {margin} leaves a start region ({margin:g}..{W - margin:g} x "
+            f"{margin:g}..{D - margin:g} m) that the platform (radius {pl.radius:g} at {pl.x:g}, {pl.y:g}) covers "
+            "whole: no start exists off the platform"
+        )
 
 
 def _validate_experiments(cfg: Config) -> None:
     """The [sofm], [graph], [td] and [evaluation] sections."""
-    for key in ("sofm.rows", "sofm.cols", "sofm.train_samples", "graph.walk_block", "graph.hybrid_min_count",
+    for key in ("sofm.rows", "sofm.cols"):
+        section, name = key.split(".")
+        value = getattr(getattr(cfg, section), name)
+        if not 1 <= value <= MAX_MAP_SIDE:
+            raise ConfigError(f"config key {key!r} must be in 1..{MAX_MAP_SIDE}, got {value}")
+    for key in ("sofm.train_samples", "graph.walk_block", "graph.hybrid_min_count",
                 "evaluation.episodes", "evaluation.strategy_episodes",
                 "evaluation.chunk"):
         section, name = key.split(".")

@@ -14,6 +14,11 @@ class InputError(ValueError):
     """Bad input to the application: one line, naming the value and what is allowed."""
 
 
+class OutputError(InputError):
+    """A file that cannot be written (a full or read-only disk, a folder in the way, no permission,
+    a closed pipe): one line naming the file. Nothing is left half-written."""
+
+
 def warn(message: str) -> None:
     """One warning line on stderr (a file remade, a stray file ignored); the run goes on."""
     print(f"watermaze: warning: {message}", file=sys.stderr)

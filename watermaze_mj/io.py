@@ -18,6 +18,7 @@ small readers (those packages do not import this one; docs/ARCHITECTURE.md).
 from __future__ import annotations
 
 import csv
+import errno
 import json
 import os
 import zipfile
@@ -27,7 +28,7 @@ from typing import IO, Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, OutputError
 
 HEADER_KEY = "meta"
 
@@ -39,21 +40,26 @@ class ArtifactError(InputError):
 def atomic_write(path: str | Path, write: Callable[[IO[bytes]], None]) -> Path:
     """Call ``write(handle)`` on a temporary file beside ``path``, then rename it to ``path``.
 
-    The folder is created if needed. On any failure the temporary file is removed and the
-    exception propagates; ``path`` is either untouched or whole.
+    The folder is created if needed. On any failure the temporary file is removed; ``path`` is
+    either untouched or whole. An OS error (full or read-only disk, no permission, a folder in the
+    way) becomes one :class:`~watermaze_mj.errors.OutputError` line naming ``path``.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
+        if path.is_dir():
+            raise IsADirectoryError(errno.EISDIR, "it is a folder", str(path))
+        path.parent.mkdir(parents=True, exist_ok=True)
         with open(tmp, "wb") as handle:
             write(handle)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             tmp.unlink()
         except OSError:
             pass
+        if isinstance(exc, OSError):
+            raise OutputError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from exc
         raise
     return path
 

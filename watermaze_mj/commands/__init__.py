@@ -129,5 +129,7 @@ def out_file(path: Path, suffix: str) -> Path:
     """Check that ``path`` ends in ``suffix`` and that its folder can be written (created if missing)."""
     if path.suffix != suffix:
         raise UsageError(f"--out {str(path)!r} must end in {suffix}")
+    if path.is_dir():
+        raise UsageError(f"--out {str(path)!r} is a folder; give a file name ending in {suffix}")
     out_dir(path.parent if str(path.parent) else Path("."))
     return path

@@ -20,6 +20,7 @@ from ..config import to_dict
 from ..experiments.episodes import summarise, write_episodes_csv
 from ..experiments.maps import load_sofm, train_sofm
 from ..experiments.pool import default_workers
+from ..resources import BYTES_PER_EPISODE, BYTES_PER_TRANSITION, check_memory
 from ..experiments.training import (check_navigator_file, collect_transitions, evaluate, load_transitions,
                                     navigator_provenance, oracle_navigator,
                                     save_transitions, train_td)
@@ -82,6 +83,7 @@ def _configure_collect(p: argparse.ArgumentParser) -> None:
 @command("collect", "record transitions of random-action walks for the graph navigator (npz, CSV)",
          _configure_collect)
 def cmd_collect(args) -> None:
+    check_memory(f"collect --transitions {args.transitions}", args.transitions * BYTES_PER_TRANSITION)
     cfg, out = load_cfg(args), _start(args)
     som = _som(args, cfg, out)
     t0 = time.perf_counter()
@@ -122,6 +124,7 @@ def _configure_train_td(p: argparse.ArgumentParser) -> None:
 
 @command("train-td", "train the TD navigator on its own episodes (npz per checkpoint, CSV)", _configure_train_td)
 def cmd_train_td(args) -> None:
+    check_memory(f"train-td --moves {args.moves}", args.moves * BYTES_PER_TRANSITION)
     cfg, out = load_cfg(args), _start(args)
     if any(c > args.moves for c in args.checkpoints):
         raise UsageError(f"--checkpoints must be <= --moves ({args.moves}), got {max(args.checkpoints)}")
@@ -185,6 +188,8 @@ def _navigator(args, cfg, som):
 
 @command("evaluate", "test a navigator (learning off) from uniformly random starts (CSV, JSON)", _configure_evaluate)
 def cmd_evaluate(args) -> None:
+    if args.episodes is not None:
+        check_memory(f"evaluate --episodes {args.episodes}", args.episodes * BYTES_PER_EPISODE)
     cfg, out = load_cfg(args), _start(args)
     som = _som(args, cfg, out)
     nav, size = _navigator(args, cfg, som)
@@ -198,7 +203,8 @@ def cmd_evaluate(args) -> None:
     s = summarise(eps)
     _write_json(out / f"evaluate-{kind}.json", {"navigator": kind, "training_size": size,
                                                **s, **_run_info(args, cfg, seconds)})
-    print(f"{kind}: {n} episodes, mean moves {s['mean_moves']:.2f} (95% CI {s['ci_low']:.2f}..{s['ci_high']:.2f}), "
+    ci = "" if s["ci_low"] is None else f" (95% CI {s['ci_low']:.2f}..{s['ci_high']:.2f})"
+    print(f"{kind}: {n} episodes, mean moves {s['mean_moves']:.2f}{ci}, "
           f"{s['success_rate']:.1%} reached the platform; {seconds:.1f} s")
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..pipelines.reproduce import reproduce
 from ..pipelines.video import record_trials
+from ..resources import BYTES_PER_EPISODE, check_memory
 from . import (UsageError, backend_arguments, backends_of, command, input_file, load_cfg, nonneg_int, out_dir,
                pos_int, positive)
 from .navigation import NAVIGATORS, _navigator, _paths, _som
@@ -63,6 +64,7 @@ def _configure_video(p: argparse.ArgumentParser) -> None:
 @command("video", "a video of test episodes: top-down map, trajectory, the three cameras, one frame per move",
          _configure_video)
 def cmd_video(args) -> None:
+    check_memory(f"video --episodes {args.episodes}", args.episodes * BYTES_PER_EPISODE)
     if args.out.suffix not in (".mp4", ".gif"):
         raise UsageError(f"--out {str(args.out)!r} must end in .mp4 or .gif")
     folder = out_dir(args.out.parent if str(args.out.parent) else Path("."))

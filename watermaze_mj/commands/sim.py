@@ -10,6 +10,7 @@ from pathlib import Path
 from ..pipelines.demo import pose_images, run_demo
 from ..experiments.sampling import sample
 from ..reports.images import write_pose_images
+from ..resources import BYTES_PER_EPISODE, BYTES_PER_POSE, check_memory
 from . import backend_arguments, command, finite, load_cfg, out_dir, out_file, pos_int
 
 
@@ -38,6 +39,7 @@ def _configure_demo(p: argparse.ArgumentParser) -> None:
 @command("demo", "render the cameras at a pose and run a few random-policy episodes (images and a CSV)",
          _configure_demo)
 def cmd_demo(args) -> None:
+    check_memory(f"demo --episodes {args.episodes}", args.episodes * BYTES_PER_EPISODE)
     run_demo(load_cfg(args), out_dir(args.out), episodes=args.episodes, seed=args.seed)
 
 
@@ -53,6 +55,7 @@ def _configure_sample(p: argparse.ArgumentParser) -> None:
 def cmd_sample(args) -> None:
     cfg = load_cfg(args)
     out = out_file(args.out, ".npz")
+    check_memory(f"sample --n {args.n}", args.n * BYTES_PER_POSE)
     t0 = time.perf_counter()
     sample(cfg, args.n, out, seed=args.seed, camera=args.camera, workers=args.workers)
     print(f"wrote {out}: {args.n} poses, {args.camera} vectors, {time.perf_counter() - t0:.1f} s")

@@ -37,7 +37,7 @@ from tqdm import tqdm
 from perception.sofm import SOFM
 
 from .. import io, seeds
-from ..config import Config, check_choice, to_dict
+from ..config import MAX_MAP_SIDE, Config, check_choice, to_dict
 from .sampling import VECTOR_SECTIONS, load_samples, sample
 from ..errors import InputError, warn
 
@@ -60,6 +60,8 @@ def parse_size(text: str) -> tuple[int, int]:
     m = _SIZE_RE.match(text)
     if not m or int(m[1]) < 1 or int(m[2]) < 1:
         raise InputError(f"expected ROWSxCOLS with positive integers (e.g. 20x20), got {text!r}")
+    if max(int(m[1]), int(m[2])) > MAX_MAP_SIDE:
+        raise InputError(f"expected ROWSxCOLS of at most {MAX_MAP_SIDE} each (10,000 nodes), got {text!r}")
     return int(m[1]), int(m[2])
 
 
@@ -67,7 +69,9 @@ def parse_sizes(text: str) -> list[tuple[int, int]]:
     """``"4x4,8x8"`` -> ``[(4, 4), (8, 8)]``, in the given order, each size once."""
     try:
         sizes = [parse_size(part) for part in text.split(",")]
-    except ValueError:
+    except ValueError as exc:
+        if "at most" in str(exc):  # a size too large: say that, not that the list is malformed
+            raise
         raise InputError("expected a comma-separated list of ROWSxCOLS with positive integers "
                          f"(e.g. 4x4,8x8), got {text!r}") from None
     if len(set(sizes)) != len(sizes):

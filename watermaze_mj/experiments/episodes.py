@@ -132,19 +132,24 @@ def episodes_from_csv(path: Path, max_moves: int = 50) -> list[Episode]:
     return out
 
 
-def mean_interval(values: np.ndarray, z: float = 1.96) -> tuple[float, float, float]:
-    """Mean and its normal-approximation 95 % interval (low, high)."""
+def mean_interval(values: np.ndarray, z: float = 1.96, low: float = -np.inf,
+                  high: float = np.inf) -> tuple[float, float | None, float | None]:
+    """Mean and its normal-approximation 95 % interval (low, high), clipped to [low, high] (what is
+    possible); the bounds are None (absent) with fewer than two values."""
     v = np.asarray(values, float)
     m = float(v.mean())
-    half = z * float(v.std(ddof=1)) / np.sqrt(len(v)) if len(v) > 1 else float("nan")
-    return m, m - half, m + half
+    if len(v) < 2:
+        return m, None, None
+    half = z * float(v.std(ddof=1)) / np.sqrt(len(v))
+    return m, float(max(m - half, low)), float(min(m + half, high))
 
 
 def summarise(episodes: list[Episode]) -> dict:
-    """Mean moves per episode (a failure counts ``max_moves``) with its 95 % interval, the
-    share that reached the platform, the number of episodes and of moves made."""
+    """Mean moves per episode (a failure counts ``max_moves``) with its 95 % interval (within
+    0..max_moves; None with one episode), the share that reached the platform, the number of
+    episodes and of moves made."""
     moves = np.array([e.moves for e in episodes])
-    m, lo, hi = mean_interval(moves)
-    return {"mean_moves": m, "ci_low": float(lo), "ci_high": float(hi),
+    m, lo, hi = mean_interval(moves, low=0.0, high=float(max(e.max_moves for e in episodes)))
+    return {"mean_moves": m, "ci_low": lo, "ci_high": hi,
             "success_rate": float(np.mean([e.success for e in episodes])),
             "episodes": len(episodes), "moves_made": int(sum(len(e.actions) for e in episodes))}

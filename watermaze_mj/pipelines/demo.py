@@ -48,5 +48,6 @@ def run_demo(cfg: Config, out: Path, episodes: int = 5, seed: int = 0) -> None:
     write_episodes_csv(out / "episodes.csv", eps)
     m, lo, hi = mean_interval(np.array([e.moves for e in eps]))
     print(f"wrote {out / 'episodes.csv'}")
-    print(f"random policy: {episodes} episodes, mean moves {m:.1f} (95% CI {lo:.1f}..{hi:.1f}), "
+    ci = "" if lo is None else f" (95% CI {lo:.1f}..{hi:.1f})"
+    print(f"random policy: {episodes} episodes, mean moves {m:.1f}{ci}, "
           f"{sum(e.success for e in eps)} reached the platform; {time.perf_counter() - t0:.1f} s")

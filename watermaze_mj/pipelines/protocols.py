@@ -296,7 +296,7 @@ def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 
                                    "fingerprint": fp}, fingerprint=fp))
     run_tasks(tasks, executor=executor, workers=workers, desc=f"{name}: seeds", progress=progress)
     results = [json.loads(Path(t.out).read_text()) for t in tasks]
-    summary = write_protocol_outputs(name, results, out, settings)
+    summary = write_protocol_outputs(name, results, out, settings, cfg.episode.max_moves)
     run = {"experiment": name, "seeds": seed_list, "sim": backends.sim, "camera": backends.camera,
            "settings": asdict(settings), "config": to_dict(cfg), "versions": versions(), "commit": git_commit(),
            "seconds": time.perf_counter() - t0, "summary": summary}

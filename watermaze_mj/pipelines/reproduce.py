@@ -210,7 +210,7 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
     rows = [json.loads(Path(task.out).read_text()) for task in evaluations]
     write_fig6_csv(out / "fig6.csv", rows)
     write_strategies_csv(out / "strategies.csv", rows)
-    points = aggregate(rows)
+    points = aggregate(rows, cfg.episode.max_moves)
     plot_fig6(points, out / "fig6.png", title=f"{scale} scale, {len(seed_list)} seed(s), {backends}")
 
     table1_md, figures = None, {"Fig. 6": "fig6.png"}

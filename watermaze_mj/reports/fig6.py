@@ -35,7 +35,8 @@ class Point:
 
 def write_fig6_csv(path: Path, rows: list[dict]) -> None:
     rows = sorted(rows, key=lambda r: (r["method"], r["training_size"], r["seed"]))
-    io.write_csv(path, COLUMNS, ([f"{r[k]:.6g}" if isinstance(r[k], float) else r[k] for k in COLUMNS] for r in rows))
+    io.write_csv(path, COLUMNS, ([f"{r[k]:.6g}" if isinstance(r[k], float) else "" if r[k] is None else r[k]
+                                  for k in COLUMNS] for r in rows))
 
 
 STRATEGY_COLUMNS = ("method", "training_size", "seed", "strategy", "share", "episodes")
@@ -75,12 +76,17 @@ def read_fig6_csv(path: Path) -> list[dict]:
     with open(path, newline="") as fh:
         return [{"method": r["method"], "training_size": int(r["training_size"]), "seed": int(r["seed"]),
                  "mean_moves": float(r["mean_moves"]), "success_rate": float(r["success_rate"]),
-                 "episodes": int(r["episodes"]), "ci_low": float(r["ci_low"]), "ci_high": float(r["ci_high"])}
+                 "episodes": int(r["episodes"]), "ci_low": _number(r["ci_low"]), "ci_high": _number(r["ci_high"])}
                 for r in csv.DictReader(fh)]
 
 
-def aggregate(rows: list[dict]) -> dict[tuple[str, int], Point]:
-    """One point per (method, training size), across seeds."""
+def _number(text: str) -> float | None:
+    return None if text == "" else float(text)
+
+
+def aggregate(rows: list[dict], max_moves: int = 50) -> dict[tuple[str, int], Point]:
+    """One point per (method, training size), across seeds; intervals within 0..``max_moves``
+    (NaN where absent: one seed of one episode)."""
     groups: dict[tuple[str, int], list[dict]] = {}
     for r in rows:
         groups.setdefault((r["method"], r["training_size"]), []).append(r)
@@ -88,10 +94,10 @@ def aggregate(rows: list[dict]) -> dict[tuple[str, int], Point]:
     for (method, size), rs in groups.items():
         means = np.array([r["mean_moves"] for r in rs])
         if len(rs) == 1:
-            low, high = rs[0]["ci_low"], rs[0]["ci_high"]
+            low, high = (math.nan if v is None else v for v in (rs[0]["ci_low"], rs[0]["ci_high"]))
         else:
             half = t_half_width(means)
-            low, high = means.mean() - half, means.mean() + half
+            low, high = max(means.mean() - half, 0.0), min(means.mean() + half, float(max_moves))
         points[(method, size)] = Point(method, size, float(means.mean()), float(low), float(high), len(rs))
     return points
 

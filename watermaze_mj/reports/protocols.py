@@ -11,8 +11,9 @@ from .. import io
 from .intervals import t_half_width
 
 
-def interval(values) -> tuple[float, float, float, int]:
-    """Mean and 95 % t-interval across seeds (NaN bounds with one value); n."""
+def interval(values, low: float = -math.inf, high: float = math.inf) -> tuple[float, float, float, int]:
+    """Mean and 95 % t-interval across seeds, clipped to [low, high] (what is possible); n. The
+    bounds are NaN (absent) with fewer than two values."""
     v = np.asarray([x for x in values if x is not None and not (isinstance(x, float) and math.isnan(x))], float)
     if len(v) == 0:
         return float("nan"), float("nan"), float("nan"), 0
@@ -20,7 +21,7 @@ def interval(values) -> tuple[float, float, float, int]:
     if len(v) < 2:
         return m, float("nan"), float("nan"), 1
     half = float(t_half_width(v))
-    return m, m - half, m + half, len(v)
+    return m, max(m - half, low), min(m + half, high), len(v)
 
 
 def _fmt(t, spec: str = ".2f") -> str:
@@ -37,8 +38,10 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
     io.write_csv(path, header, ([repr(r[k]) if isinstance(r[k], float) else r[k] for k in header] for r in rows))
 
 
-def write_protocol_outputs(name: str, results: list[dict], out: Path, settings) -> dict:
-    return {"reversal": _reversal, "probe": _probe, "dmp": _dmp}[name](results, Path(out), settings)
+def write_protocol_outputs(name: str, results: list[dict], out: Path, settings, max_moves: int = 50) -> dict:
+    """CSVs, the figure and report.md of protocol ``name``; returns the summary across seeds
+    (``max_moves``: the episodes' cap, the most moves an interval may reach)."""
+    return {"reversal": _reversal, "probe": _probe, "dmp": _dmp}[name](results, Path(out), settings, max_moves)
 
 
 def _plot(path: Path, draw) -> None:
@@ -61,7 +64,7 @@ def _report(out: Path, title: str, lines: list[str]) -> None:
 # --------------------------------------------------------------------------- reversal
 
 
-def _reversal(results: list[dict], out: Path, st) -> dict:
+def _reversal(results: list[dict], out: Path, st, max_moves: int) -> dict:
     rows = [{"seed": r["seed"], **rec} for r in results for rec in r["records"]]
     _write_csv(out / "reversal.csv", rows)
     order = ["td", "graph (old + new)", "graph (new only)"]
@@ -72,8 +75,8 @@ def _reversal(results: list[dict], out: Path, st) -> dict:
     summary = {}
     for n in navs:
         e = [r["episodes_to_reacquire"][n] for r in results]
-        summary[n] = {"episodes_to_reacquire": interval(e), "not_reacquired": sum(x is None for x in e),
-                      "pre_move_mean": interval([r["pre_move_mean"][n] for r in results])}
+        summary[n] = {"episodes_to_reacquire": interval(e, 1, st.after), "not_reacquired": sum(x is None for x in e),
+                      "pre_move_mean": interval([r["pre_move_mean"][n] for r in results], 0, max_moves)}
     after = {n: np.array([[rec["moves"] for rec in r["records"] if rec["navigator"] == n and rec["phase"] == "after"]
                           for r in results], float) for n in navs}
     colours = {"td": "#d62728", "graph (old + new)": "#1f77b4", "graph (new only)": "#17becf"}
@@ -118,7 +121,7 @@ def _reversal(results: list[dict], out: Path, st) -> dict:
 # --------------------------------------------------------------------------- probe
 
 
-def _probe(results: list[dict], out: Path, st) -> dict:
+def _probe(results: list[dict], out: Path, st, max_moves: int) -> dict:
     rows = [{"seed": r["seed"], **rec} for r in results for rec in r["records"]]
     _write_csv(out / "probe.csv", rows)
     navs = list(dict.fromkeys(rec["navigator"] for rec in rows))
@@ -126,7 +129,8 @@ def _probe(results: list[dict], out: Path, st) -> dict:
     for n in navs:
         per_seed = {k: [float(np.mean([rec[k] for rec in r["records"] if rec["navigator"] == n])) for r in results]
                     for k in ("target_share", "crossings", "proximity")}
-        summary[n] = {k: interval(v) for k, v in per_seed.items()}
+        bounds = {"target_share": (0.0, 1.0), "crossings": (0.0, math.inf), "proximity": (0.0, math.inf)}
+        summary[n] = {k: interval(v, *bounds[k]) for k, v in per_seed.items()}
 
     def draw(ax):
         x = np.arange(len(navs))
@@ -160,7 +164,7 @@ def _probe(results: list[dict], out: Path, st) -> dict:
 # --------------------------------------------------------------------------- dmp
 
 
-def _dmp(results: list[dict], out: Path, st) -> dict:
+def _dmp(results: list[dict], out: Path, st, max_moves: int) -> dict:
     rows = [{"seed": r["seed"], **rec} for r in results for rec in r["records"]]
     _write_csv(out / "dmp.csv", rows)
     navs = list(dict.fromkeys(rec["navigator"] for rec in rows))
@@ -175,7 +179,7 @@ def _dmp(results: list[dict], out: Path, st) -> dict:
             savings.append(float(np.mean(m[:, 0] - m[:, -1])))
             trials.append(m.mean(axis=0))
         summary[n] = {"savings": interval(savings),
-                      "trial_means": [interval([t[k] for t in trials]) for k in range(st.trials)]}
+                      "trial_means": [interval([t[k] for t in trials], 0, max_moves) for k in range(st.trials)]}
     colours = {"td": "#d62728", "graph": "#1f77b4", "random": "#7f7f7f"}
 
     def draw(ax):
