@@ -319,9 +319,10 @@ def _join(where: str, name: str) -> str:
 
 def validate(cfg: Config) -> None:
     """Raise :class:`ConfigError` where the set-up is impossible."""
-    _positive(cfg.room.width, "room.width")
-    _positive(cfg.room.depth, "room.depth")
-    _positive(cfg.room.wall_height, "room.wall_height")
+    for key in ("width", "depth", "wall_height"):
+        value = getattr(cfg.room, key)
+        if not 0 < value <= MAX_ROOM:
+            raise ConfigError(f"config key 'room.{key}' must be in (0, {MAX_ROOM:g}] m, got {value!r}")
     _validate_panels(cfg)
     _validate_platform(cfg)
     _validate_cameras(cfg.cameras, cfg.room)
@@ -420,6 +421,8 @@ def _validate_cameras(cam: CamerasConfig, room: RoomConfig) -> None:
             raise ConfigError(f"config key {key!r} must be an even number of pixels in [8, 4096], got {value}")
 
 
+MAX_ROOM = 100.0
+"""The largest room side and wall height, m (MuJoCo's overhead camera and the analytic paths stay exact)."""
 MAX_RAYS = 360
 """The most range finder rays (one sensor each in the model: the model build grows with them)."""
 MAX_MAP_SIDE = 100
