@@ -143,11 +143,14 @@ def made(tmp_path_factory):
     toml.write_text("[sofm]\nrows = 4\ncols = 4\ntrain_samples = 300\n[graph]\nwalk_block = 50\n")
     moved = d / "moved.toml"
     moved.write_text(toml.read_text() + "[platform]\nx = 2.5\ny = 2.0\n")
+    steps = d / "steps.toml"  # another world that the SOFM does not see: 0.4 m moves
+    steps.write_text(toml.read_text() + "[motion]\nstep = 0.4\n")
     fast = ["--sim", "kinematic", "--camera", "analytic", "--workers", "1", "--config", str(toml)]
     assert main(["collect", "--transitions", "60", "--out", str(d), *fast]) == 0
     assert main(["train-td", "--moves", "30", "--som", str(d / "som.npz"), "--out", str(d), *fast]) == 0
     assert main(["train-sofm", "--camera", "analytic", "--size", "4x4", "--samples", "300", "--seed", "5",
                  "--out", str(d / "other.npz")]) == 0
+    assert main(["sample", "--n", "50", "--camera", "analytic", "--out", str(d / "samples.npz")]) == 0
     return d
 
 
@@ -157,11 +160,15 @@ def made(tmp_path_factory):
     (["evaluate", "--navigator", "graph", "--load", "MADE/graph.npz", "--som", "MADE/other.npz"],
      "graph.npz' was trained with another SOFM"),
     (["evaluate", "--navigator", "td", "--load", "MADE/td-30.npz", "--som", "MADE/som.npz", "--config",
-      "MADE/moved.toml"], "td-30.npz' was trained in another world (platform.x = 7.5 there, 2.5 here)"),
+      "MADE/steps.toml"], "td-30.npz' was trained in another world (motion.step = 0.5 there, 0.4 here)"),
     (["evaluate", "--navigator", "graph", "--transitions", "MADE/transitions.npz", "--som", "MADE/som.npz",
-      "--config", "MADE/moved.toml"], "was collected in another world (platform.x = 7.5 there, 2.5 here)"),
+      "--config", "MADE/steps.toml"], "was collected in another world (motion.step = 0.5 there, 0.4 here)"),
     (["evaluate", "--navigator", "graph", "--transitions", "MADE", "--som", "MADE/som.npz"],
      "--transitions 'MADE' is a folder, not a file"),
+    (["evaluate", "--navigator", "random", "--som", "MADE/som.npz", "--config", "MADE/moved.toml"],
+     "som.npz' was trained on the vectors of another room (platform.x = 7.5 there, 2.5 here)"),
+    (["train-sofm", "--data", "MADE/samples.npz", "--config", "MADE/moved.toml", "--out", "OUT.npz"],
+     "holds the vectors of another room (platform.x = 7.5 there, 2.5 here)"),
     (["video", "--navigator", "random", "--episodes", "1", "--som", "MADE/som.npz", "--fps", "0",
       "--out", "OUT.mp4"], "argument --fps: expected a positive number, got '0'"),
     (["video", "--navigator", "random", "--episodes", "1", "--som", "MADE/som.npz", "--fps", "nan",
@@ -281,6 +288,23 @@ def test_impossible_set_ups_fail_at_load(overrides, message):
     with pytest.raises(InputError) as err:
         Config.default().replace(**overrides)
     assert message in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_bug_is_not_dressed_up_as_bad_input(tmp_path, monkeypatch):
+    """Only bad input is exit 2: an exception the command does not expect propagates (the interpreter
+    then prints its traceback and exits with 1)."""
+    from watermaze_mj import cli
+
+    cli.build_parser()  # loads the commands
+    help_, fn = cli.COMMANDS["render"]
+
+    def buggy(args):
+        return {}["missing"]
+
+    buggy.configure = fn.configure
+    monkeypatch.setitem(cli.COMMANDS, "render", (help_, buggy))
+    with pytest.raises(KeyError, match="missing"):
+        main(["render", "--pose", "5", "4", "0", "--out", str(tmp_path)])
 
 
 def test_intervals_stay_within_what_is_possible_and_are_absent_below_two_samples():

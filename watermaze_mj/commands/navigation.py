@@ -18,7 +18,7 @@ from navigation import GraphNavigator, RandomNavigator, TDNavigator
 from .. import io
 from ..config import to_dict
 from ..experiments.episodes import summarise, write_episodes_csv
-from ..experiments.maps import load_sofm, train_sofm
+from ..experiments.maps import check_sofm_file, load_sofm, sofm_provenance, train_sofm
 from ..experiments.pool import default_workers
 from ..resources import BYTES_PER_EPISODE, BYTES_PER_TRANSITION, check_memory
 from ..experiments.training import (check_navigator_file, collect_transitions, evaluate, load_transitions,
@@ -50,9 +50,11 @@ def _start(args) -> Path:
 def _som(args, cfg, out: Path):
     """The SOFM of ``--som``, or a new ``[sofm]`` map saved in ``out``."""
     if args.som is not None:
-        return load_sofm(args.som)
+        som = load_sofm(args.som)
+        check_sofm_file(str(args.som), som, cfg)
+        return som
     som = train_sofm(cfg, args.seed, args.camera, workers=args.workers, progress=True)
-    som.save(out / "som.npz")
+    som.save(out / "som.npz", provenance=sofm_provenance(cfg, args.camera, seed=args.seed))
     print(f"wrote {out / 'som.npz'}: a {som.rows}x{som.cols} SOFM from {cfg.sofm.train_samples} "
           f"{args.camera} vectors (seed {args.seed})")
     return som

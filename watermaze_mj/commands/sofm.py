@@ -11,11 +11,14 @@ from perception.sofm import SOFM
 
 from ..experiments.coverage import (cached_samples, falls_with_size, parse_size, parse_sizes, table1_markdown,
                                     table1_rows, train_maps, training_subset, write_table1)
-from ..experiments.sampling import draw_poses, load_samples, run_key, vectors_of
+from ..config import to_dict
+from ..experiments.maps import sofm_provenance
+from ..experiments.sampling import VECTOR_SECTIONS, draw_poses, load_samples, run_key, vectors_of
+from ..fingerprint import first_difference
 from ..maze import CAMERAS as CAMERA_CHOICES
 from ..reports.sofm_figures import table1_figures
 from ..resources import BYTES_PER_POSE, check_memory
-from . import CAMERA_HELP, UsageError, command, load_cfg, nonneg_int, out_dir, out_file, pos_int
+from . import CAMERA_HELP, UsageError, command, input_file, load_cfg, nonneg_int, out_dir, out_file, pos_int
 
 PAPER_SIZES_TEXT = "4x4,8x8,12x12,14x14,16x16,20x20"
 
@@ -73,7 +76,7 @@ def cmd_train_sofm(args) -> None:
     size = args.size or (cfg.sofm.rows, cfg.sofm.cols)
     som = SOFM(*size, seed=args.seed).fit(vectors)
     t2 = time.perf_counter()
-    som.save(out)
+    som.save(out, provenance=sofm_provenance(cfg, camera, seed=args.seed))
     qe, te = som.quantization_error(vectors), som.topographic_error(vectors)
     print(f"wrote {out}: {som.rows}x{som.cols} SOFM on {len(vectors)} {camera} vectors; "
           f"QE {qe:.3f} px, TE(4) {te:.4f}; vectors {t1 - t0:.1f} s, training {t2 - t1:.2f} s")
@@ -88,7 +91,12 @@ def _training_vectors(cfg, args, out: Path):
                              parts if camera == "rendered" else None)
         shutil.rmtree(parts, ignore_errors=True)
         return vectors, camera
-    _, vectors, meta = load_samples(args.data)
+    _, vectors, meta = load_samples(input_file("data", args.data))
+    theirs, ours = meta.get("config", {}), to_dict(cfg)
+    diff = first_difference({k: theirs.get(k) for k in VECTOR_SECTIONS}, {k: ours[k] for k in VECTOR_SECTIONS})
+    if diff is not None:
+        raise UsageError(f"--data {str(args.data)!r} holds the vectors of another room ({diff}); sample again "
+                         "with this config, or use the config it was sampled with")
     if args.camera is not None and args.camera != meta.get("camera"):
         raise UsageError(f"--camera {args.camera} disagrees with --data {str(args.data)!r}, "
                          f"which holds {meta.get('camera')} vectors; drop --camera or pick another file")

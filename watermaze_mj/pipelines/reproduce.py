@@ -46,7 +46,7 @@ from ..errors import warn
 from ..experiments.executor import Task, run_tasks
 from ..experiments.runfolder import claim
 from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
-from ..experiments.maps import load_sofm
+from ..experiments.maps import load_sofm, sofm_provenance
 from ..experiments.metrics import STRATEGIES, episode_metrics
 from ..experiments.training import FORMAT_VERSION as TRANSITIONS_VERSION
 from ..experiments.training import (collect_transitions, evaluate, load_transitions, navigator_provenance,
@@ -267,7 +267,8 @@ def _maps(cfg: Config, out: Path, seeds: list[int], camera: str, workers: int | 
         _, vectors, _ = cached_samples(cfg, cfg.sofm.train_samples, s, camera, out / "cache", workers=workers,
                                        progress=progress, stale="recompute")
         path.parent.mkdir(parents=True, exist_ok=True)
-        SOFM(cfg.sofm.rows, cfg.sofm.cols, seed=s).fit(vectors).save(path, provenance={"fingerprint": fp})
+        som = SOFM(cfg.sofm.rows, cfg.sofm.cols, seed=s).fit(vectors)
+        som.save(path, provenance=sofm_provenance(cfg, camera, seed=s, fingerprint=fp))
 
 
 TD_LOCKSTEP = "td-lockstep"  # the key of the fast path's one TD task for all seeds
