@@ -175,6 +175,8 @@ def made(tmp_path_factory):
       "--out", "OUT.mp4"], "argument --fps: expected a finite number, got 'nan'"),
     (["video", "--navigator", "random", "--episodes", "1", "--som", "MADE/som.npz", "--fps", "-1",
       "--out", "OUT.mp4"], "argument --fps: expected a positive number, got '-1'"),
+    (["video", "--navigator", "random", "--episodes", "1", "--som", "MADE/som.npz", "--fps", "inf",
+      "--out", "OUT.mp4"], "argument --fps: expected a finite number, got 'inf'"),
 ])
 def test_user_files_that_do_not_match_are_one_line_and_exit_2(made, tmp_path, capsys, args, message):
     args = [a.replace("MADE", str(made)).replace("OUT", str(tmp_path / "o")) for a in args]

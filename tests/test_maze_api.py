@@ -63,3 +63,12 @@ def test_from_config(tmp_path):
 def test_pose_heading_is_wrapped(maze):
     maze.reset(pose=(5, 4, 3 * math.pi), observe=False)
     assert -math.pi <= maze.pose[2] < math.pi
+
+
+def test_a_closed_maze_refuses_to_work():
+    maze = WaterMaze(seed=0, sim="kinematic")
+    maze.reset(observe=False)
+    maze.close()
+    for use in (lambda: maze.move(2), lambda: maze.reset(observe=False), maze.observe, maze.vector):
+        with pytest.raises(ValueError, match="this maze is closed"):
+            use()
