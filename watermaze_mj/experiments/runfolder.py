@@ -39,7 +39,8 @@ def claim(out: Path, settings: dict, derived: Sequence[str], restart: bool = Fal
         clear(out, derived)
     elif path.exists():
         there = _read(path)
-        diff = first_difference(there, record)
+        diff = first_difference({k: there.get(k) for k in ("format", "version")}, {"format": FORMAT, "version": VERSION})
+        diff = diff or first_difference(there.get("settings"), settings)
         if diff is not None:
             raise InputError(f"--out {str(out)!r} holds a run made with other settings ({diff}); "
                              "choose another --out, or add --restart to clear its results and start again")
