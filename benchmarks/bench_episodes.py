@@ -31,7 +31,7 @@ from navigation import GOAL
 from watermaze_mj import Config
 from watermaze_mj.experiments.episodes import summarise
 from watermaze_mj.experiments.maps import train_sofm
-from watermaze_mj.experiments.training import collect_transitions, evaluate
+from watermaze_mj.experiments.training import collect_transitions, evaluate, graph_of
 from watermaze_mj.maze import FAST, Backends
 
 
@@ -82,7 +82,7 @@ def main() -> None:
     cfg = Config.default()
     som, t_som = timed(lambda: train_sofm(cfg, a.seed, "analytic"))
     tr, t_collect = timed(lambda: collect_transitions(cfg, som, a.transitions, a.seed, FAST))
-    graph = tr.graph(cfg.graph.normalisation)
+    graph = graph_of(cfg, tr)
     print(f"20x20 SOFM from 10,000 analytic vectors: {t_som:.1f} s; {a.transitions} transitions (fast path, "
           f"1 process): {t_collect:.1f} s = {1e3 * t_collect / a.transitions:.2f} ms each; "
           f"{graph.reachable_fraction():.0%} of nodes reach GOAL")

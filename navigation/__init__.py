@@ -20,13 +20,14 @@ from navigation import storage
 from navigation.base import ACTION_NAMES, ACTION_TURNS, GOAL, N_ACTIONS, STEP_M, Navigator
 from navigation.graph import NORMALISATIONS, GraphNavigator, Plan
 from navigation.hybrid import HybridNavigator
+from navigation.mdp import MDPNavigator
 from navigation.oracle import OracleNavigator
 from navigation.random_nav import RandomNavigator
 from navigation.td import TDNavigator
 from navigation.errors import NavigatorError
 
 REGISTRY: dict[str, type[Navigator]] = {c.kind: c for c in (GraphNavigator, TDNavigator, RandomNavigator,
-                                                            OracleNavigator)}
+                                                            OracleNavigator, MDPNavigator)}
 """The navigators that can be saved, by the ``kind`` in their files."""
 
 
@@ -54,6 +55,7 @@ __all__ = [
     "STEP_M",
     "GraphNavigator",
     "HybridNavigator",
+    "MDPNavigator",
     "Navigator",
     "OracleNavigator",
     "Plan",

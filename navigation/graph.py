@@ -52,9 +52,15 @@ UPDATES: tuple[str, ...] = ("move", "episode")
 """When observed moves are counted: ``"move"`` at once (default); ``"episode"`` when the episode
 ends (``end_episode`` or the next ``reset``), so that the robot plans on a fixed map during a trial."""
 
-NORMALISATIONS: tuple[str, ...] = ("state-action", "state")
-"""``"state-action"``: P(B | A, C) = n(A,C,B) / n(A,C) (the paper's Fig. 5, default);
-``"state"``: n(A,C,B) / n(A) (the paper's text)."""
+NORMALISATIONS: tuple[str, ...] = ("state", "state-action", "pseudo-count")
+"""How counts become edge probabilities (docs/navigation.md cites the paper for each):
+
+- ``"state"`` (default): P = n(A,C,B) / n(A), n(A) "the total number of transitions from
+  node A" -- the only formula the paper's text states;
+- ``"state-action"``: P(B | A, C) = n(A,C,B) / n(A,C), the reading Fig. 5 suggests (an
+  action seen once from A has probability 1);
+- ``"pseudo-count"``: P = n(A,C,B) / (n(A,C) + alpha), Fig. 5's reading with a prior count
+  ``alpha >= 0`` of unseen outcomes (``alpha = 0`` is ``"state-action"``)."""
 
 
 class Plan(NamedTuple):
@@ -105,12 +111,15 @@ class Edges:
     cost: np.ndarray
 
 
-def edge_list(counts: np.ndarray, normalisation: str) -> Edges:
-    """The edges of counts n(A, C, B), shape (n, 5, n+1), with probabilities and costs."""
+def edge_list(counts: np.ndarray, normalisation: str, alpha: float = 1.0) -> Edges:
+    """The edges of counts n(A, C, B), shape (n, 5, n+1), with probabilities and costs
+    (``alpha``: the prior count of ``"pseudo-count"``)."""
     check_choice("normalisation", normalisation, NORMALISATIONS)
     a, c, b = np.unravel_index(np.flatnonzero(counts > 0), counts.shape)  # (A, C, B) order
     if normalisation == "state-action":
         denom = counts.sum(axis=2)[a, c]
+    elif normalisation == "pseudo-count":
+        denom = counts.sum(axis=2)[a, c] + alpha
     else:
         denom = counts.sum(axis=(1, 2))[a]
     prob = counts[a, c, b] / denom
@@ -184,9 +193,9 @@ def first_moves(edges: Edges, tight: np.ndarray, hops: np.ndarray) -> tuple[np.n
     return action, succ
 
 
-def decision_table(counts: np.ndarray, normalisation: str) -> DecisionTable:
+def decision_table(counts: np.ndarray, normalisation: str, alpha: float = 1.0) -> DecisionTable:
     """Best path probability and first action for every node, from ONE backward search."""
-    edges = edge_list(counts, normalisation)
+    edges = edge_list(counts, normalisation, alpha)
     dist = backward_dijkstra(edges)
     tight = tight_moves(edges, dist)
     hops = hops_to_goal(edges, tight)
@@ -202,13 +211,13 @@ def _label(col: int, n: int) -> int:
     return GOAL if col == n else int(col)
 
 
-def build_multigraph(counts: np.ndarray, normalisation: str) -> nx.MultiDiGraph:
+def build_multigraph(counts: np.ndarray, normalisation: str, alpha: float = 1.0) -> nx.MultiDiGraph:
     """The attributed graph: one edge ``A -> B`` with key C per observed (A, C, B).
 
     Edge attributes: ``prob`` and ``cost`` (= -log prob, the same floats as the table's).
     Nodes: ``0..n-1`` and ``GOAL``.
     """
-    e = edge_list(counts, normalisation)
+    e = edge_list(counts, normalisation, alpha)
     graph = nx.MultiDiGraph()
     graph.add_nodes_from([*range(e.n), GOAL])
     graph.add_edges_from(
@@ -256,14 +265,14 @@ def _follow(start: int, step, n: int) -> list[int]:
     return path
 
 
-def literal_plan(counts: np.ndarray, normalisation: str, node: int) -> Plan:
+def literal_plan(counts: np.ndarray, normalisation: str, node: int, alpha: float = 1.0) -> Plan:
     """``networkx.dijkstra_path`` from ``node`` to GOAL on a freshly built DiGraph.
 
     Parallel edges ``A -> B`` are merged keeping the most probable action (smallest
     action on ties); self-loops are left out.  The path is a most probable one; its
     ties are networkx's own.
     """
-    e = edge_list(counts, normalisation)
+    e = edge_list(counts, normalisation, alpha)
     graph = nx.DiGraph()
     graph.add_nodes_from([*range(e.n), GOAL])
     for a, c, b, p, w in zip(e.a, e.c, e.b, e.prob, e.cost):
@@ -285,9 +294,9 @@ def literal_plan(counts: np.ndarray, normalisation: str, node: int) -> Plan:
 class GraphNavigator(Navigator):
     """Navigator A: counts transitions, plans the most probable path to GOAL.
 
-    ``n_nodes``: SOFM nodes; ``normalisation``: ``"state-action"`` (default) or
-    ``"state"`` (see ``NORMALISATIONS``); ``update``: ``"move"`` (default) or ``"episode"``
-    (see ``UPDATES``).  Counts are a dense int64 array
+    ``n_nodes``: SOFM nodes; ``normalisation``: ``"state"`` (default), ``"state-action"`` or
+    ``"pseudo-count"`` with the prior count ``alpha`` (see ``NORMALISATIONS``); ``update``:
+    ``"move"`` (default) or ``"episode"`` (see ``UPDATES``).  Counts are a dense int64 array
     ``(n_nodes, 5, n_nodes + 1)`` (GOAL last): 6.4 MB for 400 nodes.
     ``act`` never explores: it takes the planned action, or a random one (from ``rng``)
     where no path exists.  ``learning = False`` freezes the counts.
@@ -295,9 +304,12 @@ class GraphNavigator(Navigator):
 
     kind = "graph"
 
-    def __init__(self, n_nodes: int, normalisation: str = "state-action", update: str = "move") -> None:
+    def __init__(self, n_nodes: int, normalisation: str = "state", update: str = "move", alpha: float = 1.0) -> None:
         super().__init__(n_nodes)
         self.normalisation = check_choice("normalisation", normalisation, NORMALISATIONS)
+        if isinstance(alpha, bool) or not isinstance(alpha, (int, float)) or not (math.isfinite(alpha) and alpha >= 0):
+            raise NavigatorError(f"alpha (the prior count) must be a finite number >= 0, got {alpha!r}")
+        self.alpha = float(alpha)
         self.update = check_choice("update", update, UPDATES)
         self._counts = np.zeros((self.n_nodes, N_ACTIONS, self.n_nodes + 1), dtype=np.int64)
         self._pending: list[tuple[int, int, int]] = []
@@ -383,7 +395,7 @@ class GraphNavigator(Navigator):
 
     def edges(self) -> Edges:
         """The observed moves with their probabilities and ``-log`` costs."""
-        return edge_list(self._counts, self.normalisation)
+        return edge_list(self._counts, self.normalisation, self.alpha)
 
     # planning
 
@@ -391,7 +403,7 @@ class GraphNavigator(Navigator):
     def table(self) -> DecisionTable:
         """The decision table, recomputed after new data (one backward search)."""
         if self._table is None:
-            self._table = decision_table(self._counts, self.normalisation)
+            self._table = decision_table(self._counts, self.normalisation, self.alpha)
         return self._table
 
     def act(self, node: int, rng: np.random.Generator) -> int:
@@ -429,12 +441,12 @@ class GraphNavigator(Navigator):
 
     def plan_literal(self, node: int) -> Plan:
         """``networkx.dijkstra_path`` from ``node`` on a graph built fresh for this call."""
-        return literal_plan(self._counts, self.normalisation, self._node(node))
+        return literal_plan(self._counts, self.normalisation, self._node(node), self.alpha)
 
     def graph(self) -> nx.MultiDiGraph:
         """The attributed networkx multigraph (cached until new data)."""
         if self._graph is None:
-            self._graph = build_multigraph(self._counts, self.normalisation)
+            self._graph = build_multigraph(self._counts, self.normalisation, self.alpha)
         return self._graph
 
     # queries for reports
@@ -454,7 +466,8 @@ class GraphNavigator(Navigator):
     # persistence
 
     def _meta(self) -> dict:
-        return {"n_nodes": self.n_nodes, "normalisation": self.normalisation, "update": self.update}
+        return {"n_nodes": self.n_nodes, "normalisation": self.normalisation, "update": self.update,
+                "alpha": self.alpha}
 
     def _arrays(self) -> dict[str, np.ndarray]:
         return {"counts": self._counts}
@@ -466,7 +479,8 @@ class GraphNavigator(Navigator):
         header, arrays = storage.read_navigator(name)
         storage.check_kind(name, header, cls.kind)
         storage.check_nodes(name, header, expect_nodes)
-        nav = cls(header["n_nodes"], header.get("normalisation", "state-action"), header.get("update", "move"))
+        nav = cls(header["n_nodes"], header.get("normalisation", "state-action"), header.get("update", "move"),
+                  header.get("alpha", 1.0))  # (files of version 1 before the normalisations: Fig. 5's reading)
         counts = storage.check_array(name, arrays, "counts", nav._counts.shape)
         if not np.issubdtype(counts.dtype, np.integer) or (counts < 0).any():
             raise NavigatorError(f"{name!r}: 'counts' must be non-negative integers")

@@ -37,6 +37,13 @@ from navigation.errors import NavigatorError
 
 UPDATES: tuple[str, ...] = ("episode", "online")
 EXPLORATIONS: tuple[str, ...] = ("epsilon", "softmax")
+TEST_POLICIES: tuple[str, ...] = ("softmax", "greedy", "greedy-ties", "epsilon")
+"""How the navigator acts when not learning (tests): ``"softmax"`` (default) over the preferences
+with ``test_temperature``; ``"greedy"``, the first best action (deterministic); ``"greedy-ties"``,
+a best action, ties broken at random; ``"epsilon"``, greedy with ties broken at random, a uniform
+action with probability ``test_epsilon``. With random initial preferences the greedy policies are
+deterministic and loop; softmax makes the untrained navigator random-like (the paper's untrained
+TD, 36.4 moves, is as good as its random baseline)."""
 TRACES: tuple[str, ...] = ("replacing", "accumulating")
 
 WMTK_DEFAULTS = {"gamma": 0.99, "lam": 0.0, "lr": 1e-4}
@@ -88,7 +95,8 @@ class TDNavigator(Navigator):
     learning rate; ``exploration`` ``"epsilon"`` (random action with probability
     ``epsilon``) or ``"softmax"`` (``temperature``), used only while ``learning``;
     ``update`` ``"episode"`` or ``"online"``; ``traces`` ``"replacing"`` or
-    ``"accumulating"``.
+    ``"accumulating"``; ``test_policy`` (see ``TEST_POLICIES``) with ``test_temperature`` and
+    ``test_epsilon``, used when not ``learning``.
     """
 
     kind = "td"
@@ -106,6 +114,9 @@ class TDNavigator(Navigator):
         temperature: float = 0.05,
         update: str = "episode",
         traces: str = "replacing",
+        test_policy: str = "softmax",
+        test_temperature: float = 0.05,
+        test_epsilon: float = 0.1,
     ) -> None:
         super().__init__(n_nodes)
         self.seed = int(seed)
@@ -118,6 +129,9 @@ class TDNavigator(Navigator):
         self.temperature = _check_positive("temperature", temperature)
         self.update = check_choice("update", update, UPDATES)
         self.traces = check_choice("traces", traces, TRACES)
+        self.test_policy = check_choice("test_policy", test_policy, TEST_POLICIES)
+        self.test_temperature = _check_positive("test_temperature", test_temperature)
+        self.test_epsilon = _check_unit("test_epsilon", test_epsilon)
         rng = np.random.default_rng(self.seed)
         self.q = rng.uniform(-self.init_scale, self.init_scale, (self.n_nodes, N_ACTIONS))
         self._clear_episode()
@@ -125,14 +139,23 @@ class TDNavigator(Navigator):
     # acting
 
     def act(self, node: int, rng: np.random.Generator) -> int:
-        """Explore while ``learning``; otherwise greedy, ties broken at random."""
+        """Explore while ``learning``; otherwise by ``test_policy``."""
         values = self.q[check_node(node, self.n_nodes)]
         check_rng(rng)
         if not self.learning:
-            return greedy_action(values, rng)
+            return self._test_action(values, rng)
         if self.exploration == "softmax":
             return softmax_action(values, self.temperature, rng)
         if rng.random() < self.epsilon:
+            return int(rng.integers(N_ACTIONS))
+        return greedy_action(values, rng)
+
+    def _test_action(self, values: np.ndarray, rng: np.random.Generator) -> int:
+        if self.test_policy == "softmax":
+            return softmax_action(values, self.test_temperature, rng)
+        if self.test_policy == "greedy":
+            return int(values.argmax())
+        if self.test_policy == "epsilon" and rng.random() < self.test_epsilon:
             return int(rng.integers(N_ACTIONS))
         return greedy_action(values, rng)
 
@@ -219,7 +242,9 @@ class TDNavigator(Navigator):
     # persistence
 
     SETTINGS = ("n_nodes", "seed", "gamma", "lam", "lr", "init_scale", "exploration",
-                "epsilon", "temperature", "update", "traces")
+                "epsilon", "temperature", "update", "traces", "test_policy", "test_temperature", "test_epsilon")
+    DEFAULTS = {"test_policy": "greedy-ties", "test_temperature": 0.05, "test_epsilon": 0.1}
+    """What files written before a setting existed meant by it (their navigators acted greedily)."""
     """The constructor arguments, saved with the weights."""
 
     def _meta(self) -> dict:
@@ -235,6 +260,7 @@ class TDNavigator(Navigator):
         header, arrays = storage.read_navigator(name)
         storage.check_kind(name, header, cls.kind)
         storage.check_nodes(name, header, expect_nodes)
+        header = {**cls.DEFAULTS, **header}
         missing = [k for k in cls.SETTINGS if k not in header]
         if missing:
             raise NavigatorError(f"{name!r} lacks the TD settings {', '.join(missing)}")

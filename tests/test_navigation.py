@@ -496,7 +496,7 @@ def test_out_of_range_arguments_are_named(make):
 
 def test_unknown_options_list_the_choices():
     assert one_line_error(GraphNavigator, 4, "nodes") == (
-        "unknown normalisation 'nodes'; choose from 'state', 'state-action'")
+        "unknown normalisation 'nodes'; choose from 'pseudo-count', 'state', 'state-action'")
     assert one_line_error(TDNavigator, 4, update="batch") == (
         "unknown update 'batch'; choose from 'episode', 'online'")
     message = one_line_error(TDNavigator, 4, exploration="greedy")
@@ -521,3 +521,154 @@ def test_navigation_imports_only_numpy_networkx_and_the_standard_library():
     code = ("import sys, navigation; bad = [m for m in sys.modules if m.split('.')[0] in "
             "('mujoco', 'watermaze_mj', 'perception', 'cv2')]; print(bad); assert not bad")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=NAV_DIR.parent)
+
+
+# --- the readings of the paper's edge probability (docs/navigation.md) -------------------
+
+
+def hand_counts() -> np.ndarray:
+    """Node 0: action 0 led to node 1 twice and to node 2 once; action 1 led to node 1 once."""
+    counts = np.zeros((3, 5, 4), dtype=np.int64)
+    counts[0, 0, 1], counts[0, 0, 2], counts[0, 1, 1] = 2, 1, 1
+    return counts
+
+
+@pytest.mark.parametrize("normalisation,alpha,want", [
+    ("state", 1.0, {(0, 0, 1): 2 / 4, (0, 0, 2): 1 / 4, (0, 1, 1): 1 / 4}),  # n(A,C,B) / n(A), n(A) = 4
+    ("state-action", 1.0, {(0, 0, 1): 2 / 3, (0, 0, 2): 1 / 3, (0, 1, 1): 1.0}),  # / n(A,C)
+    ("pseudo-count", 1.0, {(0, 0, 1): 2 / 4, (0, 0, 2): 1 / 4, (0, 1, 1): 1 / 2}),  # / (n(A,C) + 1)
+    ("pseudo-count", 3.0, {(0, 0, 1): 2 / 6, (0, 0, 2): 1 / 6, (0, 1, 1): 1 / 4}),
+    ("pseudo-count", 0.0, {(0, 0, 1): 2 / 3, (0, 0, 2): 1 / 3, (0, 1, 1): 1.0}),  # alpha 0: Fig. 5's
+])
+def test_each_normalisation_gives_the_hand_computed_probabilities(normalisation, alpha, want):
+    nav = GraphNavigator(3, normalisation, alpha=alpha)
+    a, c, b = np.nonzero(hand_counts())
+    nav.add_transitions(np.repeat(a, hand_counts()[a, c, b]), np.repeat(c, hand_counts()[a, c, b]),
+                        np.repeat(b, hand_counts()[a, c, b]))
+    p = nav.probabilities()
+    got = {tuple(int(v) for v in k): float(p[k]) for k in zip(*np.nonzero(p))}
+    assert got == pytest.approx(want)
+
+
+def test_the_texts_formula_does_not_make_a_once_seen_action_certain():
+    """With sparse data Fig. 5's reading gives a once-seen (A, C) probability 1 (cost 0); the text's
+    formula and the pseudo-count do not, so a plan through a well-seen edge can win."""
+    for normalisation, once in (("state-action", 1.0), ("state", 0.25), ("pseudo-count", 0.5)):
+        nav = GraphNavigator(3, normalisation)
+        counts = hand_counts()
+        a, c, b = np.nonzero(counts)
+        nav.add_transitions(np.repeat(a, counts[a, c, b]), np.repeat(c, counts[a, c, b]), np.repeat(b, counts[a, c, b]))
+        assert nav.probabilities()[0, 1, 1] == pytest.approx(once)
+
+
+def test_a_bad_prior_count_is_refused():
+    with pytest.raises(ValueError, match="alpha .* must be a finite number >= 0, got -1"):
+        GraphNavigator(3, "pseudo-count", alpha=-1)
+
+
+# --- the mdp navigator: value iteration -------------------------------------------------
+
+from navigation import MDPNavigator  # noqa: E402
+from navigation.mdp import model, value_iteration  # noqa: E402
+
+
+def test_value_iteration_on_a_chain_gives_the_expected_moves():
+    """Nodes 0..3 in a line, GOAL after 3; action 3 moves on with probability 1/2 (else stays): four
+    steps of two expected moves each from node 0, so 8, 6, 4, 2; action 1 always stays."""
+    n = 4
+    p = np.zeros((n, 5, n + 1))
+    p[:, :, :n] = np.eye(n)[:, None, :]  # every action stays ...
+    for a in range(n):
+        p[a, 3] = 0.0
+        p[a, 3, a] = p[a, 3, a + 1] = 0.5  # ... but action 3 moves on half of the time (node 3 -> GOAL)
+    q = value_iteration(p, horizon=50)
+    np.testing.assert_allclose(q[50].min(axis=1), [8.0, 6.0, 4.0, 2.0], atol=1e-6)
+    assert (q[50].argmin(axis=1) == 3).all()
+    np.testing.assert_array_equal(q[1].min(axis=1), [1.0, 1.0, 1.0, 1.0])  # one move left: it counts 1 either way
+
+
+def test_value_iteration_on_a_grid_finds_the_shortest_paths():
+    """A 3 x 3 grid, GOAL beyond the corner (2, 2); actions 0..3 move one cell (left, up, right, down),
+    deterministically, into a wall stays; from (r, c) the fewest moves are (2 - r) + (2 - c) + 1."""
+    cells = [(r, c) for r in range(3) for c in range(3)]
+    counts = np.zeros((9, 5, 10), dtype=np.int64)
+    for k, (r, c) in enumerate(cells):
+        for a, (dr, dc) in enumerate(((0, -1), (-1, 0), (0, 1), (1, 0))):
+            rr, cc = min(max(r + dr, 0), 2), min(max(c + dc, 0), 2)
+            target = 9 if (r, c) == (2, 2) and a in (2, 3) else cells.index((rr, cc))
+            counts[k, a, target] = 3
+        counts[k, 4, k] = 3  # action 4: stay
+    nav = MDPNavigator(9, horizon=20, alpha=0.0)
+    a, c, b = np.nonzero(counts)
+    nxt = np.where(b == 9, GOAL, b)
+    nav.add_transitions(np.repeat(a, counts[a, c, b]), np.repeat(c, counts[a, c, b]), np.repeat(nxt, counts[a, c, b]))
+    want = [(2 - r) + (2 - c) + 1 for r, c in cells]
+    assert [nav.expected_moves(k) for k in range(9)] == pytest.approx(want)
+    rng = np.random.default_rng(0)
+    for k, (r, c) in enumerate(cells):  # every chosen action is on a shortest path
+        nav.reset()
+        action = nav.act(k, rng)
+        if (r, c) == (2, 2):
+            assert action in (2, 3)
+        else:
+            assert action in ((2,) if c < 2 else ()) + ((3,) if r < 2 else ())
+
+
+def test_the_mdp_prior_spreads_an_untried_action_over_what_the_node_does():
+    counts = hand_counts()
+    p = model(counts, alpha=1.0)
+    assert p[0, 1].sum() == pytest.approx(1.0) and p[0, 4].sum() == pytest.approx(1.0)
+    np.testing.assert_allclose(p[0, 4, :3], [0.0, 3 / 4, 1 / 4])  # never tried: node 0's own outcomes
+    np.testing.assert_allclose(p[0, 1, :3], [0.0, (1 + 3 / 4) / 2, (1 / 4) / 2])
+    np.testing.assert_allclose(p[1, 2, :3], [0.0, 1.0, 0.0])  # a node never seen stays where it is
+
+
+def test_the_mdp_navigator_saves_and_loads_and_acts_at_random_where_it_knows_nothing(tmp_path):
+    nav = MDPNavigator(3, horizon=10, alpha=1.0)
+    counts = hand_counts()
+    a, c, b = np.nonzero(counts)
+    nav.add_transitions(np.repeat(a, counts[a, c, b]), np.repeat(c, counts[a, c, b]), np.repeat(b, counts[a, c, b]))
+    nav.save(tmp_path / "m.npz")
+    back = MDPNavigator.load(tmp_path / "m.npz", expect_nodes=3)
+    np.testing.assert_array_equal(back.table, nav.table)
+    rng = np.random.default_rng(1)
+    assert len({nav.act(2, rng) for _ in range(60)}) == 5  # node 2: nothing known, every action equal
+
+
+# --- TD's test-time policy -----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("policy", ["softmax", "greedy", "greedy-ties", "epsilon"])
+def test_td_test_policies_are_seeded_and_repeatable(policy):
+    nav = TDNavigator(4, seed=2, test_policy=policy)
+    nav.learning = False
+    a = [nav.act(k % 4, np.random.default_rng(7)) for k in range(40)]
+    b = [nav.act(k % 4, np.random.default_rng(7)) for k in range(40)]
+    assert a == b
+
+
+def test_untrained_td_tests_like_the_random_policy_only_with_softmax():
+    """Random initial preferences (+-0.01): greedy always takes the same action in a node (loops);
+    softmax at the default temperature is close to uniform."""
+    greedy = TDNavigator(1, seed=0, test_policy="greedy")
+    soft = TDNavigator(1, seed=0)
+    greedy.learning = soft.learning = False
+    rng = np.random.default_rng(0)
+    assert len({greedy.act(0, rng) for _ in range(200)}) == 1
+    counts = np.bincount([soft.act(0, rng) for _ in range(5000)], minlength=5)
+    assert counts.min() > 700 and counts.max() < 1300  # uniform: 1000 each; exp(+-0.02 / 0.05) at most
+
+
+def test_trained_preferences_still_decide_under_softmax():
+    nav = TDNavigator(1, seed=0)
+    nav.q[0] = [0.0, 0.0, 0.5, 0.0, 0.0]  # one action clearly best, as after training
+    nav.learning = False
+    rng = np.random.default_rng(0)
+    assert np.bincount([nav.act(0, rng) for _ in range(500)], minlength=5)[2] > 490
+
+
+def test_td_files_without_a_test_policy_load_as_they_acted(tmp_path):
+    nav = TDNavigator(3, seed=1, test_policy="greedy-ties")
+    nav.save(tmp_path / "t.npz")
+    back = TDNavigator.load(tmp_path / "t.npz")
+    assert back.test_policy == "greedy-ties"

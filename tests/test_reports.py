@@ -25,19 +25,44 @@ def points(**means):
 
 
 def test_all_three_claims_hold():
-    c = claims(points(graph_0=36.0, td_0=37.0, graph_1000=20.0, td_1000=30.0, graph_10000=18.0, td_10000=12.0))
+    c = claims(points(graph_0=36.0, td_0=37.0, random_0=36.5, graph_1000=20.0, td_1000=30.0, graph_10000=18.0,
+                      td_10000=12.0))
     assert [x.held for x in c] == ["held", "held", "held"]
 
 
 def test_claims_that_fail_or_cannot_be_told_apart():
-    c = claims(points(graph_0=30.0, td_0=37.0, graph_1000=25.0, td_1000=25.5, graph_10000=10.0, td_10000=15.0))
+    c = claims(points(graph_0=30.0, td_0=37.0, random_0=37.0, graph_1000=25.0, td_1000=25.5, graph_10000=10.0,
+                      td_10000=15.0))
     assert [x.held for x in c] == ["not held", "not distinguishable", "not held"]
     assert "graph 30.0 [29.0, 31.0]" in c[0].evidence
 
 
 def test_no_large_sizes_means_not_measured():
-    c = claims(points(graph_0=36.0, td_0=36.0))
+    c = claims(points(graph_0=36.0, td_0=36.0, random_0=36.0))
     assert [x.held for x in c] == ["held", "not measured", "not measured"]
+
+
+def seed_rows(**per_seed):
+    """Rows of fig6.csv: method_size=[mean moves of seed 0, seed 1, ...]."""
+    out = []
+    for key, means in per_seed.items():
+        method, size = key.rsplit("_", 1)
+        out += [{"method": method, "training_size": int(size), "seed": s, "mean_moves": m} for s, m in enumerate(means)]
+    return out
+
+
+def test_claims_are_judged_on_paired_per_seed_differences():
+    """Seed to seed the levels move together: unpaired intervals overlap, paired differences do not."""
+    rows = seed_rows(graph_0=[38, 30, 42], td_0=[39, 31, 41], random_0=[38.5, 30.5, 41.5],
+                     graph_1000=[30, 22, 34], td_1000=[31, 23, 35.5], graph_10000=[20, 14, 26],
+                     td_10000=[19, 13, 25.2])
+    c = claims(aggregate(rows), rows)
+    assert [x.held for x in c] == ["held", "held", "held"]
+    assert "graph - td: -1.2 [" in c[1].evidence and "(3 seeds)" in c[1].evidence
+    flipped = seed_rows(graph_1000=[31, 23, 35.5], td_1000=[30, 22, 34], td_0=[39, 31, 41], graph_0=[38, 30, 42],
+                        random_0=[30, 25, 33])
+    c = claims(aggregate(flipped), flipped)
+    assert [x.held for x in c[:2]] == ["not held", "not held"]
 
 
 def test_aggregate_uses_a_t_interval_across_seeds(tmp_path):

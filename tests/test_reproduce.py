@@ -50,7 +50,7 @@ def test_fig6_csv_has_every_method_size_and_seed(clean):
     r = rows(clean / "fig6.csv")
     assert list(r[0]) == ["method", "training_size", "seed", "mean_moves", "success_rate", "episodes", "ci_low", "ci_high"]
     keys = {(x["method"], int(x["training_size"]), int(x["seed"])) for x in r}
-    want = {(m, n, s) for m in ("graph", "td", "hybrid") for n in TINY.sizes for s in (0, 1)} | \
+    want = {(m, n, s) for m in ("graph", "td", "hybrid", "mdp") for n in TINY.sizes for s in (0, 1)} | \
         {(m, 0, s) for m in ("random", "oracle") for s in (0, 1)}
     assert keys == want
     for x in r:

@@ -136,10 +136,11 @@ class RewardConfig:
 
 # --- the experiment layer's settings (SOFM, navigators, test runs); see docs/experiments.md
 
-NORMALISATIONS = ("state", "state-action")  # = navigation.NORMALISATIONS (a test keeps them equal)
+NORMALISATIONS = ("state", "state-action", "pseudo-count")  # = navigation.NORMALISATIONS (a test keeps them equal)
 TD_UPDATES = ("episode", "online")  # = navigation.td.UPDATES
 TD_EXPLORATIONS = ("epsilon", "softmax")  # = navigation.td.EXPLORATIONS
 TD_TRACES = ("replacing", "accumulating")  # = navigation.td.TRACES
+TD_TEST_POLICIES = ("softmax", "greedy", "greedy-ties", "epsilon")  # = navigation.td.TEST_POLICIES
 
 
 @dataclass(frozen=True)
@@ -151,7 +152,8 @@ class SOFMConfig:
 
 @dataclass(frozen=True)
 class GraphConfig:
-    normalisation: str  # "state-action": P(B | A, C) = n(A,C,B) / n(A,C) (Fig. 5); "state": / n(A) (the text)
+    normalisation: str  # "state": n(A,C,B) / n(A) (the text); "state-action": / n(A,C) (Fig. 5); "pseudo-count"
+    alpha: float  # the prior count of "pseudo-count" (and of the mdp navigator's model), >= 0
     walk_block: int  # transitions per independent random walk (the unit of parallel collection)
     hybrid_min_count: int  # the hybrid follows the graph's plan where its first move was seen this often
 
@@ -167,6 +169,9 @@ class TDConfig:
     temperature: float  # softmax temperature, > 0
     update: str  # "episode" (after each episode, the paper) or "online"
     traces: str  # "replacing" or "accumulating"
+    test_policy: str  # how TD acts in tests: "softmax" (default), "greedy", "greedy-ties", "epsilon"
+    test_temperature: float  # softmax temperature in tests, > 0
+    test_epsilon: float  # probability of a uniform action in tests ("epsilon"), [0, 1]
 
 
 @dataclass(frozen=True)
@@ -487,6 +492,8 @@ def _validate_experiments(cfg: Config) -> None:
         if value < 1:
             raise ConfigError(f"config key {key!r} must be >= 1, got {value}")
     _choice(cfg.graph.normalisation, "graph.normalisation", NORMALISATIONS)
+    if cfg.graph.alpha < 0:
+        raise ConfigError(f"config key 'graph.alpha' must be >= 0, got {cfg.graph.alpha}")
     td = cfg.td
     for name in ("gamma", "lam", "epsilon"):
         if not 0 <= getattr(td, name) <= 1:
@@ -499,6 +506,10 @@ def _validate_experiments(cfg: Config) -> None:
     _choice(td.exploration, "td.exploration", TD_EXPLORATIONS)
     _choice(td.update, "td.update", TD_UPDATES)
     _choice(td.traces, "td.traces", TD_TRACES)
+    _choice(td.test_policy, "td.test_policy", TD_TEST_POLICIES)
+    _positive(td.test_temperature, "td.test_temperature")
+    if not 0 <= td.test_epsilon <= 1:
+        raise ConfigError(f"config key 'td.test_epsilon' must be in [0, 1], got {td.test_epsilon}")
 
 
 def _choice(value: str, key: str, choices: tuple[str, ...]) -> None:

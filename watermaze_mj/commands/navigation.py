@@ -21,7 +21,7 @@ from ..experiments.episodes import summarise, write_episodes_csv
 from ..experiments.maps import check_sofm_file, load_sofm, sofm_provenance, train_sofm
 from ..experiments.pool import default_workers
 from ..resources import BYTES_PER_EPISODE, BYTES_PER_TRANSITION, check_memory
-from ..experiments.training import (check_navigator_file, collect_transitions, evaluate, load_transitions,
+from ..experiments.training import (check_navigator_file, collect_transitions, evaluate, graph_of, load_transitions,
                                     navigator_provenance, oracle_navigator,
                                     save_transitions, train_td)
 from . import (UsageError, backend_arguments, backends_of, command, input_file, load_cfg, nonneg_int, out_dir,
@@ -93,7 +93,7 @@ def cmd_collect(args) -> None:
     seconds = time.perf_counter() - t0
     save_transitions(out / "transitions.npz", tr)
     print(f"wrote {out / 'transitions.npz'}: {len(tr)} transitions in {seconds:.1f} s")
-    graph = tr.graph(cfg.graph.normalisation)
+    graph = graph_of(cfg, tr)
     graph.save(out / "graph.npz", provenance=navigator_provenance(cfg, som, backends_of(args)))
     print(f"wrote {out / 'graph.npz'}: the graph navigator of all {len(tr)} transitions")
     write_episodes_csv(out / "walks.csv", tr.segments())
@@ -175,7 +175,7 @@ def _navigator(args, cfg, som):
             raise UsageError("--navigator graph takes --transitions FILE.npz or --load FILE.npz, not both")
         tr = load_transitions(args.transitions, som, cfg)
         size = len(tr) if args.size is None else args.size
-        return tr.graph(cfg.graph.normalisation, size), size
+        return graph_of(cfg, tr, size), size
     if args.load is None:
         need = "--transitions FILE.npz (from `watermaze collect`) or --load FILE.npz" if kind == "graph" \
             else "--load FILE.npz (from `watermaze train-td`)"

@@ -6,12 +6,22 @@ import argparse
 import time
 from pathlib import Path
 
-from ..pipelines.reproduce import reproduce
+from ..pipelines.reproduce import DEFAULT_METHODS, METHODS, reproduce
 from ..pipelines.video import record_trials
 from ..resources import BYTES_PER_EPISODE, check_memory
 from . import (UsageError, backend_arguments, backends_of, command, input_file, load_cfg, nonneg_int, out_dir,
                pos_int, positive)
 from .navigation import NAVIGATORS, _navigator, _paths, _som
+
+
+def methods_arg(text: str) -> tuple[str, ...]:
+    """argparse type: ``graph,td,...`` -> a tuple of known methods, each once."""
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    unknown = [n for n in names if n not in METHODS]
+    if unknown or not names or len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(METHODS)} (each once), "
+                                         f"got {text!r}")
+    return names
 
 
 def _configure_reproduce(p: argparse.ArgumentParser) -> None:
@@ -27,6 +37,9 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
     p.add_argument("--no-video", action="store_true", help="skip trial.mp4")
     p.add_argument("--no-table1", action="store_true", help="skip Table I and Figs. 3, 4, 7")
+    p.add_argument("--methods", type=methods_arg, default=",".join(DEFAULT_METHODS), metavar="LIST",
+                   help=f"the learners of Fig. 6, comma-separated, from {', '.join(METHODS)} (default all; the random "
+                        "policy and the oracle always run)")
     p.add_argument("--restart", action="store_true",
                    help="clear the results of --out (made with other settings) and start again; cache/ is kept")
 
@@ -38,7 +51,8 @@ def cmd_reproduce(args) -> None:
     t0 = time.perf_counter()
     summary = reproduce(cfg, args.scale, out, seeds=args.seeds, seed=args.seed, backends=backends_of(args),
                         executor=args.executor, ray_address=args.ray_address, workers=args.workers,
-                        video=not args.no_video, table1=not args.no_table1, restart=args.restart)
+                        video=not args.no_video, table1=not args.no_table1, restart=args.restart,
+                        methods=args.methods)
     print(f"wrote {out}: fig6.csv, fig6.png, report.md, run.json"
           + ("" if args.no_table1 else ", table1.csv, fig3.png, fig4.png, fig7.png, umatrix.png")
           + ("" if args.no_video else ", trial.mp4") + f"; {time.perf_counter() - t0:.0f} s")

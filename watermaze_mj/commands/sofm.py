@@ -10,7 +10,7 @@ from pathlib import Path
 from perception.sofm import SOFM
 
 from ..experiments.coverage import (cached_samples, falls_with_size, parse_size, parse_sizes, table1_markdown,
-                                    table1_rows, train_maps, training_subset, write_table1)
+                                    table1_rows, train_maps, training_subset, walk_vectors, write_table1)
 from ..config import to_dict
 from ..experiments.maps import sofm_provenance
 from ..experiments.sampling import VECTOR_SECTIONS, draw_poses, load_samples, run_key, vectors_of
@@ -145,7 +145,8 @@ def cmd_table1(args) -> None:
     clock.append(("vectors", time.perf_counter()))
     maps = train_maps(vectors, args.sizes, args.train, args.seed, progress=True)
     clock.append(("training", time.perf_counter()))
-    rows = table1_rows(maps, poses, vectors, progress=True)
+    walk = walk_vectors(cfg, args.camera, args.seed, workers=args.workers)
+    rows = table1_rows(maps, poses, vectors, progress=True, walk=walk)
     written = write_table1(rows, out)
     clock.append(("coverage", time.perf_counter()))
     written += _figures(cfg, args, maps, poses, vectors, out)

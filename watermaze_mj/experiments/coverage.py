@@ -38,14 +38,18 @@ from perception.sofm import SOFM
 
 from .. import io, seeds
 from ..config import MAX_MAP_SIDE, Config, check_choice, to_dict
-from .sampling import VECTOR_SECTIONS, load_samples, sample
+from ..maze import Backends, BatchedMaze
+from ..task import Task
+from .runner import run
+from .sampling import VECTOR_SECTIONS, load_samples, sample, vectors_of
+from .training import walk_job
 from ..errors import InputError, warn
 
 PAPER_SIZES: tuple[tuple[int, int], ...] = ((4, 4), (8, 8), (12, 12), (14, 14), (16, 16), (20, 20))
 """The six map sizes of the paper's Table I, (rows, cols)."""
 
 COLUMNS = ("rows", "cols", "sigma_x", "sigma_y", "area_m2", "heading_spread_deg", "empty_share",
-           "nodes_used", "vectors")
+           "nodes_used", "vectors", "self_transitions")
 """The columns of ``table1.csv``; the first five are the paper's (docs/table1.md)."""
 
 R_FLOOR = 1e-12  # smallest mean resultant length used in the circular standard deviation
@@ -220,18 +224,45 @@ def train_maps(vectors: np.ndarray, sizes, train_n: int, seed: int, progress: bo
             for size in tqdm(list(sizes), desc="training maps", unit="map", disable=not progress)}
 
 
-def table1_rows(maps: dict, poses: np.ndarray, vectors: np.ndarray, progress: bool = False) -> list[dict]:
-    """One Table I row (dict keyed by :data:`COLUMNS`) per map of ``maps``, in its order."""
+WALK_MOVES = 10_000
+"""Random-walk moves behind Table I's self-transition column."""
+
+
+def walk_vectors(cfg: Config, camera: str, seed: int, moves: int = WALK_MOVES,
+                 workers: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(before (m, 54), after (m, 54)): the vectors at both ends of the moves of a random walk (the
+    graph's walk 0 of ``seed``, kinematic moves) that did not end on the platform."""
+    job = walk_job(cfg, None, seed, 0, moves)
+    with BatchedMaze(cfg, 1, Backends("kinematic", "analytic")) as maze:
+        run(maze, Task(cfg), [job])
+    poses = np.concatenate([e.poses for e in job.results])
+    vectors = vectors_of(cfg, poses, camera, workers=workers, progress=False)
+    before, after, at = [], [], 0
+    for e in job.results:
+        k = np.flatnonzero(~e.on_platform)
+        before.append(at + k)
+        after.append(at + k + 1)
+        at += len(e.poses)
+    before, after = np.concatenate(before), np.concatenate(after)
+    return vectors[before], vectors[after]
+
+
+def table1_rows(maps: dict, poses: np.ndarray, vectors: np.ndarray, progress: bool = False,
+                walk: tuple[np.ndarray, np.ndarray] | None = None) -> list[dict]:
+    """One Table I row (dict keyed by :data:`COLUMNS`) per map of ``maps``, in its order. ``walk``:
+    the vectors before and after random-walk moves (:func:`walk_vectors`) for the self-transition
+    column (the share of moves that stay in their node; the paper: "about half")."""
     rows = []
     for (r, c), som in tqdm(list(maps.items()), desc="node coverage", unit="map", disable=not progress):
-        rows.append({"rows": r, "cols": c, **node_coverage(som, poses, vectors).averages()})
+        stay = float((som.winner(walk[0]) == som.winner(walk[1])).mean()) if walk is not None else float("nan")
+        rows.append({"rows": r, "cols": c, **node_coverage(som, poses, vectors).averages(), "self_transitions": stay})
     return rows
 
 
 def table1(poses: np.ndarray, vectors: np.ndarray, sizes=PAPER_SIZES, train_n: int = 10_000, seed: int = 0,
-           progress: bool = False) -> list[dict]:
+           progress: bool = False, walk: tuple[np.ndarray, np.ndarray] | None = None) -> list[dict]:
     """The paper's Table I for ``poses`` (n, 3) and their ``vectors`` (n, 54)."""
-    return table1_rows(train_maps(vectors, sizes, train_n, seed, progress), poses, vectors, progress)
+    return table1_rows(train_maps(vectors, sizes, train_n, seed, progress), poses, vectors, progress, walk)
 
 
 def write_table1(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
@@ -249,13 +280,19 @@ def _csv_value(v) -> str:
 
 def table1_markdown(rows: list[dict]) -> str:
     """A Markdown table: the paper's columns, then ours (heading spread, empty nodes)."""
-    lines = ["| SOFM size | σx (m) | σy (m) | Average area (m²) | heading spread (deg) | empty nodes | vectors |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| SOFM size | σx (m) | σy (m) | Average area (m²) | heading spread (deg) | empty nodes | vectors | "
+             "self-transitions (paper: about half) |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['rows']} x {r['cols']} | {r['sigma_x']:.3f} | {r['sigma_y']:.3f} | {r['area_m2']:.3f} "
                      f"| {r['heading_spread_deg']:.1f} | {r['empty_share']:.1%} "
-                     f"({r['rows'] * r['cols'] - r['nodes_used']}) | {r['vectors']:,} |")
+                     f"({r['rows'] * r['cols'] - r['nodes_used']}) | {r['vectors']:,} | "
+                     f"{_share(r.get('self_transitions'))} |")
     return "\n".join(lines) + "\n"
+
+
+def _share(v) -> str:
+    return "" if v is None or v != v else f"{v:.0%}"
 
 
 def falls_with_size(rows: list[dict], key: str) -> bool:

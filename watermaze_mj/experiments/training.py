@@ -160,10 +160,10 @@ class Transitions:
             raise InputError(f"training size must be in 0..{len(self)} (the transitions collected), got {n}")
         return Transitions(*(getattr(self, k)[:n] for k in self.ARRAYS), meta={**self.meta, "n": n})
 
-    def graph(self, normalisation: str = "state-action", n: int | None = None) -> GraphNavigator:
+    def graph(self, normalisation: str = "state", n: int | None = None, alpha: float = 1.0) -> GraphNavigator:
         """A graph navigator that has counted the first ``n`` transitions (all by default)."""
         t = self if n is None else self.head(n)
-        nav = GraphNavigator(int(self.meta["sofm"]["rows"] * self.meta["sofm"]["cols"]), normalisation)
+        nav = GraphNavigator(int(self.meta["sofm"]["rows"] * self.meta["sofm"]["cols"]), normalisation, alpha=alpha)
         nav.add_transitions(t.nodes, t.actions, t.next_nodes)
         return nav
 
@@ -185,13 +185,24 @@ def walk_lengths(cfg: Config, n: int) -> list[int]:
     return [min(block, n - lo) for lo in range(0, n, block)]
 
 
-def walk_job(cfg: Config, som: SOFM, seed: int, walk: int, length: int) -> Job:
+class UniformRandom:
+    """The random policy without a state (no SOFM): each of the five actions with probability 1/5
+    (``navigation.RandomNavigator`` draws the same actions from the same generator)."""
+
+    def act(self, node: int, rng: np.random.Generator) -> int:
+        return int(rng.integers(5))
+
+
+def walk_job(cfg: Config, som: SOFM | None, seed: int, walk: int, length: int) -> Job:
     """Random walk ``walk`` as a job: uniform random actions, a new random start after each
-    platform hit, ``length`` moves in all (no cap per episode)."""
+    platform hit, ``length`` moves in all (no cap per episode). Without ``som`` no node is computed."""
     starts = seeds.generator(seed, seeds.WALKS, walk, seeds.STARTS)
     actions = seeds.generator(seed, seeds.WALKS, walk, seeds.DECISIONS)
-    policy = RandomNavigator(som.n_nodes)
-    policy.learning = False
+    if som is None:
+        policy = UniformRandom()
+    else:
+        policy = RandomNavigator(som.n_nodes)
+        policy.learning = False
 
     def episodes() -> Iterator[EpisodeSpec]:
         while True:
@@ -237,6 +248,11 @@ def collect_transitions(cfg: Config, som: SOFM, n: int, seed: int, backends: Bac
     meta = {"n": n, "seed": seed, "sim": backends.sim, "camera": backends.camera, "walk_block": cfg.graph.walk_block,
             "sofm": sofm_id(som), "config": to_dict(cfg)}
     return Transitions(**{k: np.concatenate([a[k] for a in arrays]) for k in Transitions.ARRAYS}, meta=meta)
+
+
+def graph_of(cfg: Config, tr: Transitions, n: int | None = None) -> GraphNavigator:
+    """The graph of ``cfg``'s ``[graph]`` reading (normalisation, prior count) on the first ``n`` of ``tr``."""
+    return tr.graph(cfg.graph.normalisation, n, cfg.graph.alpha)
 
 
 def sofm_id(som: SOFM) -> dict:
@@ -328,17 +344,21 @@ def snapshot(nav: TDNavigator) -> TDNavigator:
 def td_job(cfg: Config, som: SOFM, nav: TDNavigator, moves: int, seed: int, marks: set[int], snaps: dict,
            on_episode: Callable | None = None) -> Job:
     """One seed's TD training run as a job: episodes from random starts, exploring, until
-    ``moves`` moves; ``snaps[N]`` is filled at each checkpoint ``N`` of ``marks``."""
+    ``moves`` moves; ``snaps[N]`` is filled at each checkpoint ``N`` of ``marks``, its
+    ``training`` attribute holding the share of the N moves that stayed in their node."""
     starts = seeds.generator(seed, seeds.TD_TRAINING, seeds.STARTS)
     explore = seeds.generator(seed, seeds.TD_TRAINING, seeds.DECISIONS)
+    stayed = [0]
 
     def episodes() -> Iterator[EpisodeSpec]:
         while True:
             yield EpisodeSpec(random_start(cfg, starts), explore, cfg.episode.max_moves)
 
     def checkpoint(job: Job, robot: int, move) -> None:
+        stayed[0] += move.node == move.next_node
         if job.moves in marks:
             snaps[job.moves] = snapshot(nav)
+            snaps[job.moves].training = {"moves": job.moves, "self_transitions": stayed[0] / job.moves}
 
     episode_hook = None if on_episode is None else (lambda job, ep: on_episode(ep))
     return Job(nav, episodes(), som, budget=moves, on_move=checkpoint, on_episode=episode_hook, keep=False)

@@ -17,14 +17,7 @@ from ..reports.images import write_pose_images
 from ..task import Task
 from ..experiments.episodes import mean_interval, write_episodes_csv
 from ..experiments.runner import run
-from ..experiments.training import test_jobs
-
-
-class UniformRandom:
-    """The random policy without a state: each of the five actions with probability 1/5."""
-
-    def act(self, node: int, rng: np.random.Generator) -> int:
-        return int(rng.integers(5))
+from ..experiments.training import UniformRandom, test_jobs
 
 
 def pose_images(cfg: Config, pose: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:

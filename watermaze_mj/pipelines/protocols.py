@@ -59,7 +59,7 @@ from ..fingerprint import digest, of_file
 from ..experiments.maps import train_sofm
 from ..experiments.metrics import episode_metrics
 from ..experiments.runner import EpisodeSpec, Job, run
-from ..experiments.training import collect_transitions, robots_for, td_navigator, train_td
+from ..experiments.training import collect_transitions, graph_of, robots_for, td_navigator, train_td
 from ..reports.protocols import write_protocol_outputs
 from ..reports.report import git_commit, versions
 from ..errors import InputError
@@ -104,8 +104,9 @@ def _prepare(cfg: Config, seed: int, backends: Backends, train: int):
     """The seed's SOFM, graph (first ``train`` transitions) and TD (``train`` training moves)."""
     som = train_sofm(cfg, seed, backends.camera)
     if train == 0:
-        return som, GraphNavigator(som.n_nodes, cfg.graph.normalisation), td_navigator(cfg, som.n_nodes, seed)
-    graph = collect_transitions(cfg, som, train, seed, backends).graph(cfg.graph.normalisation)
+        return som, GraphNavigator(som.n_nodes, cfg.graph.normalisation, alpha=cfg.graph.alpha), \
+            td_navigator(cfg, som.n_nodes, seed)
+    graph = graph_of(cfg, collect_transitions(cfg, som, train, seed, backends))
     td = train_td(cfg, som, train, seed, backends)[train]
     return som, graph, td
 
@@ -178,7 +179,7 @@ def _reversal(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
         pre[name] = float(np.mean([e.moves for e in eps]))
         records += [_rec(name, "before", i, e) for i, e in enumerate(eps)]
         episodes[_slug(name) + "-before"] = eps
-    fresh = GraphNavigator(graph.n_nodes, cfg.graph.normalisation)
+    fresh = GraphNavigator(graph.n_nodes, cfg.graph.normalisation, alpha=cfg.graph.alpha)
     fresh.update = "episode"
     navs["graph (new only)"] = fresh
     pre["graph (new only)"] = pre["graph (old + new)"]

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from navigation import HybridNavigator, RandomNavigator, load_navigator
+from navigation import HybridNavigator, MDPNavigator, RandomNavigator, load_navigator
 from navigation.storage import FORMAT_VERSION as NAVIGATOR_VERSION
 from perception.sofm import FORMAT_VERSION as SOFM_VERSION
 from perception.sofm import SOFM
@@ -40,16 +40,18 @@ from .. import io
 from ..config import Config, check_choice, from_dict, to_dict
 from ..maze import Backends
 from ..seeds import TABLE1_OFFSET
-from ..experiments.coverage import cached_samples, table1_markdown, table1_rows, train_maps, write_table1
+from ..experiments.coverage import (WALK_MOVES, cached_samples, table1_markdown, table1_rows, train_maps, walk_vectors,
+                                    write_table1)
+from ..experiments.diagnostics import diagnostics
 from ..experiments.episodes import summarise
-from ..errors import warn
+from ..errors import InputError, warn
 from ..experiments.executor import Task, run_tasks
 from ..experiments.runfolder import claim
 from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
 from ..experiments.maps import load_sofm, sofm_provenance
 from ..experiments.metrics import STRATEGIES, episode_metrics
 from ..experiments.training import FORMAT_VERSION as TRANSITIONS_VERSION
-from ..experiments.training import (collect_transitions, evaluate, load_transitions, navigator_provenance,
+from ..experiments.training import (collect_transitions, evaluate, graph_of, load_transitions, navigator_provenance,
                                     oracle_navigator, save_transitions, td_navigator, train_td, train_td_seeds)
 from ..fingerprint import digest, of_file, recorded
 from ..reports.fig6 import aggregate, claims, plot_fig6, write_fig6_csv, write_strategies_csv
@@ -68,8 +70,11 @@ class Scale:
     table1_own_poses: bool = True  # False: Table I reuses the first seed's SOFM training poses (no extra rendering)
 
 
-RESULT_VERSION = 1
-"""The format of ``results/*.json`` (one Fig. 6 point each)."""
+RESULT_VERSION = 2
+"""The format of ``results/*.json`` (one Fig. 6 point each; 2: with its diagnostics)."""
+METHODS = ("graph", "td", "hybrid", "mdp")
+"""The learners of Fig. 6 (``--methods``); the random policy and the oracle are always run."""
+DEFAULT_METHODS = METHODS
 DERIVED = ("results", "seed-*", "fig6.csv", "fig6.png", "strategies.csv", "table1.csv", "table1.md", "fig3.png",
            "fig4.png", "fig7.png", "umatrix.png", "trial.mp4", "report.md", "run.json")
 """What a reproduction writes into its folder (``--restart`` removes these; ``cache/`` is kept: its files are
@@ -94,7 +99,12 @@ def _save_checkpoints(cfg: Config, som: SOFM, backends: Backends, snaps: dict, f
     Path(folder).mkdir(parents=True, exist_ok=True)
     for n, nav in snaps.items():
         path = Path(folder) / f"td-{n}.npz"
-        nav.save(path, provenance=navigator_provenance(cfg, som, backends, of_file(fingerprint, path)))
+        prov = navigator_provenance(cfg, som, backends, of_file(fingerprint, path))
+        nav.save(path, provenance={**prov, "training": getattr(nav, "training", None)})
+
+
+def _self_shares(snaps: dict) -> dict[str, float]:
+    return {str(n): nav.training["self_transitions"] for n, nav in snaps.items() if getattr(nav, "training", None)}
 
 
 def task_train_td(cfg: dict, seed: int, moves: int, checkpoints: list[int], backends: Backends, som: str,
@@ -103,7 +113,7 @@ def task_train_td(cfg: dict, seed: int, moves: int, checkpoints: list[int], back
     config, sofm = from_dict(cfg), load_sofm(som)
     snaps = train_td(config, sofm, moves, seed, backends, checkpoints=checkpoints)
     _save_checkpoints(config, sofm, backends, snaps, folder, fingerprint)
-    io.write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps),
+    io.write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps), "self_transitions": _self_shares(snaps),
                         "seconds": time.perf_counter() - t0, "fingerprint": of_file(fingerprint, out)})
 
 
@@ -117,8 +127,8 @@ def task_train_td_lockstep(cfg: dict, seeds: list[int], moves: int, checkpoints:
     for seed, sofm, snaps, folder, out in zip(seeds, maps, runs, folders, outs):  # the last done.json: the task's
         _save_checkpoints(config, sofm, backends, snaps, folder, fingerprint)
         io.write_json(out, {"seed": seed, "moves": moves, "checkpoints": sorted(snaps),
-                            "seconds": seconds / len(seeds), "lockstep_seeds": seeds,
-                            "fingerprint": of_file(fingerprint, out)})
+                            "self_transitions": _self_shares(snaps), "seconds": seconds / len(seeds),
+                            "lockstep_seeds": seeds, "fingerprint": of_file(fingerprint, out)})
 
 
 RESULT_FIELDS = ("method", "training_size", "seed", "mean_moves", "success_rate", "episodes", "ci_low", "ci_high")
@@ -133,8 +143,20 @@ def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, b
     row = {"method": method, "training_size": size, "seed": seed, **summarise(eps),
            "sim": backends.sim, "camera": backends.camera,
            **strategy_summary(config, eps[: config.evaluation.strategy_episodes]),
+           "diagnostics": diagnostics(eps, nav, _training_self_share(method, size, Path(seed_dir))),
            "seconds": time.perf_counter() - t0, "fingerprint": of_file(fingerprint, out)}
     io.write_json(out, row)
+
+
+def _training_self_share(method: str, size: int, seed_dir: Path) -> float | None:
+    """The self-transition share of the training data a point's navigator learned from."""
+    if size == 0 or method in ("random", "oracle"):
+        return None
+    if method == "td":
+        shares = json.loads((seed_dir / "td" / "done.json").read_text()).get("self_transitions", {})
+        return shares.get(str(size))
+    tr = load_transitions(seed_dir / "transitions.npz").head(size)
+    return float((tr.nodes == tr.next_nodes).mean())
 
 
 def strategy_summary(cfg: Config, episodes) -> dict:
@@ -153,14 +175,19 @@ def _navigator(cfg: Config, method: str, size: int, seed_dir: Path, seed: int):
     som = load_sofm(seed_dir / "som.npz")
     if method == "graph":
         tr = load_transitions(seed_dir / "transitions.npz", som)
-        return som, tr.graph(cfg.graph.normalisation, n=size)
+        return som, graph_of(cfg, tr, size)
     if method == "td":
         return som, load_navigator(seed_dir / "td" / f"td-{size}.npz", expect_nodes=som.n_nodes)
     if method == "hybrid":
-        graph = load_transitions(seed_dir / "transitions.npz", som).graph(cfg.graph.normalisation, n=size)
+        graph = graph_of(cfg, load_transitions(seed_dir / "transitions.npz", som), size)
         td = load_navigator(seed_dir / "td" / f"td-{size}.npz", expect_nodes=som.n_nodes)
         initial = td_navigator(cfg, som.n_nodes, seed).q  # TD's initial values, rebuilt from its seed
         return som, HybridNavigator.from_parts(graph, td, initial, cfg.graph.hybrid_min_count)
+    if method == "mdp":
+        tr = load_transitions(seed_dir / "transitions.npz", som).head(size)
+        nav = MDPNavigator(som.n_nodes, horizon=cfg.episode.max_moves, alpha=cfg.graph.alpha)
+        nav.add_transitions(tr.nodes, tr.actions, tr.next_nodes)
+        return som, nav
     if method == "random":
         return som, RandomNavigator(som.n_nodes)
     return som, oracle_navigator(cfg)
@@ -169,10 +196,10 @@ def _navigator(cfg: Config, method: str, size: int, seed_dir: Path, seed: int):
 # --------------------------------------------------------------------------- the run
 
 
-def run_settings(cfg: Config, sc: Scale, seeds: list[int], backends: Backends) -> dict:
+def run_settings(cfg: Config, sc: Scale, seeds: list[int], backends: Backends, methods: tuple[str, ...]) -> dict:
     """Everything that determines the results of a reproduction (``settings.json``)."""
     return json.loads(json.dumps({
-        "command": "reproduce", "scale": dataclasses.asdict(sc), "seeds": seeds,
+        "command": "reproduce", "scale": dataclasses.asdict(sc), "seeds": seeds, "methods": list(methods),
         "backends": {"sim": backends.sim, "camera": backends.camera}, "config": to_dict(cfg),
         "formats": {"results": RESULT_VERSION, "transitions": TRANSITIONS_VERSION, "samples": SAMPLES_VERSION,
                     "navigator": NAVIGATOR_VERSION, "sofm": SOFM_VERSION}}))
@@ -181,18 +208,22 @@ def run_settings(cfg: Config, sc: Scale, seeds: list[int], backends: Backends) -
 def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed: int = 0,
               backends: Backends = Backends(), executor: str = "local", ray_address: str | None = None,
               workers: int | None = None, video: bool = True, table1: bool = True, progress: bool = True,
-              restart: bool = False) -> dict:
+              restart: bool = False, methods: tuple[str, ...] = DEFAULT_METHODS) -> dict:
     """Run (or resume) a reproduction into ``out``; returns the run summary written to run.json.
 
-    ``scale``: "quick", "paper" or a :class:`Scale` (tests use tiny ones). A folder that holds a run
-    of other settings is refused unless ``restart`` (``experiments/runfolder.py``)."""
+    ``scale``: "quick", "paper" or a :class:`Scale` (tests use tiny ones). ``methods``: the learners
+    of Fig. 6 (:data:`METHODS`). A folder that holds a run of other settings is refused unless
+    ``restart`` (``experiments/runfolder.py``)."""
+    methods = tuple(check_choice("method", m, METHODS) for m in methods)
+    if not methods:
+        raise InputError(f"methods must name at least one of {', '.join(METHODS)}")
     sc = scale if isinstance(scale, Scale) else SCALES[check_choice("scale", scale, SCALES)]
     scale = scale if isinstance(scale, str) else "custom"
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = [seed + k for k in range(seeds)]
     cfg = cfg.replace(evaluation={"episodes": sc.episodes})
-    run_fp = claim(out, run_settings(cfg, sc, seed_list, backends), DERIVED, restart)
+    run_fp = claim(out, run_settings(cfg, sc, seed_list, backends, methods), DERIVED, restart)
     timings: dict[str, float] = {}
     run = dict(executor=executor, workers=workers, ray_address=ray_address, progress=progress)
 
@@ -202,7 +233,7 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
 
     # one pipeline: an evaluation starts as soon as its navigator's training task is done
     t = time.perf_counter()
-    evaluations = _evaluation_tasks(cfg, out, seed_list, sc, backends, run_fp)
+    evaluations = _evaluation_tasks(cfg, out, seed_list, sc, backends, run_fp, methods)
     run_tasks(_training_tasks(cfg, out, seed_list, sc, backends, run_fp) + evaluations,
               desc="training + evaluation", **run)
     timings["training + evaluation"] = time.perf_counter() - t
@@ -229,14 +260,14 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
         timings["video"] = time.perf_counter() - t
 
     write_report(out, scale=scale, seeds=seed_list, sim=backends.sim, camera=backends.camera, episodes=sc.episodes,
-                 points=points, claim_list=claims(points), table1_md=table1_md, figures=figures, timings=timings,
+                 points=points, claim_list=claims(points, rows), table1_md=table1_md, figures=figures, timings=timings,
                  rows=rows)
     summary = {"scale": scale, "scale_settings": {"sizes": list(sc.sizes), "episodes": sc.episodes,
                                                    "table1_vectors": sc.table1_vectors},
                "seeds": seed_list, "sim": backends.sim, "camera": backends.camera, "executor": executor,
                "config": to_dict(cfg), "versions": versions(), "commit": git_commit(), "timings_s": timings,
                "task_seconds": _task_seconds(out, seed_list, rows),
-               "claims": [c.__dict__ for c in claims(points)]}
+               "claims": [c.__dict__ for c in claims(points, rows)]}
     io.write_json(out / "run.json", summary)
     return summary
 
@@ -323,9 +354,9 @@ def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backend
 
 
 def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backends: Backends,
-                      run_fp: str) -> list[Task]:
+                      run_fp: str, methods: tuple[str, ...] = DEFAULT_METHODS) -> list[Task]:
     tasks = []
-    points = [(m, n) for m in ("graph", "td", "hybrid") for n in sc.sizes] + [("random", 0), ("oracle", 0)]
+    points = [(m, n) for m in methods for n in sc.sizes] + [("random", 0), ("oracle", 0)]
     # the costliest first (untrained navigators walk the full 50 moves), so the pool ends evenly
     points.sort(key=lambda p: (p[0] == "oracle", p[1]))
     for s in seeds:
@@ -334,8 +365,8 @@ def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backe
                 continue
             path = out / "results" / f"{method}-{n}-seed{s}.json"
             td_key = _td_key(s, seeds, backends)
-            needs = {"graph": (f"collect-{s}",), "td": (td_key,), "hybrid": (f"collect-{s}", td_key)}.get(method, ()) \
-                if max(sc.sizes) > 0 else ()
+            needs = {"graph": (f"collect-{s}",), "mdp": (f"collect-{s}",), "td": (td_key,),
+                     "hybrid": (f"collect-{s}", td_key)}.get(method, ()) if max(sc.sizes) > 0 else ()
             tasks.append(_task(run_fp, f"{method}-{n}-{s}", "task_evaluate", str(path),
                                {"cfg": to_dict(cfg), "seed": s, "method": method, "size": n,
                                 "episodes": sc.episodes, "backends": backends, "seed_dir": str(_seed_dir(out, s))},
@@ -348,13 +379,14 @@ def _table1(cfg: Config, out: Path, seed: int, sc: Scale, camera: str, workers: 
                                        camera, out / "cache", workers=workers, progress=progress, stale="recompute")
     train_n = min(cfg.sofm.train_samples, len(vectors))
     maps = train_maps(vectors, sc.table1_sizes, train_n, seed, progress=progress)
-    rows = table1_rows(maps, poses, vectors, progress=progress)
+    walk = walk_vectors(cfg, camera, seed, workers=workers)
+    rows = table1_rows(maps, poses, vectors, progress=progress, walk=walk)
     write_table1(rows, out)
     table1_figures(cfg, maps[(8, 8)], maps[(20, 20)], poses, vectors, out, seed=seed)
     where = (f"{len(poses):,} random poses of their own" if sc.table1_own_poses else
              f"the {len(poses):,} poses the first seed's SOFM was trained on (no extra rendering at this scale)")
-    return f"Table I maps {where}, {camera} camera; each map trained on {train_n:,} of them.\n\n" + \
-        table1_markdown(rows)
+    return (f"Table I maps {where}, {camera} camera; each map trained on {train_n:,} of them. The self-transition "
+            f"column: the share of {WALK_MOVES:,} random-walk moves that stay in their node.\n\n" + table1_markdown(rows))
 
 
 def _video(cfg: Config, out: Path, seed: int, size: int, backends: Backends, episodes: int) -> None:

@@ -18,9 +18,10 @@ from .. import io
 from .intervals import t_half_width
 
 PAPER_UNTRAINED = {"graph": 36.2, "td": 36.4}
+PAPER_RANDOM_LIKE = 36.3
+"""The paper's untrained navigators, about the level of a random policy in its room."""
 COLUMNS = ("method", "training_size", "seed", "mean_moves", "success_rate", "episodes", "ci_low", "ci_high")
-COLOURS = {"graph": "#1f77b4", "td": "#d62728", "hybrid": "#2ca02c"}
-UNTRAINED_TOLERANCE = 0.10  # "about 36": within 10 % of the paper's value
+COLOURS = {"graph": "#1f77b4", "td": "#d62728", "hybrid": "#2ca02c", "mdp": "#9467bd"}
 
 
 @dataclass(frozen=True)
@@ -138,7 +139,8 @@ def _logx(size: int) -> float:
 
 
 def _label(method: str) -> str:
-    return {"graph": "graph search", "td": "TD learning", "hybrid": "hybrid (graph + TD)"}.get(method, method)
+    return {"graph": "graph search", "td": "TD learning", "hybrid": "hybrid (graph + TD)",
+            "mdp": "mdp (learned model, value iteration)"}.get(method, method)
 
 
 # --------------------------------------------------------------------------- the paper's claims
@@ -164,34 +166,91 @@ def _compare(a: Point, b: Point) -> str:
     return "tie"
 
 
-def claims(points: dict[tuple[str, int], Point]) -> list[Claim]:
-    """The three claims of the paper's Section V.A, judged on our points."""
+@dataclass(frozen=True)
+class Paired:
+    """The per-seed difference ``a - b`` of mean moves (same seeds, same test starts): its mean, 95 %
+    t-interval over the seeds (None with one seed) and the number of seeds."""
+
+    mean: float
+    low: float | None
+    high: float | None
+    seeds: int
+
+    def verdict(self) -> str:
+        """'a' if a needs fewer moves (the interval below 0), 'b' if more (above 0), else 'tie'."""
+        if self.high is not None and self.high < 0:
+            return "a"
+        if self.low is not None and self.low > 0:
+            return "b"
+        return "tie"
+
+    def text(self) -> str:
+        if self.low is None:
+            return f"{self.mean:+.1f} (1 seed)"
+        return f"{self.mean:+.1f} [{self.low:+.1f}, {self.high:+.1f}] ({self.seeds} seeds)"
+
+
+def paired(rows: list[dict], a: tuple[str, int], b: tuple[str, int]) -> Paired | None:
+    """``a - b`` (method, training size) over the seeds both were run for; None if none."""
+    def by_seed(key):
+        return {r["seed"]: r["mean_moves"] for r in rows if (r["method"], r["training_size"]) == key}
+
+    ma, mb = by_seed(a), by_seed(b)
+    seeds = sorted(set(ma) & set(mb))
+    if not seeds:
+        return None
+    d = np.array([ma[s] - mb[s] for s in seeds])
+    if len(d) < 2:
+        return Paired(float(d.mean()), None, None, 1)
+    half = float(t_half_width(d))
+    return Paired(float(d.mean()), float(d.mean() - half), float(d.mean() + half), len(d))
+
+
+CLAIM_RULES = (
+    "Each claim is judged on paired per-seed differences (the same seed's map, data and test starts for "
+    "both methods) with 95 % t-intervals over the seeds: \"considerably better\" and \"outperforms\" need "
+    "the interval to exclude 0 on the claimed side (not held when it excludes 0 on the other side, not "
+    "distinguishable when it contains 0); \"performs like the random policy\" needs the interval of "
+    "(navigator - random) to contain 0. With one seed the per-episode 95 % intervals decide instead: "
+    "apart, or overlapping.")
+
+
+def _judge(rows: list[dict], points: dict, a: tuple[str, int], b: tuple[str, int]) -> tuple[str, str]:
+    """(verdict 'a' | 'b' | 'tie', evidence) of a against b: paired with 2+ seeds, else the points."""
+    d = paired(rows, a, b) if rows else None
+    if d is not None and d.low is not None:
+        return d.verdict(), f"{a[0]} - {b[0]}: {d.text()}"
+    pa, pb = points[a], points[b]
+    return _compare(pa, pb), f"{a[0]} {_fmt(pa)}, {b[0]} {_fmt(pb)} (one seed: per-episode intervals)"
+
+
+UNTRAINED = "With no training both navigators perform like the random policy (the paper: 36.2 graph, 36.4 TD)."
+AT_1000 = "With about 1000 samples the graph search does considerably better than TD."
+FROM_10000 = "From about 10,000 samples TD outperforms the graph search."
+
+
+def claims(points: dict[tuple[str, int], Point], rows: list[dict] | None = None) -> list[Claim]:
+    """The three claims of the paper's Section V.A, judged on our results (:data:`CLAIM_RULES`)."""
+    rows = rows or []
     out = []
-    g0, t0 = points.get(("graph", 0)), points.get(("td", 0))
-    if g0 and t0:
-        ok = all(abs(p.mean - PAPER_UNTRAINED[m]) <= UNTRAINED_TOLERANCE * PAPER_UNTRAINED[m] for m, p in
-                 (("graph", g0), ("td", t0)))
-        out.append(Claim("With no training both give about 36 moves (paper: 36.2 graph, 36.4 TD).",
-                         "held" if ok else "not held",
-                         f"graph {_fmt(g0)}, TD {_fmt(t0)}; rule: each within {UNTRAINED_TOLERANCE:.0%} of the paper's value"))
-    g1, t1 = points.get(("graph", 1000)), points.get(("td", 1000))
-    if g1 and t1:
-        c = _compare(g1, t1)
-        out.append(Claim("With about 1000 samples the graph search does considerably better than TD.",
-                         {"a": "held", "b": "not held", "tie": "not distinguishable"}[c],
-                         f"at 1000: graph {_fmt(g1)}, TD {_fmt(t1)}; rule: 95 % intervals apart"))
+    if all(k in points for k in (("graph", 0), ("td", 0), ("random", 0))):
+        judged = [(m, *_judge(rows, points, (m, 0), ("random", 0))) for m in ("graph", "td")]
+        ok = all(v == "tie" for _, v, _ in judged)
+        out.append(Claim(UNTRAINED, "held" if ok else "not held", "; ".join(ev for _, _, ev in judged)))
     else:
-        out.append(Claim("With about 1000 samples the graph search does considerably better than TD.", "not measured", ""))
+        out.append(Claim(UNTRAINED, "not measured", ""))
+    if ("graph", 1000) in points and ("td", 1000) in points:
+        v, ev = _judge(rows, points, ("graph", 1000), ("td", 1000))
+        out.append(Claim(AT_1000, {"a": "held", "b": "not held", "tie": "not distinguishable"}[v], "at 1000: " + ev))
+    else:
+        out.append(Claim(AT_1000, "not measured", ""))
     big = sorted(s for (m, s) in points if m == "td" and s >= 10_000 and ("graph", s) in points)
     if big:
-        verdicts = {s: _compare(points[("td", s)], points[("graph", s)]) for s in big}
-        held = all(v == "a" for v in verdicts.values())
-        lost = any(v == "b" for v in verdicts.values())
-        ev = "; ".join(f"at {s}: TD {_fmt(points[('td', s)])}, graph {_fmt(points[('graph', s)])}" for s in big)
-        out.append(Claim("From about 10,000 samples TD outperforms the graph search.",
-                         "held" if held else ("not held" if lost else "not distinguishable"),
-                         ev + "; rule: TD better with 95 % intervals apart at every size >= 10,000"))
+        judged = {s: _judge(rows, points, ("td", s), ("graph", s)) for s in big}
+        held = all(v == "a" for v, _ in judged.values())
+        lost = any(v == "b" for v, _ in judged.values())
+        out.append(Claim(FROM_10000, "held" if held else ("not held" if lost else "not distinguishable"),
+                         "; ".join(f"at {s:,}: {ev}" for s, (_, ev) in judged.items())))
     else:
-        out.append(Claim("From about 10,000 samples TD outperforms the graph search.", "not measured",
-                         "no training size >= 10,000 in this run"))
+        out.append(Claim(FROM_10000, "not measured", "no training size >= 10,000 in this run"))
     return out

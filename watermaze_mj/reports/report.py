@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .. import io
 from ..experiments.metrics import STRATEGIES
-from .fig6 import Claim, Point, hybrid_check, strategy_shares
+from .fig6 import CLAIM_RULES, PAPER_RANDOM_LIKE, Claim, Point, hybrid_check, paired, strategy_shares
 
 PACKAGES = ("mujoco", "numpy", "scipy", "opencv-python-headless", "networkx", "matplotlib", "imageio",
             "imageio-ffmpeg", "tqdm", "gymnasium", "ray")
@@ -40,9 +40,12 @@ def git_commit(root: Path | None = None) -> str | None:
         return None
 
 
+LEARNERS = ("graph", "td", "hybrid", "mdp")
+
+
 def fig6_table(points: dict[tuple[str, int], Point]) -> str:
-    sizes = sorted({s for (m, s) in points if m in ("graph", "td", "hybrid")})
-    methods = [m for m in ("graph", "td", "hybrid") if any(k[0] == m for k in points)]
+    sizes = sorted({s for (m, s) in points if m in LEARNERS})
+    methods = [m for m in LEARNERS if any(k[0] == m for k in points)]
     lines = ["| training size | " + " | ".join(f"{m}: mean moves [95 % CI]" for m in methods) + " |",
              "|---|" + "---|" * len(methods)]
     for s in sizes:
@@ -82,8 +85,9 @@ def write_report(out: Path, *, scale: str, seeds: list[int], sim: str, camera: s
     if floor:
         lines.append(f"Oracle (knows its pose, steers at the platform with the same five actions; the floor): "
                      f"{floor.mean:.1f} [{floor.low:.1f}, {floor.high:.1f}] moves.")
-    lines += ["", "## The paper's claims", "", "| claim | here | evidence |", "|---|---|---|"]
+    lines += ["", "## The paper's claims", "", CLAIM_RULES, "", "| claim | here | evidence |", "|---|---|---|"]
     lines += [f"| {c.text} | **{c.held}** | {c.evidence} |" for c in claim_list]
+    lines += _baseline_lines(rows or []) + _diagnostics_section(rows or []) + _gaps(points, rows or [])
     lines += _hybrid_section(points) + _strategy_section(rows or [])
     if table1_md:
         lines += ["", "## Table I: SOFM size and node coverage", "", table1_md, "",
@@ -98,6 +102,63 @@ def write_report(out: Path, *, scale: str, seeds: list[int], sim: str, camera: s
     lines += ["", "## Timings", "", "| stage | seconds |", "|---|---|"]
     lines += [f"| {k} | {v:.1f} |" for k, v in timings.items()]
     return io.write_text(out / "report.md", "\n".join(lines) + "\n")
+
+
+def _baseline_lines(rows: list[dict]) -> list[str]:
+    """The learners against the random policy, paired, at 1000 samples (how far above chance they are)."""
+    lines = []
+    for m in LEARNERS:
+        d = paired(rows, (m, 1000), ("random", 0))
+        if d is not None:
+            lines.append(f"- {m} at 1000 samples minus the random policy: {d.text()} moves")
+    return ["", "Against the random policy (paired):", "", *lines] if lines else []
+
+
+DIAGNOSTICS = (("single_observation_share", "decisions on a once-seen (node, action)"),
+               ("trapped_share", "trapped episodes (one (node, action) 5+ times)"),
+               ("avoidance_share", "avoidance moves"), ("training_self_share", "self-transitions in the training data"))
+
+
+def _diagnostics_section(rows: list[dict]) -> list[str]:
+    """Per method and training size, the mean diagnostics across seeds (experiments/diagnostics.py)."""
+    groups: dict = {}
+    for r in rows:
+        if "diagnostics" in r:
+            groups.setdefault((r["method"], r["training_size"]), []).append(r["diagnostics"])
+    if not groups:
+        return []
+
+    def cell(values):
+        v = [x for x in values if x is not None]
+        return f"{100 * sum(v) / len(v):.0f} %" if v else ""
+
+    lines = ["", "## Diagnostics: why each point is where it is", "",
+             "Means over the seeds (experiments/diagnostics.py): " + "; ".join(f"**{i + 1}** {text}"
+                                                                            for i, (_, text) in enumerate(DIAGNOSTICS)) + ".",
+             "", "| method | training size | " + " | ".join(str(i + 1) for i in range(len(DIAGNOSTICS))) + " |",
+             "|---|---|" + "---|" * len(DIAGNOSTICS)]
+    order = {m: k for k, m in enumerate((*LEARNERS, "random", "oracle"))}
+    for (m, n), ds in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 99), kv[0][1])):
+        lines.append(f"| {m} | {n:,} | " + " | ".join(cell([d.get(k) for d in ds]) for k, _ in DIAGNOSTICS) + " |")
+    return lines
+
+
+def _gaps(points, rows: list[dict]) -> list[str]:
+    """The two gaps to the paper that stay open, measured."""
+    rand = points.get(("random", 0))
+    shares = [r["diagnostics"]["training_self_share"] for r in rows
+              if r.get("method") == "graph" and r.get("diagnostics", {}).get("training_self_share") is not None
+              and r["training_size"] == max(x["training_size"] for x in rows)]
+    lines = ["", "## Gaps to the paper that stay open", ""]
+    if rand:
+        lines.append(f"- The random policy needs {rand.mean:.1f} moves here; the paper's untrained navigators, "
+                     f"random-like, needed {PAPER_RANDOM_LIKE:.1f}: its room, robot and timeout differ in details the "
+                     "paper does not give.")
+    if shares:
+        lines.append(f"- {100 * sum(shares) / len(shares):.0f} % of the graph's training moves stay in their node "
+                     "with this SOFM; the paper says \"about half\" (Table I's self-transition column shows how the "
+                     "share grows as the map shrinks).")
+    return lines if len(lines) > 3 else []
 
 
 def _hybrid_section(points) -> list[str]:

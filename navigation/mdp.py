@@ -1,0 +1,160 @@
+"""A model-based navigator beyond the paper: the learned transition model, solved exactly for the
+fewest expected moves to GOAL under the episode's cap of moves.
+
+The model is the graph navigator's counts with a prior: from node A, action C leads to B with
+
+    P(B | A, C) = (n(A,C,B) + alpha q(B | A)) / (n(A,C) + alpha),
+
+``q(B | A) = n(A,B) / n(A)`` being where any action from A was seen to lead (a never-tried action
+is taken to behave like A's average), and a never-seen node staying where it is. The episode's
+count is its moves on reaching GOAL, else the cap H (``horizon``, the 50 moves of an episode), so
+with k moves left the expected count still to come is, by finite-horizon value iteration,
+
+    J_0(A) = 0,    J_k(A) = min_C [ 1 + sum_{B != GOAL} P(B | A, C) J_{k-1}(B) ]
+
+(a miss costs the moves that remain, which is what the cap makes it cost). ``act`` takes the
+minimising action for the moves left in the episode from the precomputed table ``Q[k, A, C]``
+(replanning after every move costs a lookup), ties broken at random; where the model knows
+nothing (all actions equal) that is a random action, as the graph's fallback.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from navigation import storage
+from navigation.base import GOAL, N_ACTIONS, Navigator, check_action, check_next_node, check_node, check_rng
+from navigation.errors import NavigatorError
+
+TIE = 1e-9
+"""Expected counts closer than this are ties."""
+
+
+def model(counts: np.ndarray, alpha: float) -> np.ndarray:
+    """(n, 5, n+1) P(B | A, C) of counts n(A, C, B) (GOAL last) with prior count ``alpha`` (module
+    docstring). Rows sum to 1."""
+    n = counts.shape[0]
+    counts = counts.astype(np.float64)
+    by_node = counts.sum(axis=1)  # n(A, B)
+    total = by_node.sum(axis=1, keepdims=True)  # n(A)
+    q = np.where(total > 0, by_node / np.maximum(total, 1), 0.0)
+    q[np.arange(n), np.arange(n)] += (total[:, 0] == 0)  # a never-seen node: it stays where it is
+    tried = counts.sum(axis=2, keepdims=True)  # n(A, C)
+    prior = np.broadcast_to(q[:, None, :], counts.shape)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = (counts + alpha * prior) / (tried + alpha)
+    return np.where(tried + alpha > 0, p, prior)  # alpha = 0 and an untried action: the prior
+
+
+def value_iteration(p: np.ndarray, horizon: int) -> np.ndarray:
+    """Q[k, A, C] for k = 0..horizon moves left: the expected count still to come after taking C in A
+    (Q[0] = 0: no move left). ``p``: (n, 5, n+1) transition probabilities, GOAL last."""
+    n = p.shape[0]
+    q = np.zeros((horizon + 1, n, N_ACTIONS))
+    j = np.zeros(n)  # J_{k-1}(B) for B != GOAL; J(GOAL) = 0
+    to_nodes = p[:, :, :n]
+    for k in range(1, horizon + 1):
+        q[k] = 1.0 + to_nodes @ j
+        j = q[k].min(axis=1)
+    return q
+
+
+class MDPNavigator(Navigator):
+    """The learned model solved by value iteration (module docstring).
+
+    ``n_nodes``: SOFM nodes; ``horizon``: the most moves of an episode (50); ``alpha``: the prior
+    count (>= 0; 0 is the counts alone). Learns by counting like the graph navigator (``observe``
+    while ``learning``, or ``add_transitions``); the table is recomputed after new data.
+    """
+
+    kind = "mdp"
+
+    def __init__(self, n_nodes: int, horizon: int = 50, alpha: float = 1.0) -> None:
+        super().__init__(n_nodes)
+        if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
+            raise NavigatorError(f"horizon must be an integer >= 1 (the moves of an episode), got {horizon!r}")
+        if isinstance(alpha, bool) or not isinstance(alpha, (int, float)) or not (math.isfinite(alpha) and alpha >= 0):
+            raise NavigatorError(f"alpha (the prior count) must be a finite number >= 0, got {alpha!r}")
+        self.horizon, self.alpha = int(horizon), float(alpha)
+        self._counts = np.zeros((self.n_nodes, N_ACTIONS, self.n_nodes + 1), dtype=np.int64)
+        self._q: np.ndarray | None = None
+        self._moves = 0
+
+    # data
+
+    @property
+    def counts(self) -> np.ndarray:
+        view = self._counts.view()
+        view.flags.writeable = False
+        return view
+
+    def _learn(self, node: int, action: int, next_node: int, reward: float) -> None:
+        self._counts[node, action, self.n_nodes if next_node == GOAL else next_node] += 1
+        self._q = None
+
+    def add_transitions(self, nodes, actions, next_nodes) -> None:
+        """Count many transitions at once (arrays of equal length; GOAL allowed in next_nodes)."""
+        a, c, b = (np.asarray(x).reshape(-1) for x in (nodes, actions, next_nodes))
+        if not (a.shape == c.shape == b.shape):
+            raise NavigatorError(f"nodes, actions and next_nodes must have equal lengths, got {a.size}, {c.size}, {b.size}")
+        bad_a = (a < 0) | (a >= self.n_nodes)
+        bad_c = (c < 0) | (c >= N_ACTIONS)
+        bad_b = ((b < 0) & (b != GOAL)) | (b >= self.n_nodes)
+        for bad, values, check in ((bad_a, a, lambda v: check_node(v, self.n_nodes)), (bad_c, c, check_action),
+                                   (bad_b, b, lambda v: check_next_node(v, self.n_nodes))):
+            if bad.any():
+                check(int(values[np.argmax(bad)]))
+        np.add.at(self._counts, (a, c, np.where(b == GOAL, self.n_nodes, b)), 1)
+        self._q = None
+
+    # planning
+
+    @property
+    def table(self) -> np.ndarray:
+        """Q[k, A, C] (module docstring), recomputed after new data."""
+        if self._q is None:
+            self._q = value_iteration(model(self._counts, self.alpha), self.horizon)
+        return self._q
+
+    def expected_moves(self, node: int, moves_left: int | None = None) -> float:
+        """The expected count still to come from ``node`` with ``moves_left`` (default the horizon)."""
+        k = self.horizon if moves_left is None else int(moves_left)
+        return float(self.table[k, check_node(node, self.n_nodes)].min())
+
+    def reset(self) -> None:
+        self._moves = 0
+
+    def act(self, node: int, rng: np.random.Generator) -> int:
+        """The action with the fewest expected moves for the moves left in this episode."""
+        node = check_node(node, self.n_nodes)
+        check_rng(rng)
+        k = max(1, self.horizon - self._moves)
+        self._moves += 1
+        q = self.table[k, node]
+        best = np.flatnonzero(q <= q.min() + TIE)
+        return int(best[0]) if len(best) == 1 else int(best[rng.integers(len(best))])
+
+    # persistence
+
+    def _meta(self) -> dict:
+        return {"n_nodes": self.n_nodes, "horizon": self.horizon, "alpha": self.alpha}
+
+    def _arrays(self) -> dict[str, np.ndarray]:
+        return {"counts": self._counts}
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "MDPNavigator":
+        name = os.fspath(path)
+        header, arrays = storage.read_navigator(name)
+        storage.check_kind(name, header, cls.kind)
+        storage.check_nodes(name, header, expect_nodes)
+        nav = cls(header["n_nodes"], header["horizon"], header["alpha"])
+        counts = storage.check_array(name, arrays, "counts", nav._counts.shape)
+        if not np.issubdtype(counts.dtype, np.integer) or (counts < 0).any():
+            raise NavigatorError(f"{name!r}: 'counts' must be non-negative integers")
+        nav._counts[...] = counts
+        nav.provenance = header.get("provenance")
+        return nav
