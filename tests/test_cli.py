@@ -74,3 +74,39 @@ def test_demo_writes_images_and_a_csv(tmp_path):
     rows = (tmp_path / "episodes.csv").read_text().splitlines()
     assert rows[0].startswith("episode,step,t,x,y,heading,action,node,on_platform")
     assert len(rows) > 3
+
+
+# --------------------------------------------------------------------------- --set
+
+
+def parsed(*argv):
+    from watermaze_mj.cli import build_parser
+    from watermaze_mj.commands import load_cfg
+
+    return load_cfg(build_parser().parse_args(["render", "--pose", "5", "4", "0", "--out", "x", *argv]))
+
+
+def test_set_overrides_keys_as_a_toml_file_would(tmp_path):
+    toml = tmp_path / "c.toml"
+    toml.write_text("[td]\nlam = 0.5\n[platform]\nx = 3.0\n")
+    cfg = parsed("--config", str(toml), "--set", "td.lam=0", "--set", "graph.normalisation=state-action",
+                 "--set", 'td.test_policy="greedy"', "--set", "panels.north.widths=[0.6, 1.2, 0.8, 1.0, 0.4]",
+                 "--set", "episode.max_moves=40")
+    assert cfg.td.lam == 0.0 and cfg.platform.x == 3.0  # --set after --config; the file's other keys stay
+    assert cfg.graph.normalisation == "state-action" and cfg.td.test_policy == "greedy"
+    assert cfg.panels.north.widths[-1] == 0.4 and cfg.episode.max_moves == 40
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--set", "td"], "argument --set: expected SECTION.KEY=VALUE (e.g. td.lam=0), got 'td'"),
+    (["--set", "lam=0"], "argument --set: expected SECTION.KEY=VALUE (e.g. td.lam=0), got 'lam=0'"),
+    (["--set", "td.lamda=0"], "unknown config key 'td.lamda'; allowed keys here: gamma, lam"),
+    (["--set", "td.lam=abc"], "config key 'td.lam' must be a finite number, got 'abc'"),
+    (["--set", "td.lam=2"], "config key 'td.lam' must be in [0, 1], got 2.0"),
+    (["--set", "graph.normalisation=nodes"], "config key 'graph.normalisation' is 'nodes'; choose from"),
+    (["--set", "panels.north=1", "--set", "panels.north.widths=[1]"], "'north' is set as a value and as a table"),
+])
+def test_a_bad_set_is_one_line_and_exit_2(tmp_path, capsys, args, message):
+    assert main(["render", "--pose", "5", "4", "0", "--out", str(tmp_path), *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err

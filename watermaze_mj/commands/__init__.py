@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
+import tomllib
 from pathlib import Path
 from typing import Callable
 
@@ -37,6 +39,9 @@ def command(name: str, help: str, configure: Callable[[argparse.ArgumentParser],
 
 def common_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, default=None, metavar="FILE.toml", help="a TOML file overriding the defaults")
+    p.add_argument("--set", dest="sets", action="append", type=setting, default=[], metavar="SECTION.KEY=VALUE",
+                   help="override one config key (repeatable; after --config): a TOML value, e.g. "
+                        "--set graph.normalisation=state-action --set td.lam=0 --set 'panels.north.widths=[0.6, 1]'")
     p.add_argument("--seed", type=nonneg_int, default=0, metavar="N", help="the random seed (default 0)")
 
 
@@ -104,8 +109,32 @@ def out_dir(path: Path) -> Path:
     return path
 
 
+def setting(text: str) -> tuple[str, object]:
+    """argparse type: ``SECTION.KEY=VALUE`` -> (dotted key, value). The value is read as TOML (a number,
+    ``true``, a quoted string, a list); a bare word that is not TOML is taken as a string."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)+", key):
+        raise argparse.ArgumentTypeError(f"expected SECTION.KEY=VALUE (e.g. td.lam=0), got {text!r}")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return key, value
+
+
 def load_cfg(args) -> Config:
-    return load_config(args.config) if args.config else Config.default()
+    """The config of ``--config`` (or the defaults) with every ``--set`` applied, validated as a TOML file is."""
+    overrides: dict = {}
+    for key, value in getattr(args, "sets", []):
+        *path, last = key.split(".")
+        node = overrides
+        for part in path:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise UsageError(f"--set {key}: {part!r} is set as a value and as a table")
+        node[last] = value
+    return load_config(args.config, overrides or None)
 
 
 SIM_HELP = "physics (MuJoCo wheels, the default) or kinematic (the same moves computed exactly, fast)"
