@@ -115,7 +115,7 @@ class TDNavigator(Navigator):
         update: str = "episode",
         traces: str = "replacing",
         test_policy: str = "softmax",
-        test_temperature: float = 0.05,
+        test_temperature: float = 0.02,
         test_epsilon: float = 0.1,
     ) -> None:
         super().__init__(n_nodes)
@@ -243,9 +243,9 @@ class TDNavigator(Navigator):
 
     SETTINGS = ("n_nodes", "seed", "gamma", "lam", "lr", "init_scale", "exploration",
                 "epsilon", "temperature", "update", "traces", "test_policy", "test_temperature", "test_epsilon")
-    DEFAULTS = {"test_policy": "greedy-ties", "test_temperature": 0.05, "test_epsilon": 0.1}
-    """What files written before a setting existed meant by it (their navigators acted greedily)."""
     """The constructor arguments, saved with the weights."""
+    DEFAULTS = {"test_policy": "greedy-ties", "test_temperature": 0.02, "test_epsilon": 0.1}
+    """What files written before a setting existed meant by it (their navigators acted greedily, ties at random)."""
 
     def _meta(self) -> dict:
         return {name: getattr(self, name) for name in self.SETTINGS}

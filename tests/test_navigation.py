@@ -649,14 +649,18 @@ def test_td_test_policies_are_seeded_and_repeatable(policy):
 
 def test_untrained_td_tests_like_the_random_policy_only_with_softmax():
     """Random initial preferences (+-0.01): greedy always takes the same action in a node (loops);
-    softmax at the default temperature is close to uniform."""
+    softmax at the default temperature (0.02) tries every action: no two preferences differ by more
+    than 0.02, so no action is more than e times as likely as another (each >= 1 / (1 + 4e))."""
     greedy = TDNavigator(1, seed=0, test_policy="greedy")
     soft = TDNavigator(1, seed=0)
+    assert soft.test_temperature == 0.02 and soft.init_scale == 0.01
     greedy.learning = soft.learning = False
     rng = np.random.default_rng(0)
     assert len({greedy.act(0, rng) for _ in range(200)}) == 1
-    counts = np.bincount([soft.act(0, rng) for _ in range(5000)], minlength=5)
-    assert counts.min() > 700 and counts.max() < 1300  # uniform: 1000 each; exp(+-0.02 / 0.05) at most
+    shares = np.bincount([soft.act(0, rng) for _ in range(5000)], minlength=5) / 5000
+    want = np.exp(soft.q[0] / 0.02) / np.exp(soft.q[0] / 0.02).sum()
+    np.testing.assert_allclose(shares, want, atol=0.02)  # the softmax of the preferences, sampled
+    assert shares.min() > 1 / (1 + 4 * np.e) and shares.max() / shares.min() < np.e * 1.3
 
 
 def test_trained_preferences_still_decide_under_softmax():

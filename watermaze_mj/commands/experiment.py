@@ -1,4 +1,4 @@
-"""Protocols beyond the paper: `watermaze experiment reversal|probe|dmp`."""
+"""Studies beyond the paper: `watermaze experiment reversal|probe|dmp|sensitivity`."""
 
 from __future__ import annotations
 
@@ -6,16 +6,39 @@ import argparse
 import time
 from pathlib import Path
 
+from ..maze import FAST, Backends
 from ..pipelines.protocols import PROTOCOLS, ProtocolSettings, run_protocol
-from . import UsageError, backend_arguments, backends_of, command, finite, load_cfg, nonneg_int, out_dir, pos_int
+from ..pipelines.sensitivity import Grid, run_sensitivity
+from . import (CAMERA_HELP, CAMERAS, SIM_HELP, SIMS, UsageError, command, finite, load_cfg, nonneg_int, out_dir,
+               pos_int)
+
+STUDIES = (*PROTOCOLS, "sensitivity")
+
+
+def sizes_arg(text: str) -> tuple[int, ...]:
+    """argparse type: ``0,1000,10000`` -> sorted distinct training sizes, the largest > 0."""
+    try:
+        sizes = sorted({int(t) for t in text.split(",") if t.strip()})
+    except ValueError:
+        sizes = []
+    if not sizes or sizes[0] < 0 or sizes[-1] < 1:
+        raise argparse.ArgumentTypeError(f"expected comma-separated non-negative integers, the largest > 0, got {text!r}")
+    return tuple(sizes)
 
 
 def _configure(p: argparse.ArgumentParser) -> None:
     d = ProtocolSettings()
-    p.add_argument("name", choices=PROTOCOLS, metavar="NAME", help="reversal, probe or dmp")
+    p.add_argument("name", choices=STUDIES, metavar="NAME",
+                   help="reversal, probe or dmp (protocols), or sensitivity (which readings of the paper decide "
+                        "graph vs TD)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="results folder; a rerun resumes")
-    p.add_argument("--seeds", type=pos_int, default=5, metavar="K", help="seeds --seed .. --seed + K - 1 (default 5)")
-    backend_arguments(p)
+    p.add_argument("--seeds", type=pos_int, default=None, metavar="K",
+                   help="seeds --seed .. --seed + K - 1 (default 5; sensitivity 10)")
+    p.add_argument("--sim", choices=SIMS, default=None,
+                   help=SIM_HELP.replace(", the default)", ")") + "; default physics, sensitivity kinematic")
+    p.add_argument("--camera", choices=CAMERAS, default=None,
+                   help=CAMERA_HELP.replace(", the default)", ")").replace("; chosen explicitly", "")
+                   + "; default rendered, sensitivity analytic")
     p.add_argument("--train", type=nonneg_int, default=d.train, metavar="N",
                    help=f"graph transitions and TD training moves before the protocol (default {d.train:,})")
     p.add_argument("--baseline", type=pos_int, default=d.baseline, metavar="E", help="reversal: episodes before the move")
@@ -26,13 +49,28 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--probe-moves", type=pos_int, default=d.probe_moves, metavar="M", help="probe: moves per trial")
     p.add_argument("--days", type=pos_int, default=d.days, metavar="D", help="dmp: days (a new platform each)")
     p.add_argument("--trials", type=pos_int, default=d.trials, metavar="T", help="dmp: trials per day (>= 2)")
+    g = Grid()
+    p.add_argument("--sizes", type=sizes_arg, default=None, metavar="LIST",
+                   help="sensitivity: training sizes (default the paper's: " + ",".join(map(str, g.sizes)) + ")")
+    p.add_argument("--episodes", type=pos_int, default=None, metavar="E",
+                   help=f"sensitivity: test episodes per point (default {g.episodes})")
     p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
     p.add_argument("--restart", action="store_true", help="clear the results of --out (made with other settings) "
                                                           "and start again")
 
 
-@command("experiment", "protocols beyond the paper: reversal, probe trials, delayed matching-to-place", _configure)
+def _backends(args, default: Backends) -> Backends:
+    return Backends(args.sim or default.sim, args.camera or default.camera)
+
+
+@command("experiment", "studies beyond the paper: reversal, probe trials, delayed matching-to-place, and the "
+                       "sensitivity of graph vs TD to the paper's readings", _configure)
 def cmd_experiment(args) -> None:
+    if args.name == "sensitivity":
+        return _sensitivity(args)
+    for flag in ("sizes", "episodes"):
+        if getattr(args, flag) is not None:
+            raise UsageError(f"--{flag} is a setting of `experiment sensitivity`, not of {args.name}")
     try:
         st = ProtocolSettings(train=args.train, baseline=args.baseline, after=args.after, window=args.window,
                               criterion=args.criterion, probe_moves=args.probe_moves, days=args.days,
@@ -41,7 +79,28 @@ def cmd_experiment(args) -> None:
         raise UsageError(f"--{str(exc).split()[0].replace('_', '-')}: {exc}") from None
     cfg, out = load_cfg(args), out_dir(args.out)
     t0 = time.perf_counter()
-    run_protocol(cfg, args.name, out, seeds=args.seeds, seed=args.seed, backends=backends_of(args), settings=st,
-                 workers=args.workers, restart=args.restart)
+    run_protocol(cfg, args.name, out, seeds=args.seeds or 5, seed=args.seed, backends=_backends(args, Backends()),
+                 settings=st, workers=args.workers, restart=args.restart)
     print(f"wrote {out}: report.md, {args.name}.png, {args.name}.csv, run.json; {time.perf_counter() - t0:.0f} s")
     print((out / "report.md").read_text())
+
+
+PROTOCOL_FLAGS = ("train", "baseline", "after", "window", "criterion", "probe_moves", "days", "trials")
+
+
+def _sensitivity(args) -> None:
+    d = ProtocolSettings()
+    for flag in PROTOCOL_FLAGS:
+        if getattr(args, flag) != getattr(d, flag):
+            raise UsageError(f"--{flag.replace('_', '-')} is a setting of the protocols (reversal, probe, dmp), "
+                             "not of sensitivity")
+    g = Grid()
+    grid = Grid(sizes=args.sizes or g.sizes, episodes=args.episodes or g.episodes)
+    cfg, out = load_cfg(args), out_dir(args.out)
+    t0 = time.perf_counter()
+    summary = run_sensitivity(cfg, out, seeds=args.seeds or 10, seed=args.seed, backends=_backends(args, FAST),
+                              grid=grid, workers=args.workers, restart=args.restart)
+    print(f"wrote {out}: report.md, claims.csv, fig6.csv, sensitivity.png, run.json; {time.perf_counter() - t0:.0f} s")
+    for t in summary["readings"]:
+        verdicts = ", ".join(c["held"] for c in t["claims"])
+        print(f"  graph {t['graph']}, TD lambda {t['lambda']:g} {t['test_policy']}: {verdicts}")

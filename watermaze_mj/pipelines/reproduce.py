@@ -135,25 +135,28 @@ RESULT_FIELDS = ("method", "training_size", "seed", "mean_moves", "success_rate"
 
 
 def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, backends: Backends,
-                  seed_dir: str, out: str, fingerprint: str) -> None:
+                  seed_dir: str, out: str, fingerprint: str, td_dir: str | None = None, label: str | None = None) -> None:
+    """One Fig. 6 point: ``method`` after ``size`` samples, ``episodes`` test episodes; ``td_dir``: the
+    TD checkpoints' folder (default ``seed_dir/td``); ``label``: the method's name in the row."""
     config = from_dict(cfg)
-    som, nav = _navigator(config, method, size, Path(seed_dir), seed)
+    td_folder = Path(td_dir) if td_dir is not None else Path(seed_dir) / "td"
+    som, nav = _navigator(config, method, size, Path(seed_dir), seed, td_folder)
     t0 = time.perf_counter()
     eps = evaluate(config, som, nav, episodes, seed, backends, workers=1)
-    row = {"method": method, "training_size": size, "seed": seed, **summarise(eps),
+    row = {"method": label or method, "training_size": size, "seed": seed, **summarise(eps),
            "sim": backends.sim, "camera": backends.camera,
            **strategy_summary(config, eps[: config.evaluation.strategy_episodes]),
-           "diagnostics": diagnostics(eps, nav, _training_self_share(method, size, Path(seed_dir))),
+           "diagnostics": diagnostics(eps, nav, _training_self_share(method, size, Path(seed_dir), td_folder)),
            "seconds": time.perf_counter() - t0, "fingerprint": of_file(fingerprint, out)}
     io.write_json(out, row)
 
 
-def _training_self_share(method: str, size: int, seed_dir: Path) -> float | None:
+def _training_self_share(method: str, size: int, seed_dir: Path, td_dir: Path) -> float | None:
     """The self-transition share of the training data a point's navigator learned from."""
     if size == 0 or method in ("random", "oracle"):
         return None
     if method == "td":
-        shares = json.loads((seed_dir / "td" / "done.json").read_text()).get("self_transitions", {})
+        shares = json.loads((td_dir / "done.json").read_text()).get("self_transitions", {})
         return shares.get(str(size))
     tr = load_transitions(seed_dir / "transitions.npz").head(size)
     return float((tr.nodes == tr.next_nodes).mean())
@@ -171,16 +174,25 @@ def strategy_summary(cfg: Config, episodes) -> dict:
             "strategy_episodes": len(ms), "measures": mean}
 
 
-def _navigator(cfg: Config, method: str, size: int, seed_dir: Path, seed: int):
+def _td_checkpoint(cfg: Config, td_dir: Path, size: int, som: SOFM):
+    """TD after ``size`` training moves, acting in tests by ``cfg``'s test policy (a test setting)."""
+    nav = load_navigator(td_dir / f"td-{size}.npz", expect_nodes=som.n_nodes)
+    nav.test_policy, nav.test_temperature, nav.test_epsilon = \
+        cfg.td.test_policy, cfg.td.test_temperature, cfg.td.test_epsilon
+    return nav
+
+
+def _navigator(cfg: Config, method: str, size: int, seed_dir: Path, seed: int, td_dir: Path | None = None):
     som = load_sofm(seed_dir / "som.npz")
+    td_dir = td_dir if td_dir is not None else seed_dir / "td"
     if method == "graph":
         tr = load_transitions(seed_dir / "transitions.npz", som)
         return som, graph_of(cfg, tr, size)
     if method == "td":
-        return som, load_navigator(seed_dir / "td" / f"td-{size}.npz", expect_nodes=som.n_nodes)
+        return som, _td_checkpoint(cfg, td_dir, size, som)
     if method == "hybrid":
         graph = graph_of(cfg, load_transitions(seed_dir / "transitions.npz", som), size)
-        td = load_navigator(seed_dir / "td" / f"td-{size}.npz", expect_nodes=som.n_nodes)
+        td = _td_checkpoint(cfg, td_dir, size, som)
         initial = td_navigator(cfg, som.n_nodes, seed).q  # TD's initial values, rebuilt from its seed
         return som, HybridNavigator.from_parts(graph, td, initial, cfg.graph.hybrid_min_count)
     if method == "mdp":

@@ -229,24 +229,26 @@ AT_1000 = "With about 1000 samples the graph search does considerably better tha
 FROM_10000 = "From about 10,000 samples TD outperforms the graph search."
 
 
-def claims(points: dict[tuple[str, int], Point], rows: list[dict] | None = None) -> list[Claim]:
-    """The three claims of the paper's Section V.A, judged on our results (:data:`CLAIM_RULES`)."""
+def claims(points: dict[tuple[str, int], Point], rows: list[dict] | None = None, graph: str = "graph",
+           td: str = "td") -> list[Claim]:
+    """The three claims of the paper's Section V.A, judged on our results (:data:`CLAIM_RULES`);
+    ``graph``, ``td``: the methods' names in ``rows`` and ``points`` (a reading's, in the sensitivity study)."""
     rows = rows or []
     out = []
-    if all(k in points for k in (("graph", 0), ("td", 0), ("random", 0))):
-        judged = [(m, *_judge(rows, points, (m, 0), ("random", 0))) for m in ("graph", "td")]
+    if all(k in points for k in ((graph, 0), (td, 0), ("random", 0))):
+        judged = [(m, *_judge(rows, points, (m, 0), ("random", 0))) for m in (graph, td)]
         ok = all(v == "tie" for _, v, _ in judged)
         out.append(Claim(UNTRAINED, "held" if ok else "not held", "; ".join(ev for _, _, ev in judged)))
     else:
         out.append(Claim(UNTRAINED, "not measured", ""))
-    if ("graph", 1000) in points and ("td", 1000) in points:
-        v, ev = _judge(rows, points, ("graph", 1000), ("td", 1000))
+    if (graph, 1000) in points and (td, 1000) in points:
+        v, ev = _judge(rows, points, (graph, 1000), (td, 1000))
         out.append(Claim(AT_1000, {"a": "held", "b": "not held", "tie": "not distinguishable"}[v], "at 1000: " + ev))
     else:
         out.append(Claim(AT_1000, "not measured", ""))
-    big = sorted(s for (m, s) in points if m == "td" and s >= 10_000 and ("graph", s) in points)
+    big = sorted(s for (m, s) in points if m == td and s >= 10_000 and (graph, s) in points)
     if big:
-        judged = {s: _judge(rows, points, ("td", s), ("graph", s)) for s in big}
+        judged = {s: _judge(rows, points, (td, s), (graph, s)) for s in big}
         held = all(v == "a" for v, _ in judged.values())
         lost = any(v == "b" for v, _ in judged.values())
         out.append(Claim(FROM_10000, "held" if held else ("not held" if lost else "not distinguishable"),

@@ -1,0 +1,170 @@
+"""`watermaze experiment sensitivity`: which readings of the paper decide its comparison of graph and TD.
+
+Fig. 6 at the paper's training sizes (0 to 100,000), 1000 test episodes per point, over a grid
+of readings, every seed with its own SOFM, data and test starts:
+
+- the graph's edge probability: ``state`` (the text's n(A,C,B) / n(A), the default),
+  ``state-action`` (Fig. 5's reading), ``pseudo-count`` (n(A,C,B) / (n(A,C) + alpha));
+- TD's trace decay lambda in {0, 0.9, 1}, each with its learning rate (:data:`TD_LAMBDAS`);
+- TD's test policy: ``greedy-ties`` (greedy, ties broken at random: the policy before the
+  readings were settled) and the default (``softmax``).
+
+A *reading* is one graph and one TD variant; for each, each of the paper's three claims is
+judged on paired per-seed differences (``reports/fig6.CLAIM_RULES``). A seed's collection of
+random-walk transitions serves every graph reading, and one TD training run per lambda serves
+both test policies (the test policy acts only at test time), so the grid costs 3 TD runs and
+one collection per seed, plus its evaluations. Resumable and fingerprinted like ``reproduce``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .. import io
+from ..config import Config, to_dict
+from ..experiments.executor import Task, run_tasks
+from ..experiments.runfolder import claim
+from ..fingerprint import digest
+from ..maze import FAST, Backends
+from ..reports.fig6 import CLAIM_RULES, aggregate, claims, write_fig6_csv
+from ..reports.report import git_commit, versions
+from ..reports.sensitivity import plot_small_multiples, write_sensitivity_report
+from .reproduce import RESULT_VERSION, SCALES, _maps, _seed_dir, _task, task_fingerprint
+
+GRAPH_READINGS = {
+    "state": {"normalisation": "state"},
+    "state-action": {"normalisation": "state-action"},
+    "pseudo-count": {"normalisation": "pseudo-count", "alpha": 1.0},
+}
+"""The graph readings: name -> ``[graph]`` overrides."""
+TD_LAMBDAS = {0.0: 0.3, 0.9: 0.1, 1.0: 0.1}
+"""lambda -> its learning rate: for 0 and 1 the best of 0.03, 0.1, 0.3 on training episodes (30,000 moves,
+seeds 100 and 101: ``benchmarks/td_settings.py lr``, docs/navigation.md); 0.9 keeps the default's 0.1,
+so that the study's first reading is the defaults."""
+TD_POLICIES = ("greedy-ties", "softmax")
+"""The test policies compared: the one before the readings were settled, and the default."""
+
+
+@dataclass(frozen=True)
+class Grid:
+    sizes: tuple[int, ...] = SCALES["paper"].sizes
+    episodes: int = 1000
+    graph: tuple[str, ...] = tuple(GRAPH_READINGS)
+    lambdas: tuple[float, ...] = tuple(TD_LAMBDAS)
+    policies: tuple[str, ...] = TD_POLICIES
+
+
+def graph_name(g: str) -> str:
+    return f"graph:{g}"
+
+
+def td_name(lam: float, policy: str) -> str:
+    return f"td:lambda={lam:g},{policy}"
+
+
+def readings(grid: Grid) -> list[tuple[str, float, str]]:
+    """(graph reading, lambda, test policy) of every reading of the grid, the default first."""
+    out = [(g, lam, p) for g in grid.graph for lam in grid.lambdas for p in grid.policies]
+    default = ("state", 0.9, "softmax")
+    return sorted(out, key=lambda r: r != default)
+
+
+def _td_cfg(cfg: Config, lam: float) -> Config:
+    return cfg.replace(td={"lam": lam, "lr": TD_LAMBDAS.get(lam, cfg.td.lr)})
+
+
+def _tasks(cfg: Config, out: Path, seeds: list[int], grid: Grid, backends: Backends, run_fp: str) -> list[Task]:
+    top = max(grid.sizes)
+    tasks = []
+    for s in seeds:
+        d = _seed_dir(out, s)
+        common = {"cfg": to_dict(cfg), "seed": s, "backends": backends, "som": str(d / "som.npz")}
+        tasks.append(_task(run_fp, f"collect-{s}", "task_collect", str(d / "transitions.npz"), {**common, "n": top}))
+    dirs = [_seed_dir(out, s) for s in seeds]
+    for lam in grid.lambdas:
+        key = f"td-lambda={lam:g}"
+        tcfg = to_dict(_td_cfg(cfg, lam))
+        if backends.lockstep:  # the fast path: all seeds' runs of this lambda in lock step, one task
+            folders = [d / key for d in dirs]
+            outs = [str(f / "done.json") for f in folders]
+            fp = task_fingerprint(run_fp, key)
+            files = tuple(outs[:-1]) + tuple(str(f / f"td-{n}.npz") for f in folders for n in sorted(set(grid.sizes)))
+            tasks.append(Task(key, "watermaze_mj.pipelines.reproduce:task_train_td_lockstep", outs[-1],
+                              {"cfg": tcfg, "seeds": seeds, "moves": top, "checkpoints": list(grid.sizes),
+                               "backends": backends, "soms": [str(d / "som.npz") for d in dirs],
+                               "folders": [str(f) for f in folders], "outs": outs, "fingerprint": fp},
+                              fingerprint=fp, files=files))
+            continue
+        for s, d in zip(seeds, dirs):  # physics or rendering: one run per seed, in parallel
+            f = d / key
+            tasks.append(_task(run_fp, f"{key}-{s}", "task_train_td", str(f / "done.json"),
+                               {"cfg": tcfg, "seed": s, "backends": backends, "som": str(d / "som.npz"),
+                                "moves": top, "checkpoints": list(grid.sizes), "folder": str(f)},
+                               files=tuple(str(f / f"td-{n}.npz") for n in sorted(set(grid.sizes)))))
+    tasks.sort(key=lambda t: not t.key.startswith("td-"))  # the long runs first
+    evaluations = []
+    for s in seeds:
+        d = _seed_dir(out, s)
+        points = [("random", "random", 0, cfg, (), None)]
+        for g in grid.graph:
+            gcfg = cfg.replace(graph=GRAPH_READINGS[g])
+            points += [(graph_name(g), "graph", n, gcfg, (f"collect-{s}",), None) for n in grid.sizes]
+        for lam in grid.lambdas:
+            for p in grid.policies:
+                tcfg = _td_cfg(cfg, lam).replace(td={"test_policy": p})
+                key = f"td-lambda={lam:g}"
+                after = (key,) if backends.lockstep else (f"{key}-{s}",)
+                points += [(td_name(lam, p), "td", n, tcfg, after, str(d / key)) for n in grid.sizes]
+        for label, method, n, pcfg, after, td_dir in points:
+            path = str(out / "results" / f"{label.replace(':', '_').replace(',', '_')}-{n}-seed{s}.json")
+            kwargs = {"cfg": to_dict(pcfg), "seed": s, "method": method, "size": n, "episodes": grid.episodes,
+                      "backends": backends, "seed_dir": str(d), "td_dir": td_dir, "label": label}
+            evaluations.append(_task(run_fp, f"{label}-{n}-{s}", "task_evaluate", path, kwargs,
+                                     after=after if max(grid.sizes) > 0 else ()))
+    evaluations.sort(key=lambda t: t.kwargs["size"])  # the untrained (the longest episodes) first
+    return tasks + evaluations
+
+
+DERIVED = ("results", "seed-*", "fig6.csv", "sensitivity.png", "claims.csv", "report.md", "run.json")
+
+
+def run_sensitivity(cfg: Config, out: Path, seeds: int = 10, seed: int = 0, backends: Backends = FAST,
+                    grid: Grid = Grid(), workers: int | None = None, executor: str = "local", progress: bool = True,
+                    restart: bool = False) -> dict:
+    """Run (or resume) the sensitivity study into ``out`` (module docstring); returns run.json's summary."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    seed_list = [seed + k for k in range(seeds)]
+    settings = json.loads(json.dumps({
+        "command": "experiment sensitivity", "seeds": seed_list, "grid": grid.__dict__, "td_lambdas": TD_LAMBDAS,
+        "backends": {"sim": backends.sim, "camera": backends.camera}, "config": to_dict(cfg),
+        "formats": {"results": RESULT_VERSION}}, default=list))
+    run_fp = claim(out, settings, DERIVED, restart)
+    timings = {}
+    t = time.perf_counter()
+    _maps(cfg, out, seed_list, backends.camera, workers, progress, run_fp)
+    timings["maps"] = time.perf_counter() - t
+    t = time.perf_counter()
+    tasks = _tasks(cfg, out, seed_list, grid, backends, run_fp)
+    run_tasks(tasks, executor=executor, workers=workers, desc="sensitivity", progress=progress)
+    timings["training + evaluation"] = time.perf_counter() - t
+    rows = [json.loads(Path(task.out).read_text()) for task in tasks if task.fn.endswith(":task_evaluate")]
+    write_fig6_csv(out / "fig6.csv", rows)
+    points = aggregate(rows, cfg.episode.max_moves)
+    table = []
+    for g, lam, p in readings(grid):
+        verdicts = claims(points, rows, graph=graph_name(g), td=td_name(lam, p))
+        table.append({"graph": g, "lambda": lam, "lr": TD_LAMBDAS.get(lam, cfg.td.lr), "test_policy": p,
+                      "claims": [c.__dict__ for c in verdicts]})
+    plot_small_multiples(points, grid, out / "sensitivity.png", graph_name, td_name)
+    write_sensitivity_report(out, table, rows, points, grid, seed_list, backends, timings, CLAIM_RULES,
+                             graph_name, td_name)
+    summary = {"experiment": "sensitivity", "seeds": seed_list, "grid": grid.__dict__, "td_lambdas": TD_LAMBDAS,
+               "sim": backends.sim, "camera": backends.camera, "config": to_dict(cfg), "readings": table,
+               "timings_s": timings, "minutes": sum(timings.values()) / 60, "versions": versions(),
+               "commit": git_commit(), "settings_fingerprint": digest(settings)}
+    io.write_json(out / "run.json", summary)
+    return summary
