@@ -10,6 +10,8 @@ Protocol (``Navigator``), called by the experiment runner::
 
 A navigator whose class sets ``uses_pose = True`` (the oracle) is also given the true
 pose: ``act(node, rng, pose=(x, y, heading))``.
+One that sets ``uses_moves_left = True`` (the mdp navigator) is given the moves left in
+its episode: ``act(node, rng, moves_left=k)``.
 
 See docs/navigation.md.
 """

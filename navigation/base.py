@@ -133,6 +133,10 @@ class Navigator(abc.ABC):
 
     uses_pose: ClassVar[bool] = False
     """True for a navigator that is given the true pose (``act(node, rng, pose=...)``): the oracle."""
+    uses_moves_left: ClassVar[bool] = False
+    """True for a navigator whose decision depends on the moves left in the episode
+    (``act(node, rng, moves_left=k)``): the mdp navigator. The runner passes it, so one
+    navigator can serve many episodes at once (lock step) without keeping their clocks."""
 
     def __init__(self, n_nodes: int | None) -> None:
         self.n_nodes: int | None = None if n_nodes is None else check_count("n_nodes", n_nodes)

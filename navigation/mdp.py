@@ -71,6 +71,7 @@ class MDPNavigator(Navigator):
     """
 
     kind = "mdp"
+    uses_moves_left = True
 
     def __init__(self, n_nodes: int, horizon: int = 50, alpha: float = 1.0) -> None:
         super().__init__(n_nodes)
@@ -127,11 +128,17 @@ class MDPNavigator(Navigator):
     def reset(self) -> None:
         self._moves = 0
 
-    def act(self, node: int, rng: np.random.Generator) -> int:
-        """The action with the fewest expected moves for the moves left in this episode."""
+    def act(self, node: int, rng: np.random.Generator, moves_left: int | None = None) -> int:
+        """The action with the fewest expected moves for the moves left in this episode:
+        ``moves_left`` as the runner gives it (``uses_moves_left``), else counted here since
+        ``reset`` (one episode at a time); clipped to ``1..horizon``."""
         node = check_node(node, self.n_nodes)
         check_rng(rng)
-        k = max(1, self.horizon - self._moves)
+        if moves_left is None:
+            moves_left = self.horizon - self._moves
+        elif isinstance(moves_left, bool) or not isinstance(moves_left, (int, np.integer)):
+            raise NavigatorError(f"moves_left must be an integer, got {moves_left!r}")
+        k = min(max(1, int(moves_left)), self.horizon)
         self._moves += 1
         q = self.table[k, node]
         best = np.flatnonzero(q <= q.min() + TIE)

@@ -7,7 +7,7 @@ import pytest
 from navigation import RandomNavigator
 from watermaze_mj import Config
 from watermaze_mj.experiments.maps import train_sofm
-from watermaze_mj.reports.fig6 import Point, aggregate, claims, plot_fig6
+from watermaze_mj.reports.fig6 import Point, aggregate, claims, mdp_check, plot_fig6
 from watermaze_mj.maze import Backends
 from watermaze_mj.pipelines.video import record_trials
 
@@ -63,6 +63,18 @@ def test_claims_are_judged_on_paired_per_seed_differences():
                         random_0=[30, 25, 33])
     c = claims(aggregate(flipped), flipped)
     assert [x.held for x in c[:2]] == ["not held", "not held"]
+
+
+def test_the_mdp_navigator_is_judged_against_the_best_other_method_and_its_targets():
+    rows = seed_rows(graph_1000=[30, 22, 34], td_1000=[31, 23, 35], mdp_1000=[29.5, 21, 33.8],
+                     graph_3000=[24, 20, 26], td_3000=[23, 21, 25], mdp_3000=[21, 19, 22],
+                     graph_100000=[13, 12, 14], td_100000=[16, 15, 17], mdp_100000=[13.5, 12.6, 14.4])
+    checks = {s: (v, ev) for s, v, ev in mdp_check(aggregate(rows), rows)}
+    assert checks[1000][0] == "held" and "mdp - graph: -0.6 [" in checks[1000][1]
+    # at 3000 below the best (td) on every seed, but its mean 20.7 misses the target of 20
+    assert checks[3000][0] == "not held" and "target <= 20: 20.7" in checks[3000][1]
+    # at 100,000 worse than the graph on every seed by 0.4-0.6: the paired interval lies above 0
+    assert checks[100000][0] == "not held" and "mdp - graph: +0.5 [" in checks[100000][1]
 
 
 def test_aggregate_uses_a_t_interval_across_seeds(tmp_path):

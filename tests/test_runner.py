@@ -8,8 +8,8 @@ from watermaze_mj import Config
 from watermaze_mj.experiments import training
 from watermaze_mj.experiments.maps import train_sofm
 from watermaze_mj.experiments.runner import EpisodeSpec, Job, run
-from watermaze_mj.experiments.training import (MazeContext, collect_transitions, evaluate, oracle_navigator,
-                                               train_td, train_td_seeds)
+from watermaze_mj.experiments.training import (MazeContext, collect_transitions, evaluate, mdp_of,
+                                               oracle_navigator, train_td, train_td_seeds)
 from watermaze_mj.maze import FAST, BatchedMaze
 from watermaze_mj.task import Task
 
@@ -22,9 +22,10 @@ FIELDS = ("poses", "nodes", "actions", "avoided", "on_platform", "sim_time")
 def setup():
     cfg = Config.default().replace(sofm={"rows": 8, "cols": 8, "train_samples": 2000})
     som = train_sofm(cfg, seed=0, camera="analytic")
-    graph = collect_transitions(cfg, som, 1000, seed=0, backends=FAST).graph()
+    tr = collect_transitions(cfg, som, 1000, seed=0, backends=FAST)
     td = train_td(cfg, som, 1000, seed=0, backends=FAST)[1000]
-    return cfg, som, {"graph": graph, "td": td, "random": RandomNavigator(som.n_nodes), "oracle": oracle_navigator(cfg)}
+    return cfg, som, {"graph": tr.graph(), "td": td, "random": RandomNavigator(som.n_nodes),
+                      "oracle": oracle_navigator(cfg), "mdp": mdp_of(cfg, tr)}
 
 
 def assert_same_episodes(a, b):
@@ -35,8 +36,10 @@ def assert_same_episodes(a, b):
         assert x.moves == y.moves
 
 
-@pytest.mark.parametrize("kind", ["graph", "td", "random", "oracle"])
+@pytest.mark.parametrize("kind", ["graph", "td", "random", "oracle", "mdp"])
 def test_episodes_in_lock_step_equal_one_robot_at_a_time(setup, kind):
+    """(The mdp navigator decides by the moves left in each episode: the runner gives them, as 40
+    episodes at once share one navigator.)"""
     cfg, som, navs = setup
     together = evaluate(cfg, som, navs[kind], 40, seed=3, backends=FAST)  # 40 robots, one step for all
     alone = evaluate(cfg, som, navs[kind], 40, seed=3, backends=FAST, chunk=1)  # one robot per episode

@@ -67,6 +67,8 @@ def test_a_rerun_resumes_and_other_settings_are_refused(study):
     again = run_sensitivity(CFG, out, seeds=2, backends=FAST, grid=GRID, workers=1, progress=False)
     assert again["readings"] == summary["readings"]
     assert {p: p.stat().st_mtime_ns for p in (out / "results").glob("*.json")} == stamp  # nothing recomputed
+    sessions = json.loads((out / "run.json").read_text())["sessions"]
+    assert [x["tasks_run"] for x in sessions] == [again["sessions"][0]["tasks"], 0]  # the first session did it all
     with pytest.raises(InputError, match="episodes"):
         run_sensitivity(CFG, out, seeds=2, backends=FAST, grid=Grid(sizes=(0, 60, 300), episodes=7), workers=1,
                         progress=False)
@@ -88,3 +90,24 @@ def test_bad_arguments_are_one_line_with_exit_code_2(tmp_path, capsys, argv, mes
 def test_grid_settings_belong_to_the_sensitivity_study(tmp_path, capsys):
     assert main(["experiment", "probe", "--out", str(tmp_path), "--sizes", "0,10"]) == 2
     assert "--sizes is a setting of `experiment sensitivity`" in capsys.readouterr().err
+
+
+def test_the_setting_that_decides_a_claim_is_named():
+    from watermaze_mj.pipelines.sensitivity import Grid as G
+    from watermaze_mj.reports.sensitivity import deciders
+
+    def row(g, lam, p, v1, v2, v3):
+        return {"graph": g, "lambda": lam, "test_policy": p, "claims": [{"held": v} for v in (v1, v2, v3)]}
+
+    table = [row(g, lam, p, "held" if p == "softmax" else "not held", "held" if g == "state" else "n.d.",
+                 "not held" if (g, lam) != ("state", 0.0) else "held")
+             for g in ("state", "state-action") for lam in (0.0, 0.9) for p in ("greedy-ties", "softmax")]
+    lines = deciders(table)
+    assert ("decided by TD's test policy (the graph's normalisation, TD's lambda: no part): greedy-ties: not held; "
+            "softmax: held.") in lines[0]
+    assert "decided by the graph's normalisation (TD's lambda, TD's test policy: no part): state: held; " in lines[1]
+    assert ("decided by the graph's normalisation and TD's lambda (TD's test policy: no part): state, lambda 0: "
+            "held; state, lambda 0.9: not held;") in lines[2]
+    table[0]["claims"][2]["held"] = "n.d."  # now one reading differs from its twin of the other test policy
+    assert "every setting plays a part; not held except state, lambda 0, greedy-ties: n.d.; " in deciders(table)[2]
+    assert G().sizes[-1] == 100_000

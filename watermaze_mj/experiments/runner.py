@@ -12,7 +12,8 @@ episodes cost little more than one.
 The loop talks to a navigator through its protocol (docs/navigation.md):
 ``reset()`` at an episode's start; per move ``act(node, rng)`` (with
 ``pose=`` the task's privileged pose for a navigator whose ``uses_pose`` is
-set: the oracle), the move, and -- while it is ``learning`` --
+set: the oracle; with ``moves_left=`` the moves left in the episode for one whose
+``uses_moves_left`` is set: the mdp navigator), the move, and -- while it is ``learning`` --
 ``observe(node, action, next_node, reward)``, ``next_node`` being ``GOAL``
 on the platform and the reward the task's (:class:`~watermaze_mj.task.Task`);
 ``end_episode(success)`` at the end. Any object with ``act(node, rng)`` works
@@ -221,6 +222,9 @@ def _act(task: Task, state: _Robot, maze: BatchedMaze, robot: int) -> int:
     nav = state.job.navigator
     if getattr(nav, "uses_pose", False):
         return int(nav.act(state.node, state.spec.rng, pose=task.privileged(maze.pose(robot))))
+    if getattr(nav, "uses_moves_left", False):  # its clock is the episode's, not the navigator's
+        cap = state.spec.cap
+        return int(nav.act(state.node, state.spec.rng, moves_left=None if cap is None else cap - state.moves))
     return int(nav.act(state.node, state.spec.rng))
 
 

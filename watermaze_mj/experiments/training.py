@@ -48,7 +48,7 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 from tqdm import tqdm
 
-from navigation import GOAL, GraphNavigator, Navigator, OracleNavigator, RandomNavigator, TDNavigator
+from navigation import GOAL, GraphNavigator, MDPNavigator, Navigator, OracleNavigator, RandomNavigator, TDNavigator
 from perception.sofm import SOFM
 
 from .. import io, seeds
@@ -253,6 +253,16 @@ def collect_transitions(cfg: Config, som: SOFM, n: int, seed: int, backends: Bac
 def graph_of(cfg: Config, tr: Transitions, n: int | None = None) -> GraphNavigator:
     """The graph of ``cfg``'s ``[graph]`` reading (normalisation, prior count) on the first ``n`` of ``tr``."""
     return tr.graph(cfg.graph.normalisation, n, cfg.graph.alpha)
+
+
+def mdp_of(cfg: Config, tr: Transitions, n: int | None = None) -> MDPNavigator:
+    """The mdp navigator (the model with ``graph.alpha``'s prior, the episode's cap as its horizon)
+    on the first ``n`` of ``tr``."""
+    part = tr.head(len(tr) if n is None else n)
+    n_nodes = int(tr.meta["sofm"]["rows"] * tr.meta["sofm"]["cols"])
+    nav = MDPNavigator(n_nodes, horizon=cfg.episode.max_moves, alpha=cfg.graph.alpha)
+    nav.add_transitions(part.nodes, part.actions, part.next_nodes)
+    return nav
 
 
 def sofm_id(som: SOFM) -> dict:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from navigation import HybridNavigator, MDPNavigator, RandomNavigator, load_navigator
+from navigation import HybridNavigator, RandomNavigator, load_navigator
 from navigation.storage import FORMAT_VERSION as NAVIGATOR_VERSION
 from perception.sofm import FORMAT_VERSION as SOFM_VERSION
 from perception.sofm import SOFM
@@ -51,10 +51,11 @@ from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
 from ..experiments.maps import load_sofm, sofm_provenance
 from ..experiments.metrics import STRATEGIES, episode_metrics
 from ..experiments.training import FORMAT_VERSION as TRANSITIONS_VERSION
-from ..experiments.training import (collect_transitions, evaluate, graph_of, load_transitions, navigator_provenance,
-                                    oracle_navigator, save_transitions, td_navigator, train_td, train_td_seeds)
+from ..experiments.training import (collect_transitions, evaluate, graph_of, load_transitions, mdp_of,
+                                    navigator_provenance, oracle_navigator, save_transitions, td_navigator, train_td,
+                                    train_td_seeds)
 from ..fingerprint import digest, of_file, recorded
-from ..reports.fig6 import aggregate, claims, plot_fig6, write_fig6_csv, write_strategies_csv
+from ..reports.fig6 import aggregate, claims, mdp_check, plot_fig6, write_fig6_csv, write_strategies_csv
 from ..reports.report import git_commit, versions, write_report
 from ..reports.sofm_figures import table1_figures
 from .video import record_trials
@@ -196,10 +197,7 @@ def _navigator(cfg: Config, method: str, size: int, seed_dir: Path, seed: int, t
         initial = td_navigator(cfg, som.n_nodes, seed).q  # TD's initial values, rebuilt from its seed
         return som, HybridNavigator.from_parts(graph, td, initial, cfg.graph.hybrid_min_count)
     if method == "mdp":
-        tr = load_transitions(seed_dir / "transitions.npz", som).head(size)
-        nav = MDPNavigator(som.n_nodes, horizon=cfg.episode.max_moves, alpha=cfg.graph.alpha)
-        nav.add_transitions(tr.nodes, tr.actions, tr.next_nodes)
-        return som, nav
+        return som, mdp_of(cfg, load_transitions(seed_dir / "transitions.npz", som), size)
     if method == "random":
         return som, RandomNavigator(som.n_nodes)
     return som, oracle_navigator(cfg)
@@ -279,7 +277,8 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
                "seeds": seed_list, "sim": backends.sim, "camera": backends.camera, "executor": executor,
                "config": to_dict(cfg), "versions": versions(), "commit": git_commit(), "timings_s": timings,
                "task_seconds": _task_seconds(out, seed_list, rows),
-               "claims": [c.__dict__ for c in claims(points, rows)]}
+               "claims": [c.__dict__ for c in claims(points, rows)],
+               "mdp": [{"training_size": n, "held": v, "evidence": ev} for n, v, ev in mdp_check(points, rows)]}
     io.write_json(out / "run.json", summary)
     return summary
 

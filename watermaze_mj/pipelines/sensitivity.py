@@ -149,7 +149,7 @@ def run_sensitivity(cfg: Config, out: Path, seeds: int = 10, seed: int = 0, back
     timings["maps"] = time.perf_counter() - t
     t = time.perf_counter()
     tasks = _tasks(cfg, out, seed_list, grid, backends, run_fp)
-    run_tasks(tasks, executor=executor, workers=workers, desc="sensitivity", progress=progress)
+    ran = run_tasks(tasks, executor=executor, workers=workers, desc="sensitivity", progress=progress)
     timings["training + evaluation"] = time.perf_counter() - t
     rows = [json.loads(Path(task.out).read_text()) for task in tasks if task.fn.endswith(":task_evaluate")]
     write_fig6_csv(out / "fig6.csv", rows)
@@ -160,11 +160,32 @@ def run_sensitivity(cfg: Config, out: Path, seeds: int = 10, seed: int = 0, back
         table.append({"graph": g, "lambda": lam, "lr": TD_LAMBDAS.get(lam, cfg.td.lr), "test_policy": p,
                       "claims": [c.__dict__ for c in verdicts]})
     plot_small_multiples(points, grid, out / "sensitivity.png", graph_name, td_name)
-    write_sensitivity_report(out, table, rows, points, grid, seed_list, backends, timings, CLAIM_RULES,
+    session = {"finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "timings_s": timings,
+               "minutes": sum(timings.values()) / 60, "tasks_run": len(ran), "tasks": len(tasks),
+               "commit": git_commit()}
+    sessions = _sessions(out / "run.json", digest(settings)) + [session]
+    write_sensitivity_report(out, table, rows, points, grid, seed_list, backends, sessions, CLAIM_RULES,
                              graph_name, td_name)
     summary = {"experiment": "sensitivity", "seeds": seed_list, "grid": grid.__dict__, "td_lambdas": TD_LAMBDAS,
                "sim": backends.sim, "camera": backends.camera, "config": to_dict(cfg), "readings": table,
-               "timings_s": timings, "minutes": sum(timings.values()) / 60, "versions": versions(),
-               "commit": git_commit(), "settings_fingerprint": digest(settings)}
+               "timings_s": timings, "minutes": session["minutes"],
+               "minutes_all_sessions": sum(x["minutes"] for x in sessions), "sessions": sessions,
+               "versions": versions(), "commit": git_commit(), "settings_fingerprint": digest(settings)}
     io.write_json(out / "run.json", summary)
     return summary
+
+
+def _sessions(path: Path, fingerprint: str) -> list[dict]:
+    """The earlier sessions of this run (run.json of the same settings), so that a resumed run
+    keeps the wall time of every session that computed its results."""
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return []
+    if old.get("settings_fingerprint") != fingerprint:
+        return []
+    if "sessions" in old:
+        return list(old["sessions"])
+    # a run.json written before sessions were recorded: its one session, tasks not counted
+    return [{"timings_s": old.get("timings_s", {}), "minutes": old.get("minutes", 0.0), "tasks_run": None,
+             "tasks": None, "commit": old.get("commit")}] if "timings_s" in old else []

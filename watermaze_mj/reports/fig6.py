@@ -73,6 +73,36 @@ def hybrid_check(points: dict[tuple[str, int], Point]) -> list[tuple[int, str, s
     return out
 
 
+MDP_TARGETS = {3000: 20.0, 100_000: 12.0}
+"""The mdp navigator's targets beyond "at or below the best of the others": mean moves at these sizes."""
+
+
+def mdp_check(points: dict[tuple[str, int], Point], rows: list[dict]) -> list[tuple[int, str, str]]:
+    """Per training size: is the mdp navigator at or below the best of graph, TD and hybrid? Judged on
+    the paired per-seed difference to the best (the lowest mean): held unless its interval lies above 0
+    (with one seed: unless the per-episode intervals are apart); at :data:`MDP_TARGETS`' sizes its mean
+    must also meet the target."""
+    out = []
+    for (m, s), pt in sorted(points.items(), key=lambda kv: kv[0][1]):
+        if m != "mdp":
+            continue
+        others = [(o, points[(o, s)]) for o in ("graph", "td", "hybrid") if (o, s) in points]
+        if not others:
+            continue
+        name, best = min(others, key=lambda kv: kv[1].mean)
+        d = paired(rows, ("mdp", s), (name, s)) if rows else None
+        if d is not None and d.low is not None:
+            worse, ev = d.verdict() == "b", f"mdp - {name}: {d.text()}"
+        else:
+            worse, ev = pt.low > best.high, f"mdp {_fmt(pt)}, best: {name} {_fmt(best)}"
+        target = MDP_TARGETS.get(s)
+        if target is not None:
+            ev += f"; target <= {target:g}: {pt.mean:.1f}"
+        ok = not worse and (target is None or pt.mean <= target)
+        out.append((s, "held" if ok else "not held", ev))
+    return out
+
+
 def read_fig6_csv(path: Path) -> list[dict]:
     with open(path, newline="") as fh:
         return [{"method": r["method"], "training_size": int(r["training_size"]), "seed": int(r["seed"]),

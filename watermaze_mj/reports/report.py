@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .. import io
 from ..experiments.metrics import STRATEGIES
-from .fig6 import CLAIM_RULES, PAPER_RANDOM_LIKE, Claim, Point, hybrid_check, paired, strategy_shares
+from .fig6 import CLAIM_RULES, MDP_TARGETS, PAPER_RANDOM_LIKE, Claim, Point, hybrid_check, mdp_check, paired, strategy_shares
 
 PACKAGES = ("mujoco", "numpy", "scipy", "opencv-python-headless", "networkx", "matplotlib", "imageio",
             "imageio-ffmpeg", "tqdm", "gymnasium", "ray")
@@ -88,7 +88,7 @@ def write_report(out: Path, *, scale: str, seeds: list[int], sim: str, camera: s
     lines += ["", "## The paper's claims", "", CLAIM_RULES, "", "| claim | here | evidence |", "|---|---|---|"]
     lines += [f"| {c.text} | **{c.held}** | {c.evidence} |" for c in claim_list]
     lines += _baseline_lines(rows or []) + _diagnostics_section(rows or []) + _gaps(points, rows or [])
-    lines += _hybrid_section(points) + _strategy_section(rows or [])
+    lines += _hybrid_section(points) + _mdp_section(points, rows or []) + _strategy_section(rows or [])
     if table1_md:
         lines += ["", "## Table I: SOFM size and node coverage", "", table1_md, "",
                   "Averages over the nodes that received vectors; a node with under 3 distinct (or only collinear) "
@@ -171,6 +171,22 @@ def _hybrid_section(points) -> list[str]:
              "at size N its graph has the first N random-walk transitions and its TD the N-move checkpoint. Is it "
              "at or below the better of the two (its mean lower, or its 95 % interval reaching the better one's)?",
              "", "| training size | here | evidence |", "|---|---|---|"]
+    lines += [f"| {s:,} | **{v}** | {ev} |" for s, v, ev in checks]
+    held = sum(v == "held" for _, v, _ in checks)
+    lines += ["", f"Held at {held} of {len(checks)} training sizes."]
+    return lines
+
+
+def _mdp_section(points, rows: list[dict]) -> list[str]:
+    checks = mdp_check(points, rows)
+    if not checks:
+        return []
+    targets = ", ".join(f"<= {v:g} moves at {k:,}" for k, v in MDP_TARGETS.items())
+    lines = ["", "## The mdp navigator (beyond the paper)", "",
+             "The graph's counts read as a Markov decision process with a prior (`graph.alpha`) and solved by "
+             "finite-horizon value iteration for the fewest expected moves (navigation/mdp.py). Is it at or below "
+             "the best of graph, TD and hybrid at each size (the paired per-seed difference not above 0), and "
+             f"does it meet its targets ({targets})?", "", "| training size | here | evidence |", "|---|---|---|"]
     lines += [f"| {s:,} | **{v}** | {ev} |" for s, v, ev in checks]
     held = sum(v == "held" for _, v, _ in checks)
     lines += ["", f"Held at {held} of {len(checks)} training sizes."]

@@ -7,13 +7,9 @@ from pathlib import Path
 import numpy as np
 
 from .. import io
-from .fig6 import Point, paired
+from .fig6 import Point, _logx, paired
 
 SHORT = {"held": "held", "not held": "NOT held", "not distinguishable": "n.d.", "not measured": "-"}
-
-
-def _logx(size: int) -> float:
-    return 0.0 if size <= 0 else float(np.log10(size))
 
 
 def plot_small_multiples(points: dict[tuple[str, int], Point], grid, path: Path, graph_name, td_name) -> None:
@@ -45,7 +41,7 @@ def plot_small_multiples(points: dict[tuple[str, int], Point], grid, path: Path,
         ax.set_ylim(0, 52)
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
-        ax.set_xlabel("log10(training size)")
+        ax.set_xlabel("log10(training size)  (0 drawn at 0)")
     for ax in axes[:, 0]:
         ax.set_ylabel("moves per episode")
     axes.flat[0].legend(fontsize=7, loc="lower left")
@@ -61,8 +57,9 @@ def _mean(rows: list[dict], method: str, size: int, key: str) -> float | None:
 
 
 def write_sensitivity_report(out: Path, table: list[dict], rows: list[dict], points, grid, seeds, backends,
-                             timings: dict, rules: str, graph_name, td_name) -> Path:
-    """``report.md`` and ``claims.csv`` of the study."""
+                             sessions: list[dict], rules: str, graph_name, td_name) -> Path:
+    """``report.md`` and ``claims.csv`` of the study; ``sessions``: the timings of each session that
+    worked on it (``run.json``), this one last."""
     header = ["graph", "lambda", "lr", "test_policy", "claim", "verdict", "evidence"]
     io.write_csv(out / "claims.csv", header, ([t["graph"], t["lambda"], t["lr"], t["test_policy"], k + 1, c["held"],
                                                c["evidence"]] for t in table for k, c in enumerate(t["claims"])))
@@ -87,11 +84,67 @@ def write_sensitivity_report(out: Path, table: list[dict], rows: list[dict], poi
         g, td = graph_name(t["graph"]), td_name(t["lambda"], t["test_policy"])
         ev = "; ".join(f"{k + 1}: {c['evidence']}" for k, c in enumerate(t["claims"]))
         lines.append(f"- {g} vs {td}: {ev}")
+    lines += ["", "## Which reading decides each claim", ""] + deciders(table)
     lines += ["", "## Why", ""] + _why(rows, grid, graph_name, td_name)
-    lines += ["", "## Timings", "", "| stage | seconds |", "|---|---|"]
-    lines += [f"| {k} | {v:.0f} |" for k, v in timings.items()]
-    lines.append(f"| total | {sum(timings.values()):.0f} ({sum(timings.values()) / 60:.1f} min) |")
+    lines += ["", "## Timings", "", "Wall time of each session that worked on this folder (a rerun resumes: it "
+              "computes only what is missing).", "", "| session | tasks run | maps (s) | training + evaluation (s) | "
+              "total (min) |", "|---|---|---|---|---|"]
+    for k, x in enumerate(sessions):
+        t, run = x.get("timings_s", {}), x.get("tasks_run")
+        tasks = "?" if run is None else f"{run} of {x.get('tasks')}"
+        lines.append(f"| {k + 1} | {tasks} | {t.get('maps', 0):.0f} | {t.get('training + evaluation', 0):.0f} | "
+                     f"{x.get('minutes', 0):.1f} |")
+    lines.append(f"| all | | | | {sum(x.get('minutes', 0) for x in sessions):.1f} |")
     return io.write_text(out / "report.md", "\n".join(lines) + "\n")
+
+
+FACTORS = (("graph", "the graph's normalisation"), ("lambda", "TD's lambda"), ("test_policy", "TD's test policy"))
+CLAIM_NAMES = ("untrained, both like random", "graph better at 1000", "TD better from 10,000")
+
+
+def deciders(table: list[dict]) -> list[str]:
+    """Per claim: its verdicts over the readings, and the fewest settings that decide them (every
+    reading with the same values of those settings has the same verdict), with the verdict of each
+    combination of their values."""
+    from itertools import combinations  # noqa: PLC0415
+
+    out = []
+    for k, name in enumerate(CLAIM_NAMES):
+        verdicts = [t["claims"][k]["held"] for t in table]
+        counts = ", ".join(f"{v} {verdicts.count(v)}" for v in dict.fromkeys(verdicts))
+        line = f"- **{k + 1}** ({name}): {counts} of {len(table)} readings"
+        if len(set(verdicts)) == 1:
+            out.append(line + ": no reading of the grid changes it.")
+            continue
+        found = None
+        for size in range(1, len(FACTORS) + 1):
+            for combo in combinations(FACTORS, size):
+                by_value: dict = {}
+                for t, v in zip(table, verdicts):
+                    by_value.setdefault(tuple(t[key] for key, _ in combo), set()).add(v)
+                if all(len(vs) == 1 for vs in by_value.values()):
+                    found = (combo, by_value)
+                    break
+            if found:
+                break
+        combo, by_value = found  # all three settings together always decide (one reading each)
+        if len(combo) == len(FACTORS):
+            usual = max(dict.fromkeys(verdicts), key=verdicts.count)
+            where = "; ".join(f"{t['graph']}, lambda {t['lambda']:g}, {t['test_policy']}: {v}"
+                              for t, v in zip(table, verdicts) if v != usual)
+            out.append(line + f"; every setting plays a part; {usual} except {where}.")
+            continue
+        names = " and ".join(label for _, label in combo)
+        rest = [label for key, label in FACTORS if (key, label) not in combo]
+        cases = "; ".join(", ".join(_value(key, v) for (key, _), v in zip(combo, values)) + f": {next(iter(vs))}"
+                          for values, vs in by_value.items())
+        tail = f" ({', '.join(rest)}: no part)" if rest else ""
+        out.append(line + f"; decided by {names}{tail}: {cases}.")
+    return out
+
+
+def _value(key: str, v) -> str:
+    return f"lambda {v:g}" if key == "lambda" else str(v)
 
 
 def _why(rows: list[dict], grid, graph_name, td_name) -> list[str]:
@@ -111,6 +164,14 @@ def _why(rows: list[dict], grid, graph_name, td_name) -> list[str]:
         if d is not None:
             out.append(f"- untrained TD, test policy `{p}`: {trapped:.0%} of episodes trapped; against random "
                        f"{d.text()}.")
+    policy, top, g0 = grid.policies[-1], max(grid.sizes), graph_name(grid.graph[0])
+    for lam in grid.lambdas:
+        name = td_name(lam, policy)
+        early = paired(rows, (name, 1000), ("random", 0))
+        late = paired(rows, (name, top), (g0, top))
+        if early is not None and late is not None:
+            out.append(f"- TD lambda {lam:g} (`{policy}`): at 1000 moves against random {early.text()}; at {top:,} "
+                       f"against graph `{grid.graph[0]}` {late.text()}.")
     self_share = _mean(rows, graph_name(grid.graph[0]), max(grid.sizes), "training_self_share")
     if self_share is not None:
         out.append(f"- {self_share:.0%} of the random walks' moves stay in their node (the paper: \"about half\"). "
