@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from itertools import combinations
 from pathlib import Path
 
 import numpy as np
@@ -106,8 +107,6 @@ def deciders(table: list[dict]) -> list[str]:
     """Per claim: its verdicts over the readings, and the fewest settings that decide them (every
     reading with the same values of those settings has the same verdict), with the verdict of each
     combination of their values."""
-    from itertools import combinations  # noqa: PLC0415
-
     out = []
     for k, name in enumerate(CLAIM_NAMES):
         verdicts = [t["claims"][k]["held"] for t in table]
