@@ -8,7 +8,8 @@ FULL := $(VENV)/.installed-full
 
 .PHONY: run test bench setup system-deps clean
 
-# `make run` needs the package alone; `make test` and `make bench` add the dev, bench and ray extras.
+# `make run` needs the package alone; `make test` and `make bench` add the dev, bench, ray and rl extras
+# (rl: Stable-Baselines3 and torch, for the deep-RL baselines).
 $(BASE): pyproject.toml
 	@$(MAKE) --no-print-directory system-deps
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -17,7 +18,7 @@ $(BASE): pyproject.toml
 	touch $(BASE)
 
 $(FULL): $(BASE)
-	$(PY) -m pip install --quiet -e '.[dev,bench,ray]'
+	$(PY) -m pip install --quiet -e '.[dev,bench,ray,rl]'
 	touch $(FULL)
 
 setup: $(FULL)

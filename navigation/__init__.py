@@ -11,7 +11,9 @@ Protocol (``Navigator``), called by the experiment runner::
 A navigator whose class sets ``uses_pose = True`` (the oracle) is also given the true
 pose: ``act(node, rng, pose=(x, y, heading))``.
 One that sets ``uses_moves_left = True`` (the mdp navigator) is given the moves left in
-its episode: ``act(node, rng, moves_left=k)``.
+its episode: ``act(node, rng, moves_left=k)``; one whose ``uses_vector`` is true (a deep-RL
+policy observing the panel heights) is given the episode's current 54-vector:
+``act(node, rng, vector=v)``.
 
 See docs/navigation.md.
 """
@@ -24,12 +26,14 @@ from navigation.graph import NORMALISATIONS, GraphNavigator, Plan
 from navigation.hybrid import HybridNavigator
 from navigation.mdp import MDPNavigator
 from navigation.oracle import OracleNavigator
+from navigation.policy import POLICY_KINDS, PolicyNavigator
 from navigation.random_nav import RandomNavigator
 from navigation.td import TDNavigator
 from navigation.errors import NavigatorError
 
 REGISTRY: dict[str, type[Navigator]] = {c.kind: c for c in (GraphNavigator, TDNavigator, RandomNavigator,
                                                             OracleNavigator, MDPNavigator)}
+REGISTRY.update({kind: PolicyNavigator for kind in POLICY_KINDS})  # one class, its kind per file
 """The navigators that can be saved, by the ``kind`` in their files."""
 
 
@@ -58,6 +62,8 @@ __all__ = [
     "GraphNavigator",
     "HybridNavigator",
     "MDPNavigator",
+    "POLICY_KINDS",
+    "PolicyNavigator",
     "Navigator",
     "OracleNavigator",
     "Plan",

@@ -133,6 +133,10 @@ class Navigator(abc.ABC):
 
     uses_pose: ClassVar[bool] = False
     """True for a navigator that is given the true pose (``act(node, rng, pose=...)``): the oracle."""
+    uses_vector: ClassVar[bool] = False
+    """True for a navigator that observes the 54 panel heights (``act(node, rng, vector=...)``):
+    the deep-RL policies."""
+
     uses_moves_left: ClassVar[bool] = False
     """True for a navigator whose decision depends on the moves left in the episode
     (``act(node, rng, moves_left=k)``): the mdp navigator. The runner passes it, so one

@@ -1,12 +1,20 @@
 """WaterMaze-v0: Gymnasium's own checker, seeding, the task's reward, bad actions, and the native vector
 environment against Gymnasium's SyncVectorEnv."""
 
+import subprocess
+import sys
+import warnings
+
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
 import watermaze_mj  # noqa: F401  (registers WaterMaze-v0)
+from navigation import ACTION_NAMES
+from watermaze_mj import Config
+from watermaze_mj.experiments.maps import train_sofm
+from watermaze_mj.maze import FAST as FAST_PATH
 
 
 @pytest.fixture(scope="module")
@@ -59,12 +67,60 @@ def test_frames_and_image_observations(env):
     assert frame.shape == (544, 480, 3) and frame.dtype == np.uint8
     e = gym.make("WaterMaze-v0", observation="images", sim="kinematic")
     obs, _ = e.reset(seed=2)
-    assert obs.shape == (3, 120, 160, 3) and obs.dtype == np.uint8
+    assert obs.shape == (120, 480, 3) and obs.dtype == np.uint8  # left, forward, right side by side
+    cams = e.unwrapped.maze.images()[0]
+    np.testing.assert_array_equal(obs, np.concatenate(list(cams), axis=1))
     e.close()
 
 
+def test_normalised_and_node_observations_with_a_sofm():
+    som = train_sofm(Config.default().replace(sofm={"rows": 4, "cols": 4, "train_samples": 300}), 0, "analytic")
+    raw = gym.make("WaterMazeFast-v0")
+    norm = gym.make("watermaze_mj:WaterMazeFast-v0", observation="normalised")
+    node = gym.make("WaterMazeFast-v0", observation="node", som=som)
+    assert node.unwrapped.maze.backends == FAST_PATH and node.observation_space == gym.spaces.Discrete(16)
+    (v, _), (n, _), (k, info) = raw.reset(seed=5), norm.reset(seed=5), node.reset(seed=5)
+    for step in range(6):
+        np.testing.assert_array_equal(n, (v / 120.0).astype(np.float32))
+        assert norm.observation_space.contains(n) and n.max() <= 1.0
+        assert k == som.winner(v[None])[0] == info["node"]
+        assert node.observation_space.contains(k)
+        caption = node.unwrapped.caption()
+        assert f"node {k}" in caption and f"move {step:2d}" in caption
+        (v, *_), (n, *_), (k, _, _, _, info) = raw.step(step % 5), norm.step(step % 5), node.step(step % 5)
+    assert ACTION_NAMES[5 % 5] in node.unwrapped.caption()  # the last action taken
+    assert "node -" in raw.unwrapped.caption()  # no SOFM: no node
+    with pytest.raises(ValueError, match="observation 'node' needs a SOFM"):
+        gym.make("WaterMazeFast-v0", observation="node")
+    with pytest.raises(ValueError, match="camera 'analytic' gives vectors only"):
+        gym.make("WaterMazeFast-v0", observation="images")
+    for e in (raw, norm, node):
+        e.close()
+
+
+def test_the_ids_work_in_a_process_that_has_not_imported_the_package():
+    code = ("import gymnasium as gym; e = gym.make('watermaze_mj:WaterMazeFast-v0', observation='normalised'); "
+            "o, _ = e.reset(seed=0); print(o.shape, e.unwrapped.maze.backends.sim)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["(54,)", "kinematic"]
+
+
+@pytest.mark.parametrize("kind", ["vector", "normalised", "images", "both", "node"])
+def test_stable_baselines3_check_env_passes_every_observation_without_warnings(kind):
+    checker = pytest.importorskip("stable_baselines3.common.env_checker", reason="the [rl] extra (make test installs it)")
+    som = train_sofm(Config.default().replace(sofm={"rows": 4, "cols": 4, "train_samples": 300}), 0, "analytic")
+    sim, camera = ("kinematic", "rendered") if kind in ("images", "both") else ("kinematic", "analytic")
+    env = gym.make("WaterMaze-v0", observation=kind, sim=sim, camera=camera, som=som).unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any warning fails the test
+        checker.check_env(env, warn=True)
+    env.close()
+
+
 def test_bad_options_name_the_argument():
-    with pytest.raises(ValueError, match="unknown observation 'pixels'; choose from 'vector', 'images', 'both'"):
+    with pytest.raises(ValueError, match="unknown observation 'pixels'; choose from 'vector', 'normalised', "
+                                         "'images', 'both', 'node'"):
         gym.make("WaterMaze-v0", observation="pixels")
     with pytest.raises(ValueError, match="unknown camera 'fast'; choose from 'rendered', 'analytic'"):
         gym.make("WaterMaze-v0", camera="fast")

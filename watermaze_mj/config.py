@@ -182,6 +182,46 @@ class EvaluationConfig:
 
 
 @dataclass(frozen=True)
+class PPOConfig:
+    envs: int  # robots stepped in lock step (env steps per vectorised step), >= 1
+    n_steps: int  # steps per robot per rollout (rollout = envs x n_steps; SB3's default rollout is 2048)
+    batch_size: int  # minibatch size, >= 1
+    epochs: int  # passes over each rollout, >= 1
+    learning_rate: float  # Adam step size, > 0
+    gamma: float  # discount, [0, 1]
+    gae_lambda: float  # GAE lambda, [0, 1]
+    clip_range: float  # PPO's clip, > 0
+    ent_coef: float  # entropy bonus, >= 0
+    vf_coef: float  # value loss weight, >= 0
+    max_grad_norm: float  # gradient clip, > 0
+
+
+@dataclass(frozen=True)
+class DQNConfig:
+    envs: int  # robots stepped in lock step, >= 1
+    learning_rate: float  # Adam step size, > 0
+    buffer_size: int  # replay buffer transitions, >= 1
+    learning_starts: int  # transitions before learning starts, >= 0
+    batch_size: int  # minibatch size, >= 1
+    tau: float  # target network soft update, (0, 1]
+    gamma: float  # discount, [0, 1]
+    train_freq: int  # vectorised steps between updates, >= 1
+    gradient_steps: int  # gradient steps per update, >= 1
+    target_update_interval: int  # env steps between target network updates, >= 1
+    exploration_fraction: float  # share of the training steps over which epsilon falls, (0, 1]
+    exploration_initial_eps: float  # [0, 1]
+    exploration_final_eps: float  # [0, 1]
+    max_grad_norm: float  # gradient clip, > 0
+
+
+@dataclass(frozen=True)
+class RLConfig:
+    net_arch: tuple[int, ...]  # hidden layer widths of every policy (SB3's default: 64, 64)
+    ppo: PPOConfig
+    dqn: DQNConfig
+
+
+@dataclass(frozen=True)
 class Config:
     room: RoomConfig
     panels: PanelsConfig
@@ -196,6 +236,7 @@ class Config:
     graph: GraphConfig
     td: TDConfig
     evaluation: EvaluationConfig
+    rl: RLConfig
 
     @classmethod
     def default(cls) -> "Config":
@@ -337,6 +378,7 @@ def validate(cfg: Config) -> None:
     if cfg.episode.max_moves < 1:
         raise ConfigError(f"config key 'episode.max_moves' must be >= 1, got {cfg.episode.max_moves}")
     _validate_experiments(cfg)
+    _validate_rl(cfg)
 
 
 def _positive(value: float, key: str) -> None:
@@ -510,6 +552,37 @@ def _validate_experiments(cfg: Config) -> None:
     _positive(td.test_temperature, "td.test_temperature")
     if not 0 <= td.test_epsilon <= 1:
         raise ConfigError(f"config key 'td.test_epsilon' must be in [0, 1], got {td.test_epsilon}")
+
+
+def _validate_rl(cfg: Config) -> None:
+    """The [rl] section (Stable-Baselines3's hyperparameters; docs/rl.md)."""
+    rl = cfg.rl
+    if not rl.net_arch or any(not 1 <= w <= 4096 for w in rl.net_arch) or len(rl.net_arch) > 8:
+        raise ConfigError(f"config key 'rl.net_arch' must be 1 to 8 layer widths in 1..4096, got {list(rl.net_arch)}")
+    for section in ("ppo", "dqn"):
+        sub = getattr(rl, section)
+        for field in dataclasses.fields(sub):
+            name, value = field.name, getattr(sub, field.name)
+            key = f"rl.{section}.{name}"
+            if name in ("gamma", "gae_lambda", "exploration_initial_eps", "exploration_final_eps"):
+                if not 0 <= value <= 1:
+                    raise ConfigError(f"config key {key!r} must be in [0, 1], got {value}")
+            elif name in ("tau", "exploration_fraction"):
+                if not 0 < value <= 1:
+                    raise ConfigError(f"config key {key!r} must be in (0, 1], got {value}")
+            elif name in ("ent_coef", "vf_coef"):
+                if not (math.isfinite(value) and value >= 0):
+                    raise ConfigError(f"config key {key!r} must be a finite number >= 0, got {value}")
+            elif name == "learning_starts":
+                if value < 0:
+                    raise ConfigError(f"config key {key!r} must be >= 0, got {value}")
+            elif isinstance(value, int):
+                if not 1 <= value <= 10_000_000:
+                    raise ConfigError(f"config key {key!r} must be in 1..10000000, got {value}")
+            else:
+                _positive(value, key)
+    if rl.ppo.envs * rl.ppo.n_steps < 2:
+        raise ConfigError("config keys 'rl.ppo.envs' x 'rl.ppo.n_steps' (the rollout) must be >= 2")
 
 
 def _choice(value: str, key: str, choices: tuple[str, ...]) -> None:

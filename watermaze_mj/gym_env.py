@@ -1,24 +1,38 @@
 """``WaterMaze-v0``: the maze as a Gymnasium environment, one robot or many in lock step.
 
     import gymnasium as gym
-    import watermaze_mj  # registers WaterMaze-v0 (or gym.make("watermaze_mj:WaterMaze-v0"))
-    env = gym.make("WaterMaze-v0", render_mode="rgb_array")
+    env = gym.make("watermaze_mj:WaterMaze-v0", render_mode="rgb_array")   # imports and registers
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(2)
 
-    envs = gym.make_vec("WaterMaze-v0", num_envs=256, vectorization_mode="vector_entry_point",
+    fast = gym.make("watermaze_mj:WaterMazeFast-v0", observation="normalised")  # kinematic + analytic
+    envs = gym.make_vec("watermaze_mj:WaterMaze-v0", num_envs=256, vectorization_mode="vector_entry_point",
                         sim="kinematic", camera="analytic")   # n robots of one batched maze
 
+The ids need ``watermaze_mj`` imported: ``gym.make("watermaze_mj:WaterMaze-v0")`` does it
+(in a worker process too); after ``import watermaze_mj`` plain ``"WaterMaze-v0"`` works.
+``WaterMazeFast-v0`` is the same environment on the fast path (``sim="kinematic"``,
+``camera="analytic"``).
+
 Actions: ``Discrete(5)`` (hard left, left, forward, right, hard right).
-Observations: the 54 panel heights (float32, pixels) by default, or the three
-camera images (``observation="images"``: uint8 (3, H, W, 3)), or both
-(``"both"``: a Dict). Rewards, termination and truncation are the task's
-(``watermaze_mj/task.py``, the ``[reward]`` section): the move onto the
-platform terminates, the 50th move off it truncates. ``render()`` returns the
-video frame (top-down map, trajectory, the three cameras). ``sim`` and
-``camera`` choose the backends as elsewhere (``camera="analytic"`` needs
-``observation="vector"``). ``info`` holds the pose (x m, y m, heading rad),
-``avoided`` and ``moves``.
+Observations (``observation``, :data:`OBSERVATIONS`):
+
+- ``"vector"`` (default): the 54 panel heights, float32 pixels in [0, image height];
+- ``"normalised"``: the same divided by the image height, float32 in [0, 1] (what
+  Stable-Baselines3's defaults expect of a Box);
+- ``"images"``: the three camera images side by side, uint8 (H, 3W, 3) (left, forward,
+  right), an image layout CNN policies take;
+- ``"both"``: a Dict of ``"vector"`` and ``"images"``;
+- ``"node"``: the SOFM node, ``Discrete(n_nodes)`` (needs ``som``; SB3 one-hot encodes it).
+
+``som`` (a :class:`~perception.sofm.SOFM` or the path of a saved one) adds the node to
+``info`` and to the rendered caption. Rewards, termination and truncation are the task's
+(``watermaze_mj/task.py``, the ``[reward]`` section): the move onto the platform
+terminates, the 50th move off it truncates. ``render()`` returns the video frame
+(top-down map, trajectory, the three cameras, a caption with the move, the action and
+the node). ``sim`` and ``camera`` choose the backends as elsewhere (``camera="analytic"``
+gives vectors only). ``info`` holds the pose (x m, y m, heading rad), ``avoided``,
+``moves`` and, with a SOFM, ``node``.
 
 The vector environment (:class:`WaterMazeVectorEnv`) moves all its robots in
 one call and follows Gymnasium 1.x's next-step autoreset: the step after an
@@ -38,6 +52,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from perception import perceive
+from perception.sofm import SOFM
 
 from .config import Config, check_choice
 from .frames import Caption, FrameMaker
@@ -45,23 +60,40 @@ from .maze import Backends, BatchedMaze
 from .task import Task, random_start
 from .errors import InputError
 
-OBSERVATIONS = ("vector", "images", "both")
+OBSERVATIONS = ("vector", "normalised", "images", "both", "node")
 ENV_ID = "WaterMaze-v0"
+FAST_ENV_ID = "WaterMazeFast-v0"
+VECTOR_KINDS = ("vector", "normalised", "node")  # what the analytic camera can give
 
 
-def _spaces(cfg: Config, observation: str) -> spaces.Space:
+def observation_space_of(cfg: Config, observation: str, som: SOFM | None = None) -> spaces.Space:
+    """The observation space of one robot for ``observation`` (module docstring)."""
     cam = cfg.cameras
     vector = spaces.Box(0.0, float(cam.height_px), shape=(54,), dtype=np.float32)
-    images = spaces.Box(0, 255, shape=(3, cam.height_px, cam.width, 3), dtype=np.uint8)
+    images = spaces.Box(0, 255, shape=(cam.height_px, 3 * cam.width, 3), dtype=np.uint8)
+    if observation == "normalised":
+        return spaces.Box(0.0, 1.0, shape=(54,), dtype=np.float32)
+    if observation == "node":
+        return spaces.Discrete(som.n_nodes)
     return {"vector": vector, "images": images, "both": spaces.Dict({"vector": vector, "images": images})}[observation]
 
 
-def _check(observation: str, backends: Backends, render_mode) -> None:
+def _som(som) -> SOFM | None:
+    """``som`` as a SOFM: given, or loaded from its path, or None."""
+    if som is None or isinstance(som, SOFM):
+        return som
+    return SOFM.load(som)
+
+
+def _check(observation: str, backends: Backends, render_mode, som: SOFM | None) -> None:
     check_choice("observation", observation, OBSERVATIONS)
     if render_mode not in (None, "rgb_array"):
         raise InputError(f"unknown render_mode {render_mode!r}; choose from None, 'rgb_array'")
-    if backends.camera == "analytic" and observation != "vector":
-        raise InputError("camera 'analytic' gives vectors only; use observation='vector' or camera='rendered'")
+    if backends.camera == "analytic" and observation not in VECTOR_KINDS:
+        raise InputError("camera 'analytic' gives vectors only; use observation='vector', 'normalised' or 'node', "
+                         "or camera='rendered'")
+    if observation == "node" and som is None:
+        raise InputError("observation 'node' needs a SOFM: som=SOFM or the path of a saved one")
 
 
 def _start_pose(options: dict | None):
@@ -79,18 +111,29 @@ def _action(action) -> int:
     return int(action)
 
 
-class _Observer:
-    """The observation of robots of a maze, of the kind asked for."""
+class Observer:
+    """The observation of robots of a maze, of the kind asked for, and their nodes (with a SOFM)."""
 
-    def __init__(self, maze: BatchedMaze, kind: str):
-        self.maze, self.kind = maze, kind
+    def __init__(self, maze: BatchedMaze, kind: str, som: SOFM | None):
+        self.maze, self.kind, self.som = maze, kind, som
+        self.scale = float(maze.config.cameras.height_px)
+        self.nodes: np.ndarray | None = None  # of the robots of the last call
 
     def __call__(self, robots=None):
-        needs_images = self.kind != "vector" or self.maze.backends.camera == "rendered"
+        needs_images = self.kind in ("images", "both") or self.maze.backends.camera == "rendered"
         images = self.maze.images(robots) if needs_images else None
+        vectors = None
+        if self.kind != "images" or self.som is not None:
+            vectors = np.stack([perceive(im) for im in images]) if images is not None else self.maze.vectors(robots)
+        self.nodes = self.som.winner(vectors).astype(np.int64) if self.som is not None else None
+        if images is not None:
+            images = np.concatenate([images[:, 0], images[:, 1], images[:, 2]], axis=2)  # (m, H, 3W, 3)
         if self.kind == "images":
             return images
-        vectors = np.stack([perceive(im) for im in images]) if images is not None else self.maze.vectors(robots)
+        if self.kind == "normalised":
+            return (vectors / self.scale).astype(np.float32)
+        if self.kind == "node":
+            return self.nodes.copy()
         return vectors if self.kind == "vector" else {"vector": vectors, "images": images}
 
 
@@ -100,17 +143,18 @@ class WaterMazeEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(self, config: Config | None = None, observation: str = "vector", sim: str = "physics",
-                 camera: str = "rendered", render_mode: str | None = None):
+                 camera: str = "rendered", render_mode: str | None = None, som=None):
         backends = Backends(sim, camera)
-        _check(observation, backends, render_mode)
+        self.som = _som(som)
+        _check(observation, backends, render_mode, self.som)
         self.cfg = config or Config.default()
         self.maze = BatchedMaze(self.cfg, 1, backends)
         self.task = Task(self.cfg)
         self.observation_kind, self.camera, self.render_mode = observation, camera, render_mode
-        self.observation_space = _spaces(self.cfg, observation)
+        self.observation_space = observation_space_of(self.cfg, observation, self.som)
         self.action_space = spaces.Discrete(5)
-        self._observe = _Observer(self.maze, observation)
-        self._moves, self._done, self._last = 0, True, None
+        self._observe = Observer(self.maze, observation, self.som)
+        self._moves, self._done, self._last, self._episodes = 0, True, None, -1
         self._frames: FrameMaker | None = None
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -118,6 +162,7 @@ class WaterMazeEnv(gym.Env):
         pose = _start_pose(options) or random_start(self.cfg, self.np_random)
         self.maze.reset([pose])
         self._moves, self._done, self._last = 0, False, None
+        self._episodes += 1
         if self._frames is not None:
             self._frames.new_episode()
         return self._observation(), self._info(avoided=False)
@@ -139,9 +184,13 @@ class WaterMazeEnv(gym.Env):
             return None
         if self._frames is None:
             self._frames = FrameMaker(self.maze)
+        return self._frames.frame(self.caption())
+
+    def caption(self) -> str:
+        """The rendered frame's caption: episode, move, the last action, the node (``-`` without a SOFM)."""
         action, avoided, on = self._last if self._last is not None else (None, False, False)
-        node = -1  # the environment has no SOFM: its state is the observation
-        return self._frames.frame(Caption(0, self._moves, action, node, avoided, on, ENV_ID).text())
+        node = -1 if self._observe.nodes is None or on else int(self._observe.nodes[0])
+        return Caption(max(self._episodes, 0), self._moves, action, node, avoided, on, ENV_ID).text()
 
     def close(self):
         if self._frames is not None:
@@ -154,7 +203,10 @@ class WaterMazeEnv(gym.Env):
         return {k: v[0] for k, v in obs.items()} if isinstance(obs, dict) else obs[0]
 
     def _info(self, avoided: bool) -> dict:
-        return {"pose": np.array(self.maze.pose(0)), "avoided": bool(avoided), "moves": self._moves}
+        info = {"pose": np.array(self.maze.pose(0)), "avoided": bool(avoided), "moves": self._moves}
+        if self._observe.nodes is not None:
+            info["node"] = int(self._observe.nodes[0])
+        return info
 
 
 class WaterMazeVectorEnv(VectorEnv):
@@ -163,21 +215,24 @@ class WaterMazeVectorEnv(VectorEnv):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int = 1, config: Config | None = None, observation: str = "vector",
-                 sim: str = "physics", camera: str = "rendered", render_mode: str | None = None):
+                 sim: str = "physics", camera: str = "rendered", render_mode: str | None = None, som=None):
         backends = Backends(sim, camera)
-        _check(observation, backends, render_mode)
+        self.som = _som(som)
+        _check(observation, backends, render_mode, self.som)
         self.cfg = config or Config.default()
         self.maze = BatchedMaze(self.cfg, num_envs, backends)
         self.task = Task(self.cfg)
         self.num_envs, self.render_mode = self.maze.n, render_mode
-        self.single_observation_space = _spaces(self.cfg, observation)
+        self.single_observation_space = observation_space_of(self.cfg, observation, self.som)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.single_action_space = spaces.Discrete(5)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._observe = _Observer(self.maze, observation)
+        self._observe = Observer(self.maze, observation, self.som)
         self._rngs: list[np.random.Generator] = []
         self._moves = np.zeros(self.num_envs, np.int64)
         self._ended = np.zeros(self.num_envs, bool)
+        self._last = np.full(self.num_envs, -1, np.int64)  # the last action of each robot (-1: none yet)
+        self._episodes = np.full(self.num_envs, -1, np.int64)
         self._frames: list[FrameMaker] | None = None
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
@@ -205,6 +260,7 @@ class WaterMazeVectorEnv(VectorEnv):
         if len(going):
             m = self.maze.move(a[going].astype(np.int64), going)
             self._moves[going] += 1
+            self._last[going] = a[going]
             reward[going], terminated[going], truncated[going] = self.task.outcomes(
                 m.on_platform, m.avoided, self._moves[going])
             avoided[going] = m.avoided
@@ -218,8 +274,14 @@ class WaterMazeVectorEnv(VectorEnv):
             return None
         if self._frames is None:
             self._frames = [FrameMaker(self.maze, i) for i in range(self.num_envs)]
-        return tuple(f.frame(Caption(0, int(self._moves[i]), None, -1, False, False, ENV_ID).text())
-                     for i, f in enumerate(self._frames))
+        nodes = self._observe.nodes
+
+        def caption(i: int) -> str:
+            action = None if self._last[i] < 0 else int(self._last[i])
+            node = -1 if nodes is None else int(nodes[i])
+            return Caption(int(self._episodes[i]), int(self._moves[i]), action, node, False, False, ENV_ID).text()
+
+        return tuple(f.frame(caption(i)) for i, f in enumerate(self._frames))
 
     def close_extras(self, **kwargs):
         for f in self._frames or []:
@@ -232,14 +294,24 @@ class WaterMazeVectorEnv(VectorEnv):
         self.maze.reset(poses, robots)
         self._moves[robots] = 0
         self._ended[robots] = False
+        self._last[robots] = -1
+        self._episodes[robots] += 1
         for i in robots.tolist() if self._frames else ():
             self._frames[i].new_episode()
 
     def _infos(self, avoided: np.ndarray) -> dict:
-        return {"pose": self.maze.poses, "avoided": avoided.copy(), "moves": self._moves.copy()}
+        info = {"pose": self.maze.poses, "avoided": avoided.copy(), "moves": self._moves.copy()}
+        if self._observe.nodes is not None:
+            info["node"] = self._observe.nodes.copy()
+        return info
 
 
 def register() -> None:
+    """Register ``WaterMaze-v0`` and ``WaterMazeFast-v0`` (the fast path) with Gymnasium."""
     if ENV_ID not in gym.registry:
         gym.register(id=ENV_ID, entry_point="watermaze_mj.gym_env:WaterMazeEnv",
                      vector_entry_point="watermaze_mj.gym_env:WaterMazeVectorEnv", max_episode_steps=None)
+    if FAST_ENV_ID not in gym.registry:
+        gym.register(id=FAST_ENV_ID, entry_point="watermaze_mj.gym_env:WaterMazeEnv",
+                     vector_entry_point="watermaze_mj.gym_env:WaterMazeVectorEnv", max_episode_steps=None,
+                     kwargs={"sim": "kinematic", "camera": "analytic"})

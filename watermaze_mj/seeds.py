@@ -21,6 +21,10 @@ key                                concern
 ``(PROTOCOL, p, STARTS, i)``       protocol ``p`` (0 reversal, 1 probe, 2 dmp): episode ``i``'s start
 ``(PROTOCOL, p, DECISIONS, k, i)``  ... navigator ``k``'s decisions in episode ``i``
 ``(PROTOCOL, p, PLACES)``          ... the dmp platform places
+``(RL, a)``                        deep-RL agent ``a`` (0 ppo, 1 dqn, 2 ppo-node): the
+                                   integer seed given to Stable-Baselines3 (its
+                                   network, exploration and robot ``i``'s starts,
+                                   seeded ``seed + i``)
 =================================  =============================================
 
 Tagged streams: ``SeedSequence([seed, TAG])``, for the concerns that were
@@ -45,7 +49,7 @@ from __future__ import annotations
 
 import numpy as np
 
-WALKS, TD_TRAINING, TEST, PROTOCOL = 0, 1, 2, 3
+WALKS, TD_TRAINING, TEST, PROTOCOL, RL = 0, 1, 2, 3, 4
 """First keys of the spawned streams."""
 STARTS, DECISIONS, PLACES = 0, 1, 2
 """Inner keys: starts, then actions / exploration / decisions, then platform places."""

@@ -1,4 +1,4 @@
-"""Navigator commands: collect transitions, train TD, evaluate a navigator.
+"""Navigator commands: collect transitions, train TD, train a deep-RL agent, evaluate a navigator.
 
 Each takes ``--sim physics|kinematic`` (default physics) and ``--camera
 rendered|analytic`` (default rendered), ``--som FILE.npz`` (a saved SOFM; when
@@ -13,13 +13,14 @@ import argparse
 import time
 from pathlib import Path
 
-from navigation import GraphNavigator, RandomNavigator, TDNavigator
+from navigation import GraphNavigator, PolicyNavigator, RandomNavigator, TDNavigator
 
 from .. import io
 from ..config import to_dict
 from ..experiments.episodes import summarise, write_episodes_csv
 from ..experiments.maps import check_sofm_file, load_sofm, sofm_provenance, train_sofm
 from ..experiments.pool import default_workers
+from ..experiments.rl import OBSERVATION, RL_ALGOS, policy_provenance, require_sb3, train_rl
 from ..resources import BYTES_PER_EPISODE, BYTES_PER_TRANSITION, check_memory
 from ..experiments.training import (check_navigator_file, collect_transitions, evaluate, graph_of, load_transitions,
                                     navigator_provenance, oracle_navigator,
@@ -27,7 +28,7 @@ from ..experiments.training import (check_navigator_file, collect_transitions, e
 from . import (UsageError, backend_arguments, backends_of, command, input_file, load_cfg, nonneg_int, out_dir,
                pos_int)
 
-NAVIGATORS = ("graph", "td", "random", "oracle")
+NAVIGATORS = ("graph", "td", *RL_ALGOS, "random", "oracle")
 
 
 def _paths(p: argparse.ArgumentParser) -> None:
@@ -147,6 +148,47 @@ def cmd_train_td(args) -> None:
         "platform_reached": int(sum(e.success for e in episodes)), **_run_info(args, cfg, seconds)})
 
 
+# --------------------------------------------------------------------------- train-rl
+
+
+def _configure_train_rl(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--algo", choices=RL_ALGOS, required=True,
+                   help="ppo or dqn (Stable-Baselines3 on the normalised 54-vector), ppo-node (PPO on the SOFM node)")
+    p.add_argument("--steps", type=pos_int, required=True, metavar="N", help="training environment steps")
+    p.add_argument("--checkpoints", type=_checkpoint_list, default=[], metavar="N,N,...",
+                   help="also save the policy that took these steps (each <= --steps)")
+    _paths(p)
+
+
+@command("train-rl", "train a deep-RL agent (Stable-Baselines3: ppo, dqn, ppo-node; the [rl] extra); a numpy "
+                     "policy per checkpoint", _configure_train_rl)
+def cmd_train_rl(args) -> None:
+    require_sb3()
+    cfg, out = load_cfg(args), _start(args)
+    if any(c > args.steps for c in args.checkpoints):
+        raise UsageError(f"--checkpoints must be <= --steps ({args.steps}), got {max(args.checkpoints)}")
+    if OBSERVATION[args.algo] == "node":
+        som = _som(args, cfg, out)
+    elif args.som is not None:
+        raise UsageError(f"--algo {args.algo} observes the panel heights, not the SOFM: it takes no --som")
+    else:
+        som = None
+    t0 = time.perf_counter()
+    snaps = train_rl(cfg, som, args.algo, args.steps, args.seed, backends_of(args), args.checkpoints, progress=True)
+    seconds = time.perf_counter() - t0
+    files = {}
+    for n, nav in snaps.items():
+        name = f"{args.algo}-{n}.npz"
+        nav.save(out / name, provenance={**policy_provenance(cfg, args.algo, som, backends_of(args), n),
+                                         "training": nav.training})
+        files[n] = name
+        print(f"wrote {out / name}: the {args.algo} policy that took step {n}")
+    _write_json(out / "train-rl.json", {"algo": args.algo, "steps": args.steps, "checkpoints": files,
+                                        "observation": OBSERVATION[args.algo], **_run_info(args, cfg, seconds),
+                                        "som": str(args.som) if som is not None and args.som else
+                                        ("som.npz" if som is not None else None)})
+
+
 # --------------------------------------------------------------------------- evaluate
 
 
@@ -159,7 +201,8 @@ def _configure_evaluate(p: argparse.ArgumentParser) -> None:
     p.add_argument("--size", type=nonneg_int, default=None, metavar="N",
                    help="graph: use the first N transitions of the file (default all)")
     p.add_argument("--load", type=Path, default=None, metavar="FILE.npz",
-                   help="td (or graph): a saved navigator, e.g. td-100000.npz of `watermaze train-td`")
+                   help="td, ppo, dqn, ppo-node (or graph): a saved navigator, e.g. td-100000.npz of "
+                        "`watermaze train-td`, ppo-100000.npz of `watermaze train-rl`")
     _paths(p)
 
 
@@ -178,10 +221,18 @@ def _navigator(args, cfg, som):
         return graph_of(cfg, tr, size), size
     if args.load is None:
         need = "--transitions FILE.npz (from `watermaze collect`) or --load FILE.npz" if kind == "graph" \
+            else "--load FILE.npz (from `watermaze train-rl`)" if kind in RL_ALGOS \
             else "--load FILE.npz (from `watermaze train-td`)"
         raise UsageError(f"--navigator {kind} needs {need}")
     if args.size is not None:
         raise UsageError("--size goes with --navigator graph --transitions FILE.npz")
+    if kind in RL_ALGOS:
+        nav = PolicyNavigator.load(args.load, expect_nodes=som.n_nodes if OBSERVATION[kind] == "node" else None)
+        if nav.kind != kind:
+            raise UsageError(f"--load {str(args.load)!r} holds a {nav.kind} policy (it observes {nav.observation}), "
+                             f"not a {kind} one; use --navigator {nav.kind}")
+        check_navigator_file(str(args.load), nav, som, cfg)
+        return nav, (nav.provenance or {}).get("rl", {}).get("steps")
     cls = GraphNavigator if kind == "graph" else TDNavigator
     nav = cls.load(args.load, expect_nodes=som.n_nodes)
     check_navigator_file(str(args.load), nav, som, cfg)

@@ -38,8 +38,9 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-video", action="store_true", help="skip trial.mp4")
     p.add_argument("--no-table1", action="store_true", help="skip Table I and Figs. 3, 4, 7")
     p.add_argument("--methods", type=methods_arg, default=",".join(DEFAULT_METHODS), metavar="LIST",
-                   help=f"the learners of Fig. 6, comma-separated, from {', '.join(METHODS)} (default all; the random "
-                        "policy and the oracle always run)")
+                   help=f"the learners of Fig. 6, comma-separated, from {', '.join(METHODS)} (default "
+                        f"{','.join(DEFAULT_METHODS)}; the deep-RL ones need the [rl] extra; the random policy and the "
+                        "oracle always run)")
     p.add_argument("--restart", action="store_true",
                    help="clear the results of --out (made with other settings) and start again; cache/ is kept")
 

@@ -13,7 +13,8 @@ The loop talks to a navigator through its protocol (docs/navigation.md):
 ``reset()`` at an episode's start; per move ``act(node, rng)`` (with
 ``pose=`` the task's privileged pose for a navigator whose ``uses_pose`` is
 set: the oracle; with ``moves_left=`` the moves left in the episode for one whose
-``uses_moves_left`` is set: the mdp navigator), the move, and -- while it is ``learning`` --
+``uses_moves_left`` is set: the mdp navigator; with ``vector=`` the current 54-vector for one
+whose ``uses_vector`` is true: the deep-RL policies), the move, and -- while it is ``learning`` --
 ``observe(node, action, next_node, reward)``, ``next_node`` being ``GOAL``
 on the platform and the reward the task's (:class:`~watermaze_mj.task.Task`);
 ``end_episode(success)`` at the end. Any object with ``act(node, rng)`` works
@@ -107,10 +108,11 @@ def one_episode(navigator, start, rng: np.random.Generator, som=None, cap: int |
 class _Robot:
     """What the loop keeps per busy robot."""
 
-    __slots__ = ("job", "spec", "node", "moves", "record")
+    __slots__ = ("job", "spec", "node", "moves", "record", "vector")
 
     def __init__(self, job: Job):
         self.job, self.spec, self.node, self.moves, self.record = job, None, NO_NODE, 0, None
+        self.vector = None  # the current 54-vector, kept for a navigator that observes it (uses_vector)
 
 
 def run(maze: BatchedMaze, task: Task, jobs: Iterable[Job], tick: Callable[[int, int], None] | None = None) -> list[Job]:
@@ -191,21 +193,26 @@ def _check_learners(jobs: list[Job]) -> None:
 
 
 def _nodes(maze: BatchedMaze, busy: dict, robots: np.ndarray) -> np.ndarray:
-    """(m,) int64 nodes of ``robots``: one camera call, then one ``winner`` call per SOFM."""
+    """(m,) int64 nodes of ``robots``: one camera call, then one ``winner`` call per SOFM. A robot
+    whose navigator observes the vector (``uses_vector``) keeps it in its state."""
     soms = [busy[r].job.som for r in robots.tolist()]
+    keep = [getattr(busy[r].job.navigator, "uses_vector", False) for r in robots.tolist()]
     first = soms[0]
-    if all(s is first for s in soms):  # the common case: one SOFM (or none) for every robot
-        if first is None:
-            return np.full(len(robots), NO_NODE, np.int64)
+    if all(s is first for s in soms) and first is not None and not any(keep):  # the common case: one SOFM
         return first.winner(maze.vectors(robots)).astype(np.int64, copy=False)
     out = np.full(len(robots), NO_NODE, np.int64)
-    with_som = np.flatnonzero([s is not None for s in soms])
-    vectors = maze.vectors(robots[with_som])
+    wanted = np.flatnonzero([s is not None or k for s, k in zip(soms, keep)])
+    if not len(wanted):
+        return out
+    vectors = maze.vectors(robots[wanted])
     groups: dict[int, list[int]] = {}
-    for k in with_som.tolist():
-        groups.setdefault(id(soms[k]), []).append(k)
-    for members in groups.values():
-        rows = np.searchsorted(with_som, members)
+    for row, k in enumerate(wanted.tolist()):
+        if keep[k]:
+            busy[int(robots[k])].vector = vectors[row]
+        if soms[k] is not None:
+            groups.setdefault(id(soms[k]), []).append(row)
+    for rows in groups.values():
+        members = wanted[rows]
         out[members] = soms[members[0]].winner(vectors[rows])
     return out
 
@@ -222,6 +229,8 @@ def _act(task: Task, state: _Robot, maze: BatchedMaze, robot: int) -> int:
     nav = state.job.navigator
     if getattr(nav, "uses_pose", False):
         return int(nav.act(state.node, state.spec.rng, pose=task.privileged(maze.pose(robot))))
+    if getattr(nav, "uses_vector", False):  # a deep-RL policy: the panel heights it observes
+        return int(nav.act(state.node, state.spec.rng, vector=state.vector))
     if getattr(nav, "uses_moves_left", False):  # its clock is the episode's, not the navigator's
         cap = state.spec.cap
         return int(nav.act(state.node, state.spec.rng, moves_left=None if cap is None else cap - state.moves))

@@ -50,6 +50,7 @@ from ..experiments.runfolder import claim
 from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
 from ..experiments.maps import load_sofm, sofm_provenance
 from ..experiments.metrics import STRATEGIES, episode_metrics
+from ..experiments.rl import RL_ALGOS, policy_provenance, require_sb3, train_rl
 from ..experiments.training import FORMAT_VERSION as TRANSITIONS_VERSION
 from ..experiments.training import (collect_transitions, evaluate, graph_of, load_transitions, mdp_of,
                                     navigator_provenance, oracle_navigator, save_transitions, td_navigator, train_td,
@@ -73,9 +74,10 @@ class Scale:
 
 RESULT_VERSION = 2
 """The format of ``results/*.json`` (one Fig. 6 point each; 2: with its diagnostics)."""
-METHODS = ("graph", "td", "hybrid", "mdp")
+METHODS = ("graph", "td", "hybrid", "mdp", *RL_ALGOS)
 """The learners of Fig. 6 (``--methods``); the random policy and the oracle are always run."""
-DEFAULT_METHODS = METHODS
+DEFAULT_METHODS = ("graph", "td", "hybrid", "mdp")
+"""The methods run unless ``--methods`` says otherwise (the deep-RL ones are opt-in: the [rl] extra)."""
 DERIVED = ("results", "seed-*", "fig6.csv", "fig6.png", "strategies.csv", "table1.csv", "table1.md", "fig3.png",
            "fig4.png", "fig7.png", "umatrix.png", "trial.mp4", "report.md", "run.json")
 """What a reproduction writes into its folder (``--restart`` removes these; ``cache/`` is kept: its files are
@@ -132,6 +134,21 @@ def task_train_td_lockstep(cfg: dict, seeds: list[int], moves: int, checkpoints:
                             "lockstep_seeds": seeds, "fingerprint": of_file(fingerprint, out)})
 
 
+def task_train_rl(cfg: dict, seed: int, algo: str, steps: int, checkpoints: list[int], backends: Backends, som: str,
+                  folder: str, out: str, fingerprint: str) -> None:
+    """One seed's deep-RL training run (``experiments/rl.py``): ``folder/ALGO-N.npz`` per checkpoint."""
+    t0 = time.perf_counter()
+    config, sofm = from_dict(cfg), load_sofm(som)
+    snaps = train_rl(config, sofm, algo, steps, seed, backends, checkpoints=checkpoints)
+    Path(folder).mkdir(parents=True, exist_ok=True)
+    for n, nav in snaps.items():
+        path = Path(folder) / f"{algo}-{n}.npz"
+        nav.save(path, provenance={**policy_provenance(config, algo, sofm, backends, n, of_file(fingerprint, path)),
+                                   "training": nav.training})
+    io.write_json(out, {"seed": seed, "algo": algo, "steps": steps, "checkpoints": sorted(snaps),
+                        "seconds": time.perf_counter() - t0, "fingerprint": of_file(fingerprint, out)})
+
+
 RESULT_FIELDS = ("method", "training_size", "seed", "mean_moves", "success_rate", "episodes", "ci_low", "ci_high")
 
 
@@ -154,7 +171,7 @@ def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, b
 
 def _training_self_share(method: str, size: int, seed_dir: Path, td_dir: Path) -> float | None:
     """The self-transition share of the training data a point's navigator learned from."""
-    if size == 0 or method in ("random", "oracle"):
+    if size == 0 or method in ("random", "oracle", *RL_ALGOS):
         return None
     if method == "td":
         shares = json.loads((td_dir / "done.json").read_text()).get("self_transitions", {})
@@ -198,6 +215,9 @@ def _navigator(cfg: Config, method: str, size: int, seed_dir: Path, seed: int, t
         return som, HybridNavigator.from_parts(graph, td, initial, cfg.graph.hybrid_min_count)
     if method == "mdp":
         return som, mdp_of(cfg, load_transitions(seed_dir / "transitions.npz", som), size)
+    if method in RL_ALGOS:
+        return som, load_navigator(seed_dir / method / f"{method}-{size}.npz",
+                                   expect_nodes=som.n_nodes if method == "ppo-node" else None)
     if method == "random":
         return som, RandomNavigator(som.n_nodes)
     return som, oracle_navigator(cfg)
@@ -227,6 +247,8 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
     methods = tuple(check_choice("method", m, METHODS) for m in methods)
     if not methods:
         raise InputError(f"methods must name at least one of {', '.join(METHODS)}")
+    if any(m in RL_ALGOS for m in methods):
+        require_sb3()
     sc = scale if isinstance(scale, Scale) else SCALES[check_choice("scale", scale, SCALES)]
     scale = scale if isinstance(scale, str) else "custom"
     out = Path(out)
@@ -244,7 +266,7 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
     # one pipeline: an evaluation starts as soon as its navigator's training task is done
     t = time.perf_counter()
     evaluations = _evaluation_tasks(cfg, out, seed_list, sc, backends, run_fp, methods)
-    run_tasks(_training_tasks(cfg, out, seed_list, sc, backends, run_fp) + evaluations,
+    run_tasks(_training_tasks(cfg, out, seed_list, sc, backends, run_fp, methods) + evaluations,
               desc="training + evaluation", **run)
     timings["training + evaluation"] = time.perf_counter() - t
 
@@ -337,20 +359,29 @@ def _checkpoint_files(seed_dir: Path, sizes) -> tuple[str, ...]:
 
 
 def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backends: Backends,
-                    run_fp: str) -> list[Task]:
+                    run_fp: str, methods: tuple[str, ...] = DEFAULT_METHODS) -> list[Task]:
     top = max(sc.sizes)
     tasks = []
     if top == 0:
         return tasks
+    with_td = "td" in methods or "hybrid" in methods
     for s in seeds:
         d = _seed_dir(out, s)
         common = {"cfg": to_dict(cfg), "seed": s, "backends": backends, "som": str(d / "som.npz")}
         tasks.append(_task(run_fp, f"collect-{s}", "task_collect", str(d / "transitions.npz"), {**common, "n": top}))
+        for algo in (m for m in methods if m in RL_ALGOS):
+            folder = d / algo
+            tasks.append(_task(run_fp, f"{algo}-train-{s}", "task_train_rl", str(folder / "done.json"),
+                               {**common, "algo": algo, "steps": top, "checkpoints": list(sc.sizes),
+                                "folder": str(folder)},
+                               files=tuple(str(folder / f"{algo}-{n}.npz") for n in sorted(set(sc.sizes)))))
+        if not with_td:
+            continue
         if _td_key(s, seeds, backends) != TD_LOCKSTEP:
             tasks.append(_task(run_fp, f"td-{s}", "task_train_td", str(d / "td" / "done.json"),
                                {**common, "moves": top, "checkpoints": list(sc.sizes), "folder": str(d / "td")},
                                files=_checkpoint_files(d, sc.sizes)))
-    if _td_key(seeds[0], seeds, backends) == TD_LOCKSTEP:
+    if with_td and _td_key(seeds[0], seeds, backends) == TD_LOCKSTEP:
         dirs = [_seed_dir(out, s) for s in seeds]
         outs = [str(d / "td" / "done.json") for d in dirs]
         fp = task_fingerprint(run_fp, TD_LOCKSTEP)
@@ -360,8 +391,8 @@ def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backend
                            "backends": backends, "soms": [str(d / "som.npz") for d in dirs],
                            "folders": [str(d / "td") for d in dirs], "outs": outs, "fingerprint": fp},
                           fingerprint=fp, files=files))
-    # the long sequential TD runs first, so that the rest fills the workers around them
-    return sorted(tasks, key=lambda t: not t.key.startswith("td-"))
+    # the long sequential TD and deep-RL runs first, so that the rest fills the workers around them
+    return sorted(tasks, key=lambda t: not (t.key.startswith("td-") or "-train-" in t.key))
 
 
 def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backends: Backends,
@@ -372,12 +403,13 @@ def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backe
     points.sort(key=lambda p: (p[0] == "oracle", p[1]))
     for s in seeds:
         for method, n in points:
-            if method in ("td", "hybrid") and n == 0 and max(sc.sizes) == 0:
+            if method in ("td", "hybrid", *RL_ALGOS) and n == 0 and max(sc.sizes) == 0:
                 continue
             path = out / "results" / f"{method}-{n}-seed{s}.json"
             td_key = _td_key(s, seeds, backends)
             needs = {"graph": (f"collect-{s}",), "mdp": (f"collect-{s}",), "td": (td_key,),
-                     "hybrid": (f"collect-{s}", td_key)}.get(method, ()) if max(sc.sizes) > 0 else ()
+                     "hybrid": (f"collect-{s}", td_key),
+                     **{a: (f"{a}-train-{s}",) for a in RL_ALGOS}}.get(method, ()) if max(sc.sizes) > 0 else ()
             tasks.append(_task(run_fp, f"{method}-{n}-{s}", "task_evaluate", str(path),
                                {"cfg": to_dict(cfg), "seed": s, "method": method, "size": n,
                                 "episodes": sc.episodes, "backends": backends, "seed_dir": str(_seed_dir(out, s))},

@@ -40,7 +40,17 @@ def git_commit(root: Path | None = None) -> str | None:
         return None
 
 
-LEARNERS = ("graph", "td", "hybrid", "mdp")
+LEARNERS = ("graph", "td", "hybrid", "mdp", "ppo", "dqn", "ppo-node")
+"""Every learner a run may hold, in the report's order."""
+OBSERVES = {"graph": "the SOFM node (random-walk transitions counted per node and action)",
+            "td": "the SOFM node (its own training episodes)",
+            "hybrid": "the SOFM node (the graph's counts and TD's values)",
+            "mdp": "the SOFM node (the graph's counts, read as a model)",
+            "ppo": "the 54 panel heights / image height, in [0, 1] (its own training episodes)",
+            "dqn": "the 54 panel heights / image height, in [0, 1] (its own training episodes)",
+            "ppo-node": "the SOFM node, one-hot (its own training episodes)",
+            "random": "nothing", "oracle": "the true pose (privileged)"}
+"""What each method acts on, in words (the report's "What each method observes")."""
 
 
 def fig6_table(points: dict[tuple[str, int], Point]) -> str:
@@ -88,6 +98,7 @@ def write_report(out: Path, *, scale: str, seeds: list[int], sim: str, camera: s
     lines += ["", "## The paper's claims", "", CLAIM_RULES, "", "| claim | here | evidence |", "|---|---|---|"]
     lines += [f"| {c.text} | **{c.held}** | {c.evidence} |" for c in claim_list]
     lines += _baseline_lines(rows or []) + _diagnostics_section(rows or []) + _gaps(points, rows or [])
+    lines += _observes_section(points)
     lines += _hybrid_section(points) + _mdp_section(points, rows or []) + _strategy_section(rows or [])
     if table1_md:
         lines += ["", "## Table I: SOFM size and node coverage", "", table1_md, "",
@@ -174,6 +185,19 @@ def _hybrid_section(points) -> list[str]:
     lines += [f"| {s:,} | **{v}** | {ev} |" for s, v, ev in checks]
     held = sum(v == "held" for _, v, _ in checks)
     lines += ["", f"Held at {held} of {len(checks)} training sizes."]
+    return lines
+
+
+def _observes_section(points) -> list[str]:
+    run = [m for m in (*LEARNERS, "random", "oracle") if any(k[0] == m for k in points)]
+    lines = ["", "## What each method observes", "", "| method | acts on | training size N is |", "|---|---|---|"]
+    budget = {"graph": "N random-walk transitions", "hybrid": "N transitions and the N-move TD checkpoint",
+              "mdp": "N random-walk transitions", "td": "N moves of its own training episodes",
+              "ppo": "N environment steps of its own (Stable-Baselines3, docs/rl.md)",
+              "dqn": "N environment steps of its own (Stable-Baselines3, docs/rl.md)",
+              "ppo-node": "N environment steps of its own (Stable-Baselines3, docs/rl.md)",
+              "random": "-", "oracle": "-"}
+    lines += [f"| {m} | {OBSERVES.get(m, '')} | {budget.get(m, '')} |" for m in run]
     return lines
 
 

@@ -1,0 +1,281 @@
+"""Deep-RL baselines: Stable-Baselines3's PPO and DQN trained on the maze, saved as numpy policies.
+
+Three agents (:data:`RL_ALGOS`; docs/rl.md):
+
+- ``ppo``: PPO (SB3's ``MlpPolicy``) on the normalised 54-vector (panel heights / image height);
+- ``dqn``: DQN (SB3's ``MlpPolicy``) on the same observation;
+- ``ppo-node``: PPO on the SOFM node, one-hot: the graph's and TD's state, so that what the
+  discretisation costs is told apart from what the learner does.
+
+Training goes through :class:`MazeVecEnv`, SB3's vectorised-environment interface over one
+:class:`~watermaze_mj.maze.BatchedMaze` of ``[rl.ppo|dqn].envs`` robots moving in lock step,
+with the task's rewards and episode ends and SB3's same-step autoreset. It gives exactly what
+SB3's ``DummyVecEnv`` of as many ``WaterMaze-v0`` environments gives (``tests/test_rl.py``).
+Hyperparameters: the ``[rl]`` section (SB3 2.9's defaults, the rollout and the gradient steps
+per transition kept at theirs).
+
+Checkpoints follow TD's budgets: checkpoint ``N`` is the policy that took the ``N``-th
+environment step (counted over all robots), so it has learned from the steps before it and
+no others; ``N = 0`` is the initial policy. A checkpoint is a
+:class:`~navigation.PolicyNavigator`: the weights as numpy arrays, greedy, evaluated on the
+same test starts as every method (``training.evaluate``).
+
+Stable-Baselines3 and torch come with the ``[rl]`` extra (``pip install 'watermaze-mj[rl]'``);
+without them, training is a one-line error and everything else works. Each training process
+uses one torch thread.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable, Sequence
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from tqdm import tqdm
+
+from navigation import PolicyNavigator
+from perception.sofm import SOFM
+
+from .. import seeds
+from ..config import Config, to_dict
+from ..errors import InputError
+from ..fingerprint import world
+from ..gym_env import Observer, observation_space_of
+from ..maze import Backends, BatchedMaze
+from ..task import Task, random_start
+from .training import sofm_id
+
+try:  # the [rl] extra
+    import torch
+    from stable_baselines3 import DQN, PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecEnv
+except ImportError:  # pragma: no cover - exercised where the extra is absent
+    torch = DQN = PPO = None
+    BaseCallback = VecEnv = object
+
+RL_ALGOS = ("ppo", "dqn", "ppo-node")
+"""The deep-RL methods (``reproduce --methods``, ``train-rl --algo``)."""
+OBSERVATION = {"ppo": "normalised", "dqn": "normalised", "ppo-node": "node"}
+"""What each agent observes (the Gymnasium observation kinds of ``gym_env``)."""
+FORMAT_VERSION = 1
+"""The version of the policies' provenance (``rl`` in their headers)."""
+
+
+def require_sb3() -> None:
+    """A one-line error where the ``[rl]`` extra is not installed."""
+    if PPO is None:
+        raise InputError("the deep-RL methods need Stable-Baselines3 and torch: pip install 'watermaze-mj[rl]'")
+
+
+def check_algo(algo: str) -> str:
+    if algo not in RL_ALGOS:
+        raise InputError(f"unknown algo {algo!r}; choose from {', '.join(map(repr, RL_ALGOS))}")
+    return algo
+
+
+class MazeVecEnv(VecEnv):
+    """SB3's ``VecEnv`` over one batched maze: ``n`` robots, one vectorised move per step.
+
+    As SB3's ``DummyVecEnv``: rewards float32, ``dones`` = terminated or truncated, a done
+    robot restarts at once from its own random starts (seed ``seed + i`` for robot ``i``, as
+    ``WaterMaze-v0``'s ``reset(seed=...)``) and its info holds ``terminal_observation`` and
+    ``TimeLimit.truncated``. ``observation``: ``"normalised"`` or ``"node"`` (with ``som``).
+    """
+
+    def __init__(self, cfg: Config, n: int, backends: Backends, observation: str, som: SOFM | None = None):
+        require_sb3()
+        if observation == "node" and som is None:
+            raise InputError("observation 'node' needs a SOFM")
+        self.cfg, self.maze, self.task = cfg, BatchedMaze(cfg, n, backends), Task(cfg)
+        self._observe = Observer(self.maze, observation, som)
+        self.render_mode = None
+        super().__init__(n, observation_space_of(cfg, observation, som), spaces.Discrete(5))
+        self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
+        self._moves = np.zeros(n, np.int64)
+        self._actions: np.ndarray | None = None
+        self.steps = 0  # environment steps made (all robots)
+
+    def reset(self):
+        for i, s in enumerate(self._seeds):
+            if s is not None:
+                self._rngs[i] = seeding.np_random(s)[0]
+        self._reset_seeds()
+        self._reset_options()
+        self._start(np.arange(self.num_envs))
+        return self._observe()
+
+    def _start(self, robots: np.ndarray) -> None:
+        poses = np.array([random_start(self.cfg, self._rngs[i]) for i in robots.tolist()], np.float64)
+        self.maze.reset(poses, robots)
+        self._moves[robots] = 0
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions, np.int64).reshape(self.num_envs)
+
+    def step_wait(self):
+        m = self.maze.move(self._actions)
+        self._moves += 1
+        self.steps += self.num_envs
+        reward, terminated, truncated = self.task.outcomes(m.on_platform, m.avoided, self._moves)
+        obs = self._observe()
+        dones = terminated | truncated
+        infos: list[dict] = [{} for _ in range(self.num_envs)]
+        ended = np.flatnonzero(dones)
+        if len(ended):
+            for i in ended.tolist():
+                infos[i]["terminal_observation"] = np.array(obs[i])
+                infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+            self._start(ended)
+            obs = self._observe()  # the others have not moved: their observations are as they were
+        return obs, reward.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        self.maze.close()
+
+    def get_attr(self, attr_name: str, indices=None) -> list:
+        return [getattr(self, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value, indices=None) -> None:
+        setattr(self, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list:
+        return [getattr(self, method_name)(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+
+def sb3_seed(seed: int, algo: str) -> int:
+    """The integer seed SB3 gets for ``algo`` at run seed ``seed`` (``seeds.RL``)."""
+    return int(seeds.generator(seed, seeds.RL, RL_ALGOS.index(algo)).integers(2**31 - 1))
+
+
+def make_model(cfg: Config, algo: str, env: MazeVecEnv, seed: int):
+    """The SB3 model of ``algo`` with the ``[rl]`` hyperparameters, on ``env``."""
+    require_sb3()
+    arch = list(cfg.rl.net_arch)
+    if algo in ("ppo", "ppo-node"):
+        p = cfg.rl.ppo
+        return PPO("MlpPolicy", env, learning_rate=p.learning_rate, n_steps=p.n_steps, batch_size=p.batch_size,
+                   n_epochs=p.epochs, gamma=p.gamma, gae_lambda=p.gae_lambda, clip_range=p.clip_range,
+                   ent_coef=p.ent_coef, vf_coef=p.vf_coef, max_grad_norm=p.max_grad_norm,
+                   policy_kwargs={"net_arch": {"pi": arch, "vf": arch}}, seed=sb3_seed(seed, algo), device="cpu",
+                   verbose=0)
+    d = cfg.rl.dqn
+    return DQN("MlpPolicy", env, learning_rate=d.learning_rate, buffer_size=d.buffer_size,
+               learning_starts=d.learning_starts, batch_size=d.batch_size, tau=d.tau, gamma=d.gamma,
+               train_freq=d.train_freq, gradient_steps=d.gradient_steps,
+               target_update_interval=d.target_update_interval, exploration_fraction=d.exploration_fraction,
+               exploration_initial_eps=d.exploration_initial_eps, exploration_final_eps=d.exploration_final_eps,
+               max_grad_norm=d.max_grad_norm, policy_kwargs={"net_arch": arch}, seed=sb3_seed(seed, algo),
+               device="cpu", verbose=0)
+
+
+def _linears(module) -> tuple[list[np.ndarray], list[np.ndarray], set[str]]:
+    """The Linear layers' weights and biases of a torch module, in order, and its activations."""
+    weights, biases, acts = [], [], set()
+    for m in module.modules():
+        if isinstance(m, torch.nn.Linear):
+            weights.append(m.weight.detach().cpu().numpy().astype(np.float64))
+            biases.append(m.bias.detach().cpu().numpy().astype(np.float64))
+        elif isinstance(m, (torch.nn.Tanh, torch.nn.ReLU)):
+            acts.add(type(m).__name__.lower())
+    return weights, biases, acts
+
+
+def policy_navigator(model, algo: str, cfg: Config, som: SOFM | None) -> PolicyNavigator:
+    """The greedy policy of ``model`` now, as a numpy navigator (its weights copied)."""
+    if algo == "dqn":
+        weights, biases, acts = _linears(model.policy.q_net.q_net)
+    else:
+        weights, biases, acts = _linears(model.policy.mlp_extractor.policy_net)
+        w, b, _ = _linears(model.policy.action_net)
+        weights, biases = weights + w, biases + b
+    if len(acts) != 1:
+        raise RuntimeError(f"expected one activation in the {algo} policy, found {sorted(acts)}")
+    observation = OBSERVATION[algo]
+    return PolicyNavigator(algo, observation, weights, biases, acts.pop(),
+                           som.n_nodes if som is not None else None, float(cfg.cameras.height_px))
+
+
+def policy_provenance(cfg: Config, algo: str, som: SOFM | None, backends: Backends, steps: int,
+                      fingerprint: str | None = None) -> dict:
+    """What a saved policy records of its making: the world, the backends, the observation, the
+    SOFM where it observes the node, the hyperparameters, the training steps."""
+    out = {"world": world(cfg), "backends": {"sim": backends.sim, "camera": backends.camera},
+           "rl": {"version": FORMAT_VERSION, "algo": algo, "observation": OBSERVATION[algo], "steps": int(steps),
+                  "hyperparameters": to_dict(cfg.rl)}}
+    if OBSERVATION[algo] == "node":
+        out["sofm"] = sofm_id(som)
+    return out if fingerprint is None else {**out, "fingerprint": fingerprint}
+
+
+class _Checkpoints(BaseCallback):
+    """Snapshots the policy that takes the N-th environment step, for each mark N; stops at the last."""
+
+    def __init__(self, marks: Sequence[int], take: Callable[[int], None], bar):
+        super().__init__()
+        self.marks, self.take, self.bar, self.k, self.last = sorted(marks), take, bar, 0, 0
+
+    def _on_step(self) -> bool:
+        t = self.num_timesteps
+        self.bar.update(t - self.last)
+        self.last = t
+        while self.k < len(self.marks) and self.marks[self.k] <= t:
+            self.take(self.marks[self.k])
+            self.k += 1
+        return self.k < len(self.marks)
+
+
+def envs_of(cfg: Config, algo: str) -> int:
+    return cfg.rl.dqn.envs if algo == "dqn" else cfg.rl.ppo.envs
+
+
+def check_rl_checkpoints(steps: int, checkpoints: Sequence[int]) -> list[int]:
+    """The marks of a run: ``checkpoints`` and ``steps``, each in 0..steps (module docstring: the
+    policy that took the N-th step; with several robots, the policy of the vectorised step that
+    held it, which neither PPO nor DQN changes within a step)."""
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+        raise InputError(f"steps must be a positive integer, got {steps!r}")
+    late = [c for c in checkpoints if not 0 <= c <= steps]
+    if late:
+        raise InputError(f"checkpoints must be in 0..{steps} (the training steps), got {late[0]}")
+    return sorted(set(int(c) for c in checkpoints) | {int(steps)})
+
+
+def train_rl(cfg: Config, som: SOFM | None, algo: str, steps: int, seed: int, backends: Backends = Backends(),
+             checkpoints: Sequence[int] = (), progress: bool = False) -> dict[int, PolicyNavigator]:
+    """Train ``algo`` for ``steps`` environment steps: ``{checkpoint: greedy policy}`` (module
+    docstring); each policy's ``training`` attribute holds its steps, episodes and seconds."""
+    require_sb3()
+    check_algo(algo)
+    marks = check_rl_checkpoints(steps, checkpoints)
+    torch.set_num_threads(1)
+    node_som = som if OBSERVATION[algo] == "node" else None
+    if OBSERVATION[algo] == "node" and som is None:
+        raise InputError(f"{algo} observes the SOFM node: give a SOFM")
+    env = MazeVecEnv(cfg, envs_of(cfg, algo), backends, OBSERVATION[algo], node_som)
+    snaps: dict[int, PolicyNavigator] = {}
+    t0 = time.perf_counter()
+    try:
+        model = make_model(cfg, algo, env, seed)
+
+        def take(n: int) -> None:
+            nav = policy_navigator(model, algo, cfg, node_som)
+            nav.training = {"steps": n, "vectorised_steps": int(model.num_timesteps // env.num_envs),
+                            "seconds": time.perf_counter() - t0}
+            snaps[n] = nav
+
+        if 0 in marks:
+            take(0)
+        with tqdm(total=steps, desc=f"{algo} training", unit="step", disable=not progress) as bar:
+            model.learn(total_timesteps=steps, callback=_Checkpoints([m for m in marks if m > 0], take, bar))
+    finally:
+        env.close()
+    missing = [m for m in marks if m not in snaps]
+    if missing:
+        raise RuntimeError(f"{algo} training stopped before the checkpoints {missing}")
+    return dict(sorted(snaps.items()))
