@@ -69,11 +69,33 @@ def test_the_command_itself_prints_one_line_and_exits_2(tmp_path, args, message)
     assert "Traceback" not in res.stderr
 
 
-def test_demo_writes_images_and_a_csv(tmp_path):
-    assert main(["demo", "--episodes", "2", "--out", str(tmp_path), "--seed", "1"]) == 0
-    rows = (tmp_path / "episodes.csv").read_text().splitlines()
+def test_demo_writes_images_and_a_csv_into_demo_out_by_default(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["demo", "--episodes", "2", "--seed", "1"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["demo-out"]
+    assert (tmp_path / "demo-out" / "cameras.png").stat().st_size > 0
+    rows = (tmp_path / "demo-out" / "episodes.csv").read_text().splitlines()
     assert rows[0].startswith("episode,step,t,x,y,heading,action,node,on_platform")
     assert len(rows) > 3
+
+
+def test_the_demo_default_folder_is_not_the_folder_of_make_run():
+    """`make run` is `reproduce --out $(OUT)` (Makefile), and `reproduce`'s own default is out/ too."""
+    import re
+    from pathlib import Path
+
+    from watermaze_mj.cli import build_parser
+
+    makefile = (Path(__file__).resolve().parents[1] / "Makefile").read_text()
+    make_out = re.search(r"^OUT \?= (\S+)$", makefile, re.M).group(1)
+    assert "reproduce --scale quick --out $(OUT)" in makefile
+    parser = build_parser()
+    demo = parser.parse_args(["demo"]).out
+    reproduce = parser.parse_args(["reproduce"]).out
+    assert demo == Path("demo-out")
+    assert demo.resolve() not in (Path(make_out).resolve(), reproduce.resolve())
+    help_text = " ".join(run("demo", "--help").stdout.split())  # argparse wraps lines
+    assert "default demo-out/" in help_text and "make run" in help_text
 
 
 # --------------------------------------------------------------------------- --set

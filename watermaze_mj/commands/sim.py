@@ -31,8 +31,14 @@ def cmd_render(args) -> None:
 
 
 
+DEMO_OUT = Path("demo-out")
+"""The demo's default folder: not ``out/``, the folder of ``make run`` (``reproduce --out out``)."""
+
+
 def _configure_demo(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR")
+    p.add_argument("--out", type=Path, default=DEMO_OUT, metavar="DIR",
+                   help=f"folder for the PNGs and episodes.csv (created; default {DEMO_OUT}/, not the out/ "
+                        "of `make run`)")
     p.add_argument("--episodes", type=pos_int, default=5, metavar="N", help="random-policy episodes (default 5)")
 
 
