@@ -4,10 +4,13 @@
   prototype, 18 bars per node coloured by panel colour, heights relative to
   the largest bin of that segment over the whole map.
 - :func:`node_figure` (Figs. 4 and 7): the poses whose vectors map to one
-  node, as arrows along their headings over a map of the room, coloured by
+  node, as arrows along their headings over a map of the room, shaded by
   how close each vector is to the prototype (terciles of the Euclidean
-  distance: closest third red, then green, then blue, as the paper), beside
-  the node's prototype (all 54 bins, pixels).
+  distance, as the paper), beside the node's prototype (all 54 bins, pixels).
+  The paper draws the terciles red, green and blue; here the room's panels
+  and the prototype's bars carry those colours, so the terciles are greys
+  (:data:`TERCILE_COLOURS`: the closer, the darker) with a colour bar that
+  gives each third's range of distances.
 - :func:`umatrix_figure`: each node's mean prototype distance to its four
   grid neighbours.
 
@@ -33,8 +36,9 @@ from ..errors import InputError
 
 if TYPE_CHECKING:  # matplotlib takes 0.4 s to import: the drawing functions import it when they run
     from matplotlib.axes import Axes
+    from matplotlib.colorbar import Colorbar
     from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
+    from matplotlib.quiver import Quiver
 
 
 DPI = 100
@@ -42,7 +46,10 @@ FIG3_SIZE = (10.0, 8.0)  # inches: 1000 x 800 pixels
 NODE_SIZE = (12.0, 5.6)  # inches: 1200 x 560 pixels
 UMATRIX_SIZE = (6.4, 5.2)  # inches: 640 x 520 pixels
 CAMERA_NAMES = ("left", "forward", "right")
-TERCILE_COLOURS = ("tab:red", "tab:green", "tab:blue")  # closest, middle, farthest third
+TERCILE_COLOURS = ((0.0, 0.0, 0.0), (0.45, 0.45, 0.45), (0.72, 0.72, 0.72))
+"""RGB in [0, 1] of the closest, middle and farthest third of a node's vectors (Figs. 4, 7): greys, which
+no panel colour (:data:`BIN_RGB`, ``models/materials.xml``) comes near; the closer, the darker."""
+TERCILE_NAMES = ("closest third", "middle third", "farthest third")
 ARROW_M = 0.3  # arrow length in the room, m
 
 BIN_RGB = [c.material_rgb for c in COLOUR_TABLE for _ in range(c.n_bins)]
@@ -122,6 +129,17 @@ def node_figure(cfg: Config, som: SOFM, poses: np.ndarray, vectors: np.ndarray, 
     drawn (a seeded random subset; the terciles use all of the node's
     vectors). Returns the path and the node drawn.
     """
+    fig, node = draw_node_figure(cfg, som, poses, vectors, node, winners, max_arrows, seed)
+    return _save(fig, path), node
+
+
+def draw_node_figure(cfg: Config, som: SOFM, poses: np.ndarray, vectors: np.ndarray, node: int | None = None,
+                     winners: np.ndarray | None = None, max_arrows: int = 2000,
+                     seed: int = 0) -> tuple[Figure, int]:
+    """The figure of :func:`node_figure`, not saved: (the figure, the node drawn).
+
+    Its axes, in order: (a) the room with the arrows, (b) the prototype, the colour bar of the terciles.
+    """
     from matplotlib.figure import Figure
 
     winners = som.winner(vectors) if winners is None else winners
@@ -130,12 +148,13 @@ def node_figure(cfg: Config, som: SOFM, poses: np.ndarray, vectors: np.ndarray, 
     fig = Figure(figsize=NODE_SIZE)
     room_ax = fig.add_axes((0.05, 0.09, 0.52, 0.80))
     bars_ax = fig.add_axes((0.64, 0.34, 0.34, 0.55))
+    bar_ax = fig.add_axes((0.66, 0.12, 0.30, 0.04))
     draw_room(room_ax, cfg)
-    tercile = closeness_terciles(som.distances(vectors[mine], np.full(len(mine), node)))
+    distances = som.distances(vectors[mine], np.full(len(mine), node))
+    tercile = closeness_terciles(distances)
     shown = _subset(len(mine), max_arrows, seed)
-    handles = draw_pose_arrows(room_ax, poses[mine][shown], tercile[shown])
-    fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.81, 0.04), fontsize=9, frameon=False,
-               title="distance of the vector to the prototype", title_fontsize=9)
+    draw_pose_arrows(room_ax, poses[mine][shown], tercile[shown])
+    draw_closeness_colourbar(bar_ax, distances, tercile)
     draw_prototype_bars(bars_ax, som.weights.reshape(som.n_nodes, -1)[node])
     r, c = divmod(node, som.cols)
     note = f"{len(mine):,} poses" + (f", {len(shown):,} drawn" if len(shown) < len(mine) else "")
@@ -143,7 +162,7 @@ def node_figure(cfg: Config, som: SOFM, poses: np.ndarray, vectors: np.ndarray, 
     bars_ax.set_title("(b) its prototype", fontsize=10)
     if not len(mine):
         room_ax.text(cfg.room.width / 2, cfg.room.depth / 2, f"no vectors map to node {node}", ha="center")
-    return _save(fig, path), node
+    return fig, node
 
 
 def _check_node(node: int, n_nodes: int) -> int:
@@ -168,19 +187,42 @@ def closeness_terciles(distances: np.ndarray) -> np.ndarray:
     return ranks * 3 // max(m, 1)
 
 
-def draw_pose_arrows(ax: Axes, poses: np.ndarray, tercile: np.ndarray) -> list[Line2D]:
-    """Arrows of ``ARROW_M`` metres from each pose (x, y) along its heading, farthest third drawn first.
+def draw_pose_arrows(ax: Axes, poses: np.ndarray, tercile: np.ndarray) -> list[Quiver]:
+    """Arrows of ``ARROW_M`` metres from each pose (x, y) along its heading, in :data:`TERCILE_COLOURS`,
+    farthest third drawn first (the closest on top).
 
-    ``poses`` (m, 3), ``tercile`` (m,) in 0, 1, 2; returns legend handles for the three colours.
+    ``poses`` (m, 3), ``tercile`` (m,) in 0, 1, 2; returns the three quivers, farthest first.
     """
-    from matplotlib.lines import Line2D
-
+    quivers = []
     for t in (2, 1, 0):
         p = poses[tercile == t]
-        ax.quiver(p[:, 0], p[:, 1], np.cos(p[:, 2]), np.sin(p[:, 2]), color=TERCILE_COLOURS[t],
-                  angles="xy", scale_units="xy", scale=1 / ARROW_M, width=0.0025, headwidth=4, zorder=3 + (2 - t))
-    names = ("closest third (red)", "middle third (green)", "farthest third (blue)")
-    return [Line2D([], [], color=col, lw=2, label=name) for col, name in zip(TERCILE_COLOURS, names)]
+        quivers.append(ax.quiver(p[:, 0], p[:, 1], np.cos(p[:, 2]), np.sin(p[:, 2]), color=TERCILE_COLOURS[t],
+                                 angles="xy", scale_units="xy", scale=1 / ARROW_M, width=0.0025, headwidth=4,
+                                 zorder=3 + (2 - t)))
+    return quivers
+
+
+def tercile_ranges(distances: np.ndarray, tercile: np.ndarray) -> list[tuple[float, float] | None]:
+    """(smallest, largest) of ``distances`` in each third (0, 1, 2), or None for an empty third."""
+    return [(float(d.min()), float(d.max())) if len(d) else None
+            for d in (distances[tercile == t] for t in range(3))]
+
+
+def draw_closeness_colourbar(ax: Axes, distances: np.ndarray, tercile: np.ndarray) -> Colorbar:
+    """A horizontal colour bar on ``ax`` of the three :data:`TERCILE_COLOURS`, each third labelled with its
+    range of ``distances`` (pixels); ``tercile`` (m,) is :func:`closeness_terciles` of ``distances``."""
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colorbar import Colorbar
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    mappable = ScalarMappable(BoundaryNorm([0, 1, 2, 3], 3), ListedColormap(TERCILE_COLOURS))
+    bar = Colorbar(ax, mappable, orientation="horizontal", ticks=[0.5, 1.5, 2.5])
+    labels = [f"{name}\n" + ("none" if r is None else f"{r[0]:.1f} - {r[1]:.1f}")
+              for name, r in zip(TERCILE_NAMES, tercile_ranges(distances, tercile))]
+    bar.set_ticklabels(labels, fontsize=9)
+    ax.tick_params(length=0)
+    ax.set_title(f"distance of each of the {len(distances):,} vectors to the prototype (pixels)", fontsize=9)
+    return bar
 
 
 def draw_prototype_bars(ax: Axes, prototype: np.ndarray) -> None:
@@ -233,5 +275,6 @@ def table1_figures(cfg: Config, som8: SOFM, som20: SOFM, poses: np.ndarray, vect
     return fig3, fig4, fig7, umatrix_figure(som20, out / "umatrix.png")
 
 
-__all__ = ["prototypes_figure", "table1_figures", "node_figure", "umatrix_figure", "busiest_node", "closeness_terciles",
-           "draw_prototype_grid", "draw_pose_arrows", "draw_prototype_bars", "camera_index"]
+__all__ = ["prototypes_figure", "table1_figures", "node_figure", "draw_node_figure", "umatrix_figure", "busiest_node",
+           "closeness_terciles", "tercile_ranges", "draw_prototype_grid", "draw_pose_arrows",
+           "draw_closeness_colourbar", "draw_prototype_bars", "camera_index"]
