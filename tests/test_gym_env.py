@@ -56,7 +56,7 @@ def test_truncation_after_50_moves_with_the_timeout_punishment():
 def test_frames_and_image_observations(env):
     env.reset(seed=2)
     frame = env.render()
-    assert frame.shape == (544, 480, 3) and frame.dtype == np.uint8
+    assert frame.shape == (544, 496, 3) and frame.dtype == np.uint8
     e = gym.make("WaterMaze-v0", observation="images", sim="kinematic")
     obs, _ = e.reset(seed=2)
     assert obs.shape == (3, 120, 160, 3) and obs.dtype == np.uint8

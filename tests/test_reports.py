@@ -95,7 +95,7 @@ def test_trial_video_has_one_frame_per_pose(tmp_path):
     reader = imageio.get_reader(path)
     read = [f for f in reader]
     assert len(read) == frames >= 2
-    assert read[0].shape == (544, 480, 3)
+    assert read[0].shape == (544, 496, 3)
     gif = tmp_path / "t.gif"
     assert record_trials(cfg, som, RandomNavigator(som.n_nodes), 1, 0, Backends("kinematic", "analytic"), gif) >= 2
     with pytest.raises(ValueError, match="must end in .mp4 or .gif"):

@@ -1,4 +1,5 @@
-"""PNG images of a pose: the three camera views, side by side, and the top-down view."""
+"""PNG images of a pose: the three camera views, side by side (``watermaze_mj/frames.py``'s
+:func:`~watermaze_mj.frames.camera_strip`, as in a video frame), and the top-down view."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 
+from ..frames import camera_strip
 from ..world import CAMERAS
 
 
@@ -22,10 +24,3 @@ def write_pose_images(images: np.ndarray, overhead: np.ndarray, out: Path) -> li
     paths.append(out / "overhead.png")
     iio.imwrite(paths[-1], overhead)
     return paths
-
-
-def camera_strip(images: np.ndarray, gap: int = 4) -> np.ndarray:
-    """The three (H, W, 3) camera images left to right with a dark gap, (H, 3W + 2 gap, 3) uint8."""
-    h = images.shape[1]
-    sep = np.full((h, gap, 3), 20, np.uint8)
-    return np.concatenate([images[0], sep, images[1], sep, images[2]], axis=1)
