@@ -86,7 +86,7 @@ def test_normalised_and_node_observations_with_a_sofm():
         assert k == som.winner(v[None])[0] == info["node"]
         assert node.observation_space.contains(k)
         caption = node.unwrapped.caption()
-        assert f"node {k}" in caption and f"move {step:2d}" in caption
+        assert f"node {k}" in caption and f"move {step}  " in caption
         (v, *_), (n, *_), (k, _, _, _, info) = raw.step(step % 5), norm.step(step % 5), node.step(step % 5)
     assert ACTION_NAMES[5 % 5] in node.unwrapped.caption()  # the last action taken
     assert "node -" in raw.unwrapped.caption()  # no SOFM: no node
