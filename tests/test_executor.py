@@ -59,3 +59,18 @@ def test_bad_task_lists_say_what_is_wrong(tmp_path):
         run_tasks([a, b], progress=False)
     with pytest.raises(ValueError, match=r"task keys must be unique, got \['a'\]"):
         run_tasks([a, a], progress=False)
+
+
+def test_a_failed_task_ends_the_running_ones_at_once(tmp_path):
+    """After an error (or Ctrl-C) no worker is left running a task: otherwise the interpreter's exit
+    waits for each running task to finish, minutes for a training run."""
+    import multiprocessing as mp
+
+    slow, bad = str(tmp_path / "slow.json"), str(tmp_path / "bad.json")
+    tasks = [Task("slow", f"{__name__}:stamp", slow, {"out": slow, "reads": [], "pause": 60}),
+             Task("bad", f"{__name__}:stamp", bad, {"out": bad, "reads": [str(tmp_path / "missing.json")]})]
+    t0 = time.perf_counter()
+    with pytest.raises(FileNotFoundError):
+        run_tasks(tasks, executor="local", workers=2, progress=False)
+    assert mp.active_children() == [] and time.perf_counter() - t0 < 30
+    assert not Path(slow).exists()

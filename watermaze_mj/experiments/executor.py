@@ -30,7 +30,7 @@ from typing import Any, Iterable
 from tqdm import tqdm
 
 from ..fingerprint import of_file, recorded
-from .pool import one_blas_thread_per_worker, process_pool
+from .pool import one_blas_thread_per_worker, process_pool, stop_now
 from ..errors import InputError, warn
 
 EXECUTORS = ("local", "ray")
@@ -147,7 +147,7 @@ def _run_local(todo: list[Task], workers: int, bar) -> None:
                 bar.update()
             submit_ready()
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+        stop_now(pool)
         raise
     pool.shutdown()
 

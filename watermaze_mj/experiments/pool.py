@@ -71,6 +71,19 @@ def process_pool(workers: int, factory: Callable | None = None, args: tuple = ()
                                initializer=_init_worker, initargs=(os.getpid(), factory, args))
 
 
+def stop_now(pool: ProcessPoolExecutor) -> None:
+    """Cancel what is pending and end the running tasks now: without this, the interpreter's exit
+    waits for each running task to finish (minutes for a training run) after a Ctrl-C. Results are
+    written atomically, so a task ended mid-way leaves nothing half written."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in processes:
+        if p.is_alive():
+            p.terminate()
+    for p in processes:
+        p.join(timeout=5)
+
+
 def _call_with_context(fn: Callable, task: tuple) -> Any:
     return fn(_CONTEXT.get("ctx"), *task)
 
@@ -104,7 +117,7 @@ def run_ordered(fn: Callable, tasks: Sequence[tuple], workers: int = 1, factory:
             if on_done is not None:
                 on_done(k, out[-1])
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+        stop_now(pool)
         raise
     pool.shutdown()
     return out
