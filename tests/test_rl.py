@@ -105,6 +105,21 @@ def test_seeded_training_repeats_exactly(som, runs):
     assert not all(np.array_equal(a, b) for a, b in zip(other[400].weights, runs["dqn"][400].weights))
 
 
+@pytest.mark.parametrize("algo", ["ppo", "dqn"])
+def test_the_speed_settings_leave_the_trained_weights_as_they_were(som, runs, monkeypatch, algo):
+    """Adam's foreach kernels and unchecked distributions change the time, not the result."""
+    import torch
+
+    import watermaze_mj.experiments.rl as rl
+
+    monkeypatch.setattr(rl, "_speed_settings", lambda model: None)
+    plain = train_rl(CFG, som, algo, 400, seed=3, backends=FAST, checkpoints=(0, 10, 64, 100))
+    for n, nav in plain.items():
+        for a, b in zip(nav.weights, runs[algo][n].weights):
+            np.testing.assert_array_equal(a, b)
+    assert torch.distributions.Distribution._validate_args  # restored after training
+
+
 def test_policies_are_tested_on_the_test_starts_and_saved_without_pickle(tmp_path, som, runs):
     for algo in RL_ALGOS:
         nav = runs[algo][400]

@@ -174,6 +174,17 @@ def make_model(cfg: Config, algo: str, env: MazeVecEnv, seed: int):
                device="cpu", verbose=0)
 
 
+def _speed_settings(model) -> None:
+    """Two settings that change how fast training runs, not what it computes (``benchmarks/bench_rl.py``
+    measures them; the trained weights are equal with and without, ``tests/test_rl.py``): Adam's
+    ``foreach`` implementation (one kernel per step for all the parameters; torch picks the
+    per-tensor loop on the CPU), and no argument checks in ``torch.distributions`` (PPO builds a
+    categorical distribution for every minibatch; the checks only validate the logits' shape)."""
+    for group in model.policy.optimizer.param_groups:
+        group["foreach"] = True
+    torch.distributions.Distribution.set_default_validate_args(False)
+
+
 def _linears(module) -> tuple[list[np.ndarray], list[np.ndarray], set[str]]:
     """The Linear layers' weights and biases of a torch module, in order, and its activations."""
     weights, biases, acts = [], [], set()
@@ -260,8 +271,10 @@ def train_rl(cfg: Config, som: SOFM | None, algo: str, steps: int, seed: int, ba
     env = MazeVecEnv(cfg, envs_of(cfg, algo), backends, OBSERVATION[algo], node_som)
     snaps: dict[int, PolicyNavigator] = {}
     t0 = time.perf_counter()
+    validate = torch.distributions.Distribution._validate_args
     try:
         model = make_model(cfg, algo, env, seed)
+        _speed_settings(model)
 
         def take(n: int) -> None:
             nav = policy_navigator(model, algo, cfg, node_som)
@@ -274,6 +287,7 @@ def train_rl(cfg: Config, som: SOFM | None, algo: str, steps: int, seed: int, ba
         with tqdm(total=steps, desc=f"{algo} training", unit="step", disable=not progress) as bar:
             model.learn(total_timesteps=steps, callback=_Checkpoints([m for m in marks if m > 0], take, bar))
     finally:
+        torch.distributions.Distribution.set_default_validate_args(validate)
         env.close()
     missing = [m for m in marks if m not in snaps]
     if missing:
