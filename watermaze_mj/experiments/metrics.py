@@ -77,6 +77,12 @@ the robot's tracks are short (at most 50 moves of 0.5 m) and its walls are
 straight: thigmotaxis is tested before scanning (a wall-hugging track has
 scanning's coverage), and scanning needs straight legs (otherwise a 50-move
 random walk, which covers well under Pathfinder's 35 %, would be scanning).
+
+These robot-scaled rules are the default. ``episode_metrics(..., rules="pathfinder")`` applies
+jsl-pathfinder 1.5.0's own rules instead, unchanged, with its "indirect search", to the episode as
+``watermaze export --format pathfinder`` writes it (:mod:`~watermaze_mj.experiments.pathfinder`,
+docs/export.md): they agree with the tool itself on every one of 300 exported episodes
+(``tests/test_pathfinder.py``).
 """
 
 from __future__ import annotations
@@ -88,6 +94,8 @@ import numpy as np
 
 from ..config import Config
 from ..errors import InputError
+from .pathfinder import (FRAME_RATE, PathfinderRules, fixed_rate, pathfinder_classify, pathfinder_measures,
+                         pool_geometry, to_pool)
 
 STRATEGIES = ("direct path", "focal search", "directed search", "chaining", "thigmotaxis", "scanning", "random",
               "not recognised")
@@ -348,9 +356,32 @@ def classify(m: dict, arena: Arena, rules: StrategyRules = StrategyRules()) -> s
     return "not recognised"
 
 
+RULE_SETS = ("robot", "pathfinder")
+"""The rule sets of :func:`episode_metrics`: ``robot`` (:class:`StrategyRules`, the default) and
+``pathfinder`` (:class:`~watermaze_mj.experiments.pathfinder.PathfinderRules`, docs/export.md)."""
+
+
 def episode_metrics(episode, cfg: Config, goal: tuple[float, float, float] | None = None,
-                    settings: MetricSettings = MetricSettings(), rules: StrategyRules = StrategyRules()) -> dict:
-    """Escape latency in moves and the measures of :func:`track_metrics` of one episode, with its strategy."""
+                    settings: MetricSettings = MetricSettings(),
+                    rules: StrategyRules | PathfinderRules | str = StrategyRules()) -> dict:
+    """Escape latency in moves and the measures of :func:`track_metrics` of one episode, with its strategy.
+
+    ``rules``: a :class:`StrategyRules` (the robot-scaled rules of the module docstring, the default), or
+    ``"pathfinder"`` / a :class:`~watermaze_mj.experiments.pathfinder.PathfinderRules`: jsl-pathfinder
+    1.5.0's rules on the episode as exported for it (10 Hz, the room on a 300-unit pool), whose measures
+    are added with the prefix ``pf_`` and whose label (one of ``PATHFINDER_STRATEGIES``, "indirect
+    search" among them) is ``strategy``."""
+    if isinstance(rules, str):
+        if rules not in RULE_SETS:
+            raise InputError(f"unknown strategy rule set {rules!r}; choose from {', '.join(RULE_SETS)}")
+        rules = StrategyRules() if rules == "robot" else PathfinderRules()
     arena = Arena.of(cfg, goal)
-    m = track_metrics(track_of(episode, arena, cfg.motion.turns), arena, settings)
-    return {"moves": int(episode.moves), "success": bool(episode.success), **m, "strategy": classify(m, arena, rules)}
+    track = track_of(episode, arena, cfg.motion.turns)
+    m = track_metrics(track, arena, settings)
+    out = {"moves": int(episode.moves), "success": bool(episode.success), **m}
+    if isinstance(rules, PathfinderRules):
+        t, x, y = fixed_rate(track.t, track.x, track.y, FRAME_RATE)
+        geo = pool_geometry(arena.width, arena.depth, arena.goal)
+        pm = pathfinder_measures(t, *to_pool(x, y, arena.width, arena.depth), geo)
+        return {**out, **{f"pf_{k}": v for k, v in pm.items()}, "strategy": pathfinder_classify(pm, geo, rules)}
+    return {**out, "strategy": classify(m, arena, rules)}
