@@ -23,11 +23,12 @@ $(FULL): $(BASE)
 
 setup: $(FULL)
 
-# Debian packages for headless OpenGL (EGL, with OSMesa as the fallback); skipped when present or not root.
+# Debian packages for headless OpenGL (EGL, with OSMesa as the fallback), and Xvfb + python3-tk for the
+# Pathfinder agreement test (jsl-pathfinder builds a Tk window when imported); skipped when present or not root.
 system-deps:
 	@if command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
 	  missing=""; \
-	  for p in libegl1 libegl-mesa0 libgl1 libosmesa6; do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	  for p in libegl1 libegl-mesa0 libgl1 libosmesa6 xvfb python3-tk; do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
 	  if [ -n "$$missing" ]; then echo "installing:$$missing"; apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; fi; \
 	fi
 
