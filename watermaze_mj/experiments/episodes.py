@@ -69,7 +69,8 @@ class EpisodeRecorder:
 
 
 EPISODE_COLUMNS = ("episode", "step", "t", "x", "y", "heading", "action", "node", "on_platform", "avoided", "move_time")
-"""The trajectory CSV's columns: the generic (x, y, time) track that Pathfinder and Rtrack read, and ours."""
+"""The trajectory CSV's columns (``watermaze export`` turns them into Pathfinder's and Rtrack's layouts:
+:mod:`~watermaze_mj.experiments.export`)."""
 
 
 def write_episodes_csv(path: Path, episodes: Iterable[Episode]) -> None:

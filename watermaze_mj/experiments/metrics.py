@@ -1,7 +1,8 @@
 """The water-maze measures labs use, per trajectory, and a search-strategy classifier.
 
 A trajectory here is a :class:`Track`: time-stamped positions (t s, x m, y m),
-what tracking software exports and what Pathfinder or Rtrack read. An
+what tracking software exports (:mod:`~watermaze_mj.experiments.export` writes
+them in Pathfinder's and Rtrack's layouts). An
 :class:`~watermaze_mj.experiments.episodes.Episode` becomes one with
 :func:`track_of`: within each move the robot first turns in place (it stays
 at the move's start for ``|turn| / turn_rate`` seconds, at most the move's
@@ -50,9 +51,10 @@ Measures (:func:`track_metrics`; distances in metres, times in seconds):
 
 Strategies (:func:`classify`) follow the ordered rules of Pathfinder (Cooke et
 al. 2020, F1000Research 8:1521): the first rule that holds names the track.
-Pathfinder's thresholds are fractions of the pool's radius; here ``R`` is the
-radius of a circle with the room's area (about 5.05 m for 10 x 8 m), and
-every threshold is a field of :class:`StrategyRules`:
+Pathfinder's zones are fractions of the pool's radius (its IPE and path-length
+limits are absolute, in its units: docs/export.md); here every threshold
+scales with ``R``, the radius of a circle with the room's area (about 5.05 m
+for 10 x 8 m), and every threshold is a field of :class:`StrategyRules`:
 
 1. **direct path**: ``cumulative_search_error <= direct_cse * R^2 / v`` (``v``
    the drive speed) and ``heading_error <= direct_heading``;
