@@ -4,7 +4,8 @@ Fast tests check the export on hand-computed tracks (the room's centre at the or
 10 Hz frames along the driven path, the sidecars) and the rule set's measures and rule order. The
 agreement test runs jsl-pathfinder 1.5.0's batch core itself, headless under Xvfb (tests/pathfinder_batch.py),
 on 300 exported episodes of the graph, TD and random navigators (tests/fixtures/pathfinder-episodes.csv.gz,
-made by tests/fixtures/make_pathfinder_episodes.py), and compares its labels and measures with ours;
+made by tests/fixtures/make_pathfinder_episodes.py), and compares its labels and measures with ours (and on two synthetic
+tracks, chaining and thigmotaxis, which the robot's episodes never are);
 ``pytest -s`` prints the confusion matrices. It is skipped, saying why, without jsl-pathfinder, pandas,
 tkinter or Xvfb (``make test`` installs them: the dev extra and the Makefile's system-deps).
 """
@@ -209,7 +210,9 @@ def test_pathfinder_measures_keep_its_quirks():
     assert m["quadrants"] == 1 and m["points"] == 4
     # a point with the previous point's x repeats the previous heading error (p2 moves north: it keeps p1's)
     m2 = pathfinder_measures([0, 1, 2, 3], [10.0, 20.0, 20.0, 30.0], [0.0, 5.0, 15.0, 15.0], geo)
-    angle = lambda u, v: math.degrees(math.acos((u[0] * v[0] + u[1] * v[1]) / math.hypot(*u) / math.hypot(*v)))  # noqa: E731
+    def angle(u, v):
+        return math.degrees(math.acos((u[0] * v[0] + u[1] * v[1]) / math.hypot(*u) / math.hypot(*v)))
+
     h1, h3 = angle((80, -5), (10, 5)), angle((70, -15), (10, 0))
     assert m2["heading_error"] == pytest.approx((0 + h1 + h1 + h3) / 4)
 
@@ -296,7 +299,8 @@ def _matrix(pairs: list[tuple[str, str]], rows_name: str, cols_name: str) -> str
     head = f"| {rows_name} \\ {cols_name} | " + " | ".join(cols) + " | total |"
     lines = [head, "|" + "---|" * (len(cols) + 2)]
     for r in rows:
-        lines.append(f"| {r} | " + " | ".join(str(count[(r, c)]) for c in cols) + f" | {sum(count[(r, c)] for c in cols)} |")
+        cells = [count[(r, c)] for c in cols]
+        lines.append(f"| {r} | " + " | ".join(map(str, cells)) + f" | {sum(cells)} |")
     n = len(pairs)
     agree = sum(a == b for a, b in pairs)
     pa = Counter(a for a, _ in pairs)
@@ -312,6 +316,17 @@ def test_the_pathfinder_rule_set_agrees_with_jsl_pathfinder_on_300_exported_epis
     episodes = episodes_from_csv(src)
     assert len(episodes) == 300
     side = export(episodes, CFG, "pathfinder", tmp_path / "export", source=str(src))
+    # and two synthetic tracks for the rules the robot's episodes never meet: circles about the centre, 10 Hz,
+    # at the goal's distance (chaining) and at 145 of the pool's 150 (thigmotaxis)
+    synthetic = {"synthetic-chaining.csv": (math.hypot(*side["goal"]), "chaining"),
+                 "synthetic-thigmotaxis.csv": (145.0, "thigmotaxis")}
+    for name, (radius, _) in synthetic.items():
+        a = np.linspace(0, 2 * math.pi, 301)
+        with open(tmp_path / "export" / "tracks" / name, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["File", "FPS", "Frame", "X", "Y"])
+            w.writerows([name, "10.0", k, repr(radius * math.cos(v)), repr(radius * math.sin(v))]
+                        for k, v in enumerate(a))
     work = tmp_path / "pathfinder"  # Pathfinder writes output/ (logs, results) into its working folder
     work.mkdir()
     res = subprocess.run([sys.executable, str(BATCH), str(tmp_path / "export" / "tracks"),
@@ -320,7 +335,7 @@ def test_the_pathfinder_rule_set_agrees_with_jsl_pathfinder_on_300_exported_epis
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-3000:]
     tool = {r["Name"]: r for r in _rows(tmp_path / "tool.csv")}
-    assert len(tool) == 300
+    assert len(tool) == 300 + len(synthetic)
     geo = PathfinderGeometry(tuple(side["goal"]), side["goal_diameter"], side["pool_diameter"])
     columns = {"ipe": "IPE", "velocity": "Velocity", "path_length": "Distance covered",
                "goal_distance": "Average distance to goal", "heading_error": "Average heading error",
@@ -340,9 +355,15 @@ def test_the_pathfinder_rule_set_agrees_with_jsl_pathfinder_on_300_exported_epis
         robot_pairs.append((theirs, episode_metrics(ep, CFG)["strategy"]))
         off += [(name, k, m[k], tool[name][c]) for k, c in columns.items()
                 if abs(round(m[k], 2) - float(tool[name][c])) > 0.011]
+    for name, (_, kind) in synthetic.items():
+        rows = _rows(tmp_path / "export" / "tracks" / name)
+        m = pathfinder_measures([int(r["Frame"]) / 10.0 for r in rows], [float(r["X"]) for r in rows],
+                                [float(r["Y"]) for r in rows], geo)
+        assert TOOL_LABELS[tool[name]["Strategy"]] == pathfinder_classify(m, geo) == kind, (name, tool[name])
     table = _matrix(pairs, "jsl-pathfinder 1.5.0", "pathfinder rule set")
     robot = _matrix(robot_pairs, "jsl-pathfinder 1.5.0", "robot rules (default)")
-    print(f"\n{len(pairs)} exported episodes (graph, TD, random; {side['frame_rate_hz']:g} Hz, pool 300):\n\n{table}\n\n"
+    print(f"\n{len(pairs)} exported episodes (graph, TD, random; {side['frame_rate_hz']:g} Hz, pool 300):"
+          f"\n\n{table}\n\n"
           f"the project's default robot-scaled rules against the tool:\n\n{robot}\n")
     agree = sum(a == b for a, b in pairs) / len(pairs)
     assert agree >= 0.9, table

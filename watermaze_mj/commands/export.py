@@ -17,7 +17,8 @@ def _configure(p: argparse.ArgumentParser) -> None:
                    help="pathfinder (jsl-pathfinder 1.5.0, ezTrack layout) or rtrack (Rtrack's raw.csv)")
     p.add_argument("--episodes", type=Path, required=True, metavar="FILE.csv",
                    help="a trajectory CSV (episodes.csv, episodes-KIND.csv, training.csv, walks.csv, trajectories.csv)")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the tracks and the sidecar (created)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="folder for the tracks and the sidecar (created)")
 
 
 @command("export", "a trajectory CSV as per-episode tracks for Pathfinder or Rtrack, with a sidecar of the pool "
