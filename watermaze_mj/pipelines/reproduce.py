@@ -306,10 +306,17 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
 
 
 def _task_seconds(out: Path, seeds: list[int], rows: list[dict]) -> dict[str, float]:
-    """Busy seconds summed over tasks: each seed's TD training run and all test episodes."""
-    td = [json.loads(p.read_text()).get("seconds", 0.0) for s in seeds
-          if (p := _seed_dir(out, s) / "td" / "done.json").exists()]
-    return {"td_training": float(sum(td)), "evaluation": float(sum(r.get("seconds", 0.0) for r in rows))}
+    """Busy seconds summed over tasks: each seed's TD and deep-RL training runs, and the test
+    episodes of each method."""
+    def training(name: str) -> float:
+        return float(sum(json.loads(p.read_text()).get("seconds", 0.0) for s in seeds
+                         if (p := _seed_dir(out, s) / name / "done.json").exists()))
+
+    out_s = {"td_training": training("td"), "evaluation": float(sum(r.get("seconds", 0.0) for r in rows))}
+    out_s.update({f"{algo}_training": t for algo in RL_ALGOS if (t := training(algo)) > 0})
+    for method in sorted({r["method"] for r in rows}):
+        out_s[f"evaluation_{method}"] = float(sum(r.get("seconds", 0.0) for r in rows if r["method"] == method))
+    return out_s
 
 
 def _seed_dir(out: Path, seed: int) -> Path:
