@@ -15,7 +15,12 @@ It is the ``sim="kinematic"`` backend of :class:`~watermaze_mj.maze.BatchedMaze`
 (:class:`KinematicLocomotion`): one vectorised call moves every robot, so
 one robot and a thousand in lock step give the same numbers.
 ``tests/test_kinematic.py`` states how closely the kinematic path agrees with
-MuJoCo physics. The MuJoCo state (for the cameras and the range finder
+MuJoCo physics. The drive (the samples, the fast range finder, the crossing and
+the platform) is one numba kernel over robots (``@njit(cache=True)``), scalar
+code that does numpy's arithmetic operation for operation, so a robot's move
+does not depend on its batch and equals the numpy implementation it replaced
+(``tests/kinematic_reference.py``) bit for bit (``tests/test_fastsim.py``);
+one robot costs the call (``benchmarks/bench_fastpath.py``). The MuJoCo state (for the cameras and the range finder
 sensors) is written only when a reader asks for it (:meth:`KinematicLocomotion.data`).
 """
 
@@ -23,6 +28,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 import mujoco
@@ -75,32 +81,24 @@ class KinematicMoves:
             self._front_of_wall.append((np.array([a for a, _ in spans]), np.array([b for _, b in spans]), depth))
         n = max(1, int(math.ceil(self.step / KINEMATIC_STEP)))
         self._samples = np.linspace(0.0, self.step, n + 1)
+        # the kernel's constants: the room and each wall's front-face offset, the front faces' spans
+        # wall by wall, and the drive's step, limit, wall margin and platform
+        self._room = np.array([W, D] + [depth for _, _, depth in self._front_of_wall])
+        self._spans = np.array([[a, b] for los, his, _ in self._front_of_wall for a, b in zip(los, his)]).reshape(-1, 2)
+        self._span_start = np.cumsum([0] + [len(los) for los, _, _ in self._front_of_wall]).astype(np.int64)
+        margin = self.limit + cfg.panels.thickness + 1e-6
+        self._drive = np.array([self.step, self.limit, margin, *self.platform])
+        self._forward_angles = self.ray_angles[self.forward]
 
     # ------------------------------------------------------------------ range finder
     def ranges_fast(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> np.ndarray:
         """:meth:`ranges` without the panels' 2 mm end faces (they only matter at grazing rays):
         the wall each ray meets, moved forward to a panel's front face where the hit is on one."""
-        ang = np.asarray(h)[..., None] + self.ray_angles
-        dx, dy = np.cos(ang), np.sin(ang)
-        px, py = np.asarray(x)[..., None], np.asarray(y)[..., None]
-        W, D = self.cfg.room.width, self.cfg.room.depth
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tx = np.where(dx < 0, -px / dx, np.where(dx > 0, (W - px) / dx, np.inf))
-            ty = np.where(dy < 0, -py / dy, np.where(dy > 0, (D - py) / dy, np.inf))
-        out = np.minimum(tx, ty)
-        for k, (los, his, depth) in enumerate(self._front_of_wall):
-            if len(los) == 0:
-                continue
-            axis = 0 if k < 2 else 1
-            facing = (dx < 0 if k == 0 else dx > 0) if axis == 0 else (dy < 0 if k == 2 else dy > 0)
-            t_wall = tx if axis == 0 else ty
-            d_axis = dx if axis == 0 else dy
-            mine = facing & (t_wall <= out)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t_front = t_wall - np.abs(depth / d_axis)
-            along = (py if axis == 0 else px) + t_front * (dy if axis == 0 else dx)
-            on = ((along[..., None] >= los) & (along[..., None] <= his)).any(axis=-1)
-            out = np.where(mine & on, t_front, out)
+        x, y, ang = np.broadcast_arrays(np.asarray(x, float)[..., None], np.asarray(y, float)[..., None],
+                                        np.asarray(h)[..., None] + self.ray_angles)
+        out = np.empty(ang.shape)
+        _ranges_fast_kernel(x.ravel(), y.ravel(), np.cos(ang).ravel(), np.sin(ang).ravel(), self._room,
+                            self._spans, self._span_start, out.reshape(-1))
         return out
 
     def ranges(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> np.ndarray:
@@ -128,26 +126,12 @@ class KinematicMoves:
         and the distance driven (n,) metres.
         """
         poses = np.asarray(poses, float)
-        x0, y0 = poses[:, 0], poses[:, 1]
         h = _wrap(poses[:, 2] + self.turns[np.asarray(actions)])
-        ux, uy = np.cos(h), np.sin(h)
-        stop = np.full(len(poses), np.inf)
-        # a reading is never shorter than the distance to the nearest wall, which along a straight
-        # path is smallest at one end: robots that stay further than the limit from every wall
-        # cannot trigger avoidance, and only the others are sampled
-        near = self._near_walls(x0, y0, x0 + self.step * ux, y0 + self.step * uy)
-        if near.any():
-            s = self._samples  # (k,)
-            xs = x0[near, None] + s * ux[near, None]
-            ys = y0[near, None] + s * uy[near, None]
-            heads = np.broadcast_to(h[near, None], xs.shape)
-            wall = np.where(self.forward, self.ranges_fast(xs, ys, heads), np.inf).min(axis=-1)
-            stop[near] = self._crossing(wall)
-        entry = self._platform_entry(x0, y0, ux, uy)
-        on_platform = entry <= np.minimum(stop, self.step)
-        avoided = ~on_platform & (stop <= self.step)
-        travelled = np.where(on_platform, entry, np.where(avoided, stop, self.step))
-        out = np.column_stack([x0 + travelled * ux, y0 + travelled * uy, h])
+        ang = h[:, None] + self._forward_angles  # the forward rays, the only ones avoidance reads
+        n = len(poses)
+        out, avoided, on_platform, travelled = np.empty((n, 3)), np.empty(n, bool), np.empty(n, bool), np.empty(n)
+        _drive_kernel(poses, h, np.cos(h), np.sin(h), np.cos(ang), np.sin(ang), self._samples, self._room,
+                      self._spans, self._span_start, self._drive, out, avoided, on_platform, travelled)
         stopped = np.flatnonzero(avoided)  # the turn away from the wall, from the readings at the stop
         if len(stopped):
             readings = self.ranges(out[stopped, 0], out[stopped, 1], out[stopped, 2])
@@ -157,40 +141,100 @@ class KinematicMoves:
                     out[i, 2] = _wrap(out[i, 2] + turn)
         return out, avoided, on_platform, travelled
 
-    def _near_walls(self, x0, y0, x1, y1) -> np.ndarray:
-        """Robots whose path comes within the avoidance limit (plus a panel's thickness) of a wall."""
-        W, D = self.cfg.room.width, self.cfg.room.depth
-        margin = self.limit + self.cfg.panels.thickness + 1e-6
-        clearance = np.minimum.reduce([np.minimum(x0, x1), np.minimum(y0, y1), W - np.maximum(x0, x1), D - np.maximum(y0, y1)])
-        return clearance < margin
 
-    def _crossing(self, wall: np.ndarray) -> np.ndarray:
-        """Per robot, the first s where the nearest forward reading falls below the limit
-        (linear interpolation between samples; 0 when already below at the start; inf if never)."""
-        below = wall < self.limit
-        k = np.argmax(below, axis=1)
-        any_below = below.any(axis=1)
-        rows = np.arange(len(wall))
-        prev = np.maximum(k - 1, 0)
-        w0, w1 = wall[rows, prev], wall[rows, k]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            frac = np.clip((w0 - self.limit) / np.maximum(w0 - w1, 1e-12), 0.0, 1.0)
-        s = self._samples
-        stop = np.where(k == 0, 0.0, s[prev] + (s[k] - s[prev]) * frac)
-        return np.where(any_below, stop, np.inf)
+# ---------------------------------------------------------------------- the kernel
+# Scalar code, one robot and ray at a time: each expression is the numpy implementation's
+# (tests/kinematic_reference.py), operation for operation and in the same order, so every
+# value is the same IEEE double (no fastmath; numpy's error model: x / 0 is inf or nan).
+_kernel = numba.njit(cache=True, error_model="numpy")
 
-    def _platform_entry(self, x0, y0, ux, uy) -> np.ndarray:
-        """The first s in [0, step] with the centre on the platform, else inf."""
-        cx, cy, r = self.platform
+
+@_kernel
+def _ray_fast(px, py, dx, dy, room, spans, span_start):
+    """The fast range reading of one ray from (px, py) along (dx, dy): the wall it meets, moved
+    forward to the front face of a panel where the hit is on one (``spans``: the panels' front
+    faces along each wall, rows from ``span_start[k]`` to ``span_start[k + 1]`` for wall k =
+    west, east, south, north; ``room``: width, depth and each wall's front-face offset)."""
+    W, D = room[0], room[1]
+    tx = -px / dx if dx < 0 else ((W - px) / dx if dx > 0 else math.inf)
+    ty = -py / dy if dy < 0 else ((D - py) / dy if dy > 0 else math.inf)
+    out = min(tx, ty)
+    for k in range(4):
+        if span_start[k] == span_start[k + 1]:
+            continue
+        if k < 2:
+            facing, t_wall, d_axis, o_other, d_other = (dx < 0 if k == 0 else dx > 0), tx, dx, py, dy
+        else:
+            facing, t_wall, d_axis, o_other, d_other = (dy < 0 if k == 2 else dy > 0), ty, dy, px, dx
+        if not (facing and t_wall <= out):
+            continue
+        t_front = t_wall - abs(room[2 + k] / d_axis)
+        along = o_other + t_front * d_other
+        for j in range(span_start[k], span_start[k + 1]):
+            if along >= spans[j, 0] and along <= spans[j, 1]:
+                out = t_front
+                break
+    return out
+
+
+@_kernel
+def _ranges_fast_kernel(x, y, cos, sin, room, spans, span_start, out):
+    for i in range(x.shape[0]):
+        out[i] = _ray_fast(x[i], y[i], cos[i], sin[i], room, spans, span_start)
+
+
+@_kernel
+def _drive_kernel(poses, h, ux, uy, ray_cos, ray_sin, samples, room, spans, span_start, drive,
+                  out, avoided, on_platform, travelled):
+    """The drive of each robot after its turn to heading ``h`` (unit vector ``ux, uy``; its forward
+    rays' ``ray_cos, ray_sin``): where the nearest forward reading, sampled at ``samples`` along the
+    path, first falls below the avoidance limit (linear interpolation between samples; 0 when already
+    below at the start) and where the path enters the platform (a line meets a circle); whichever
+    comes first ends it. ``drive``: step, limit, margin, platform x, y, radius."""
+    W, D = room[0], room[1]
+    step, limit, margin, cx, cy, r = drive[0], drive[1], drive[2], drive[3], drive[4], drive[5]
+    n_s = samples.shape[0]
+    for i in range(poses.shape[0]):
+        x0, y0 = poses[i, 0], poses[i, 1]
+        x1, y1 = x0 + step * ux[i], y0 + step * uy[i]
+        stop = math.inf
+        # a reading is never shorter than the distance to the nearest wall, which along a straight
+        # path is smallest at one end: robots that stay further than the limit from every wall
+        # cannot trigger avoidance, and only the others are sampled
+        clearance = min(min(min(x0, x1), min(y0, y1)), min(W - max(x0, x1), D - max(y0, y1)))
+        if clearance < margin:
+            k, w_prev, w_k = -1, 0.0, 0.0
+            for j in range(n_s):
+                xs, ys = x0 + samples[j] * ux[i], y0 + samples[j] * uy[i]
+                wall = math.inf
+                for q in range(ray_cos.shape[1]):
+                    wall = min(wall, _ray_fast(xs, ys, ray_cos[i, q], ray_sin[i, q], room, spans, span_start))
+                if wall < limit:
+                    k, w_k = j, wall
+                    break
+                w_prev = wall
+            if k == 0:
+                stop = 0.0
+            elif k > 0:
+                frac = min(max((w_prev - limit) / max(w_prev - w_k, 1e-12), 0.0), 1.0)
+                stop = samples[k - 1] + (samples[k] - samples[k - 1]) * frac
+        # the first s in [0, step] with the centre on the platform, else inf
         dx, dy = x0 - cx, y0 - cy
-        b = dx * ux + dy * uy
+        b = dx * ux[i] + dy * uy[i]
         c = dx * dx + dy * dy - r * r
         disc = b * b - c
-        with np.errstate(invalid="ignore"):
-            s = -b - np.sqrt(disc)
-        s = np.where(c <= 0, 0.0, s)
-        ok = (c <= 0) | ((disc >= 0) & (s >= 0) & (s <= self.step))
-        return np.where(ok, s, np.inf)
+        if c <= 0:
+            entry = 0.0
+        elif disc >= 0:
+            s = -b - math.sqrt(disc)
+            entry = s if s >= 0 and s <= step else math.inf
+        else:
+            entry = math.inf
+        on = entry <= min(stop, step)
+        avoid = not on and stop <= step
+        t = entry if on else (stop if avoid else step)
+        out[i, 0], out[i, 1], out[i, 2] = x0 + t * ux[i], y0 + t * uy[i], h[i]
+        avoided[i], on_platform[i], travelled[i] = avoid, on, t
 
 
 def _wrap(a):

@@ -1,0 +1,176 @@
+"""KinematicMoves as it was before its numba kernel (watermaze_mj/robot/kinematic.py): numpy, vectorised over
+robots. Kept only as the reference that the kernel must equal bit for bit (tests/test_fastsim.py) and as
+the baseline of benchmarks/bench_fastpath.py; nothing in the package imports it."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from watermaze_mj.config import Config
+from watermaze_mj.robot.walls import avoidance_heading, estimate_walls_many
+from watermaze_mj.world import panel_layout
+
+KINEMATIC_STEP = 0.05  # m: the range finder is read this often along a drive
+
+
+class NumpyKinematicMoves:
+    """Vectorised kinematic moves and an analytic range finder for the room of ``cfg``."""
+
+    def __init__(self, cfg: Config):
+        self.cfg = cfg
+        mc = cfg.motion
+        self.turns = np.radians(np.array(mc.turns))
+        self.step = mc.step
+        self.limit = mc.avoid_distance
+        self.beyond = math.radians(mc.avoid_beyond)
+        self.ray_angles = np.array(cfg.rangefinder.angles())
+        self.forward = np.abs(self.ray_angles) <= math.pi / 2 + 1e-9
+        self.platform = (cfg.platform.x, cfg.platform.y, cfg.platform.radius)
+        W, D = cfg.room.width, cfg.room.depth
+        # planes: (axis 0 = x / 1 = y, position, spans along the other axis or None for the whole wall)
+        t = cfg.panels.thickness
+        z = cfg.rangefinder.height
+        planes = [(0, 0.0, None), (0, W, None), (1, 0.0, None), (1, D, None)]
+        at = {"west": (0, 0.0, t), "east": (0, W, -t), "south": (1, 0.0, t), "north": (1, D, -t)}
+        for p in panel_layout(cfg):
+            if not p.bottom <= z <= p.top:
+                continue  # the rays pass above or below this panel
+            axis, wall, depth = at[p.wall]
+            along = p.centre[1 - axis]
+            lo, hi = along - p.width / 2, along + p.width / 2
+            planes.append((axis, wall + depth, (lo, hi)))  # the front face
+            span = (min(wall, wall + depth), max(wall, wall + depth))
+            planes += [(1 - axis, lo, span), (1 - axis, hi, span)]  # the two 2 mm end faces
+        self._axis = np.array([a for a, _, _ in planes])
+        self._pos = np.array([q for _, q, _ in planes])
+        self._lo = np.array([-np.inf if s is None else s[0] for _, _, s in planes])
+        self._hi = np.array([np.inf if s is None else s[1] for _, _, s in planes])
+        # the cheap version used along drives: four walls, then the panel front face of the hit wall
+        self._front_of_wall = []
+        for wall_axis, wall_pos, depth in ((0, 0.0, t), (0, W, -t), (1, 0.0, t), (1, D, -t)):
+            spans = [sp for a, q, sp in planes if sp is not None and a == wall_axis and abs(q - (wall_pos + depth)) < 1e-12]
+            self._front_of_wall.append((np.array([a for a, _ in spans]), np.array([b for _, b in spans]), depth))
+        n = max(1, int(math.ceil(self.step / KINEMATIC_STEP)))
+        self._samples = np.linspace(0.0, self.step, n + 1)
+
+    # ------------------------------------------------------------------ range finder
+    def ranges_fast(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """:meth:`ranges` without the panels' 2 mm end faces (they only matter at grazing rays):
+        the wall each ray meets, moved forward to a panel's front face where the hit is on one."""
+        ang = np.asarray(h)[..., None] + self.ray_angles
+        dx, dy = np.cos(ang), np.sin(ang)
+        px, py = np.asarray(x)[..., None], np.asarray(y)[..., None]
+        W, D = self.cfg.room.width, self.cfg.room.depth
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tx = np.where(dx < 0, -px / dx, np.where(dx > 0, (W - px) / dx, np.inf))
+            ty = np.where(dy < 0, -py / dy, np.where(dy > 0, (D - py) / dy, np.inf))
+        out = np.minimum(tx, ty)
+        for k, (los, his, depth) in enumerate(self._front_of_wall):
+            if len(los) == 0:
+                continue
+            axis = 0 if k < 2 else 1
+            facing = (dx < 0 if k == 0 else dx > 0) if axis == 0 else (dy < 0 if k == 2 else dy > 0)
+            t_wall = tx if axis == 0 else ty
+            d_axis = dx if axis == 0 else dy
+            mine = facing & (t_wall <= out)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t_front = t_wall - np.abs(depth / d_axis)
+            along = (py if axis == 0 else px) + t_front * (dy if axis == 0 else dx)
+            on = ((along[..., None] >= los) & (along[..., None] <= his)).any(axis=-1)
+            out = np.where(mine & on, t_front, out)
+        return out
+
+    def ranges(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """Range readings (..., n_rays), metres, for robots at (x, y) heading h (arrays of one shape):
+        rays against the walls and every face of the panels that the rays' height meets."""
+        ang = np.asarray(h)[..., None] + self.ray_angles  # (..., rays)
+        dx, dy = np.cos(ang)[..., None], np.sin(ang)[..., None]  # (..., rays, 1)
+        px, py = np.asarray(x)[..., None, None], np.asarray(y)[..., None, None]
+        is_x = self._axis == 0
+        origin = np.where(is_x, px, py)
+        direction = np.where(is_x, dx, dy)
+        other_o = np.where(is_x, py, px)
+        other_d = np.where(is_x, dy, dx)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (self._pos - origin) / direction
+        hit = other_o + t * other_d
+        ok = (t > 1e-9) & (hit >= self._lo) & (hit <= self._hi)
+        return np.where(ok, t, np.inf).min(axis=-1)
+
+    # ------------------------------------------------------------------ moves
+    def move(self, poses: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One move of each robot: poses (n, 3), actions (n,) in 0..4.
+
+        Returns the new poses (n, 3), ``avoided`` (n,) bool, ``on_platform`` (n,) bool
+        and the distance driven (n,) metres.
+        """
+        poses = np.asarray(poses, float)
+        x0, y0 = poses[:, 0], poses[:, 1]
+        h = _wrap(poses[:, 2] + self.turns[np.asarray(actions)])
+        ux, uy = np.cos(h), np.sin(h)
+        stop = np.full(len(poses), np.inf)
+        # a reading is never shorter than the distance to the nearest wall, which along a straight
+        # path is smallest at one end: robots that stay further than the limit from every wall
+        # cannot trigger avoidance, and only the others are sampled
+        near = self._near_walls(x0, y0, x0 + self.step * ux, y0 + self.step * uy)
+        if near.any():
+            s = self._samples  # (k,)
+            xs = x0[near, None] + s * ux[near, None]
+            ys = y0[near, None] + s * uy[near, None]
+            heads = np.broadcast_to(h[near, None], xs.shape)
+            wall = np.where(self.forward, self.ranges_fast(xs, ys, heads), np.inf).min(axis=-1)
+            stop[near] = self._crossing(wall)
+        entry = self._platform_entry(x0, y0, ux, uy)
+        on_platform = entry <= np.minimum(stop, self.step)
+        avoided = ~on_platform & (stop <= self.step)
+        travelled = np.where(on_platform, entry, np.where(avoided, stop, self.step))
+        out = np.column_stack([x0 + travelled * ux, y0 + travelled * uy, h])
+        stopped = np.flatnonzero(avoided)  # the turn away from the wall, from the readings at the stop
+        if len(stopped):
+            readings = self.ranges(out[stopped, 0], out[stopped, 1], out[stopped, 2])
+            for i, walls in zip(stopped, estimate_walls_many(readings, self.ray_angles)):
+                turn = avoidance_heading(walls, self.beyond)
+                if turn is not None:
+                    out[i, 2] = _wrap(out[i, 2] + turn)
+        return out, avoided, on_platform, travelled
+
+    def _near_walls(self, x0, y0, x1, y1) -> np.ndarray:
+        """Robots whose path comes within the avoidance limit (plus a panel's thickness) of a wall."""
+        W, D = self.cfg.room.width, self.cfg.room.depth
+        margin = self.limit + self.cfg.panels.thickness + 1e-6
+        clearance = np.minimum.reduce([np.minimum(x0, x1), np.minimum(y0, y1), W - np.maximum(x0, x1), D - np.maximum(y0, y1)])
+        return clearance < margin
+
+    def _crossing(self, wall: np.ndarray) -> np.ndarray:
+        """Per robot, the first s where the nearest forward reading falls below the limit
+        (linear interpolation between samples; 0 when already below at the start; inf if never)."""
+        below = wall < self.limit
+        k = np.argmax(below, axis=1)
+        any_below = below.any(axis=1)
+        rows = np.arange(len(wall))
+        prev = np.maximum(k - 1, 0)
+        w0, w1 = wall[rows, prev], wall[rows, k]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            frac = np.clip((w0 - self.limit) / np.maximum(w0 - w1, 1e-12), 0.0, 1.0)
+        s = self._samples
+        stop = np.where(k == 0, 0.0, s[prev] + (s[k] - s[prev]) * frac)
+        return np.where(any_below, stop, np.inf)
+
+    def _platform_entry(self, x0, y0, ux, uy) -> np.ndarray:
+        """The first s in [0, step] with the centre on the platform, else inf."""
+        cx, cy, r = self.platform
+        dx, dy = x0 - cx, y0 - cy
+        b = dx * ux + dy * uy
+        c = dx * dx + dy * dy - r * r
+        disc = b * b - c
+        with np.errstate(invalid="ignore"):
+            s = -b - np.sqrt(disc)
+        s = np.where(c <= 0, 0.0, s)
+        ok = (c <= 0) | ((disc >= 0) & (s >= 0) & (s <= self.step))
+        return np.where(ok, s, np.inf)
+
+
+def _wrap(a):
+    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
