@@ -9,6 +9,8 @@ from watermaze_mj import Config
 from watermaze_mj.analytic import AnalyticCamera
 from watermaze_mj.experiments.sampling import draw_poses, render_vectors_here
 
+from analytic_reference import NumpyAnalyticCamera
+
 
 pytestmark = pytest.mark.xdist_group("test_analytic")  # one worker builds the module's fixtures, once
 
@@ -62,3 +64,55 @@ def test_bad_poses_are_refused():
     cam = AnalyticCamera(Config.default())
     with pytest.raises(ValueError, match=r"expected finite poses of shape \(n, 3\), got float64 \(3,\)"):
         cam.vectors(np.zeros(3))
+
+
+def _hard_poses(cfg, n=500, seed=7):
+    """Random poses, a third of them near walls and corners (0.2 to 0.6 m off), some headings exactly
+    along the axes and diagonals (rays parallel to walls: the clipping's zero slopes)."""
+    rng = np.random.default_rng(seed)
+    W, D = cfg.room.width, cfg.room.depth
+    x, y = rng.uniform(0.2, W - 0.2, n), rng.uniform(0.2, D - 0.2, n)
+    near = rng.uniform(0.2, 0.6, n)
+    side = rng.integers(0, 4, n)
+    third = np.arange(n) % 3 == 0
+    x = np.where(third & (side == 0), near, np.where(third & (side == 1), W - near, x))
+    y = np.where(third & (side == 2), near, np.where(third & (side == 3), D - near, y))
+    corner = np.arange(n) % 10 == 1
+    x = np.where(corner, np.where(side < 2, near, W - near), x)
+    y = np.where(corner, np.where(side % 2 == 0, rng.uniform(0.2, 0.6, n), D - rng.uniform(0.2, 0.6, n)), y)
+    h = np.where(np.arange(n) % 5 == 2, rng.integers(-4, 4, n) * (np.pi / 4), rng.uniform(-np.pi, np.pi, n))
+    return np.column_stack([x, y, h])
+
+
+TOUCHING = {"panels": {"north": {"centres": [1.0, 1.62, 2.24, 2.86, 9.0], "widths": [0.6, 0.6, 0.6, 0.6, 0.5]}}}
+"""Four green panels 2 cm apart: from a few metres their images touch and merge (the default room
+never merges two panels)."""
+
+
+@pytest.mark.parametrize("overrides", [{}, TOUCHING], ids=["default", "touching"])
+def test_one_pose_at_a_time_equals_the_batch_and_the_numpy_implementation_bit_for_bit(overrides):
+    cfg = Config.default().replace(**overrides)
+    cam, reference = AnalyticCamera(cfg), NumpyAnalyticCamera(cfg)
+    poses = np.concatenate([_hard_poses(cfg), draw_poses(cfg, 500, seed=2024)])
+    batch = cam.vectors(poses)
+    one_by_one = np.concatenate([cam.vectors(p[None]) for p in poses])
+    assert batch.dtype == np.float32 and batch.shape == (1000, 54)
+    np.testing.assert_array_equal(one_by_one.view(np.uint32), batch.view(np.uint32))
+    np.testing.assert_array_equal(batch.view(np.uint32), reference.vectors(poses).view(np.uint32))
+    ours, theirs = cam.boxes(poses), reference.boxes(poses)
+    for key in ("c0", "c1", "r0", "r1", "visible"):
+        assert ours[key].dtype == theirs[key].dtype
+        np.testing.assert_array_equal(ours[key], theirs[key])
+    # the five green panels fill the five green bins (0..4) unless two merged
+    green_boxes = ours["visible"][:, :, :5].sum(axis=2)
+    green_bins = (batch.reshape(-1, 3, 18)[:, :, :5] > 0).sum(axis=2)
+    merged = int((green_bins < green_boxes).sum())
+    assert merged == 0 if not overrides else merged >= 50
+
+
+def test_bad_poses_are_refused_by_boxes_too():
+    cam = AnalyticCamera(Config.default())
+    with pytest.raises(ValueError, match=r"expected finite poses of shape \(n, 3\), got float64 \(1, 3\)"):
+        cam.boxes(np.array([[1.0, np.nan, 0.0]]))
+    with pytest.raises(ValueError, match=r"expected finite poses of shape \(n, 3\), got float64 \(1, 3\)"):
+        cam.vectors(np.array([[1.0, 2.0, np.inf]]))

@@ -1,4 +1,5 @@
-"""The vectorised kinematic path: its analytic range finder is MuJoCo's, and a batch equals one by one."""
+"""The vectorised kinematic path: its analytic range finder is MuJoCo's, a batch equals one by one, and the numba
+kernel equals the numpy implementation it replaced (tests/kinematic_reference.py) bit for bit."""
 
 import math
 
@@ -6,6 +7,8 @@ import numpy as np
 
 from watermaze_mj import Config, WaterMaze
 from watermaze_mj.robot import KinematicMoves
+
+from kinematic_reference import NumpyKinematicMoves
 
 
 def test_analytic_ranges_equal_mujocos_rangefinder_sensors():
@@ -44,3 +47,26 @@ def test_kinematic_maze_moves_are_the_batch_moves():
     new, avoided, on, _ = fast.move(np.array([[9.2, 3.0, 0.2]]), np.array([2]))
     assert res.avoided and avoided[0] and not on[0]
     np.testing.assert_allclose(res.pose, new[0], atol=1e-9)
+
+
+def test_the_kernel_equals_the_numpy_implementation_bit_for_bit():
+    cfg = Config.default()
+    fast, reference = KinematicMoves(cfg), NumpyKinematicMoves(cfg)
+    rng = np.random.default_rng(21)
+    n = 3000
+    x, y = rng.uniform(0.45, 9.55, n), rng.uniform(0.45, 7.55, n)
+    wall = np.arange(n) % 2 == 0  # half of them within 1 m of a wall: avoidance and its samples
+    x = np.where(wall & (np.arange(n) % 4 == 0), np.where(rng.random(n) < 0.5, rng.uniform(0.45, 1.0, n),
+                                                          rng.uniform(9.0, 9.55, n)), x)
+    y = np.where(wall & (np.arange(n) % 4 == 2), np.where(rng.random(n) < 0.5, rng.uniform(0.45, 1.0, n),
+                                                          rng.uniform(7.0, 7.55, n)), y)
+    h = np.where(np.arange(n) % 7 == 3, rng.integers(-4, 4, n) * (math.pi / 4), rng.uniform(-math.pi, math.pi, n))
+    poses, actions = np.column_stack([x, y, h]), rng.integers(0, 5, n)
+    ours, theirs = fast.move(poses, actions), reference.move(poses, actions)
+    for a, b in zip(ours, theirs):
+        assert a.dtype == b.dtype
+        np.testing.assert_array_equal(a, b)
+    assert ours[1].sum() > 300 and ours[2].sum() > 20  # avoidance and the platform both happened
+    rx, ry, rh = rng.uniform(0.2, 9.8, (40, 9)), rng.uniform(0.2, 7.8, (40, 9)), rng.uniform(-4, 4, (40, 9))
+    np.testing.assert_array_equal(fast.ranges_fast(rx, ry, rh), reference.ranges_fast(rx, ry, rh))
+    np.testing.assert_array_equal(fast.ranges_fast(rx[0], 3.0, 0.5), reference.ranges_fast(rx[0], 3.0, 0.5))
