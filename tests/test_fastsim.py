@@ -70,3 +70,6 @@ def test_the_kernel_equals_the_numpy_implementation_bit_for_bit():
     rx, ry, rh = rng.uniform(0.2, 9.8, (40, 9)), rng.uniform(0.2, 7.8, (40, 9)), rng.uniform(-4, 4, (40, 9))
     np.testing.assert_array_equal(fast.ranges_fast(rx, ry, rh), reference.ranges_fast(rx, ry, rh))
     np.testing.assert_array_equal(fast.ranges_fast(rx[0], 3.0, 0.5), reference.ranges_fast(rx[0], 3.0, 0.5))
+    axes = np.arange(-8, 8) * (math.pi / 4)  # rays along the walls: divisions by zero
+    for args in ((rx, ry, rh), (rx[0], 3.0, 0.5), (np.full(16, 3.0), np.full(16, 2.0), axes)):
+        np.testing.assert_array_equal(fast.ranges(*args), reference.ranges(*args))

@@ -139,7 +139,8 @@ class BatchedMaze:
 
     def pose(self, robot: int = 0) -> tuple[float, float, float]:
         """One robot's pose as a tuple of floats."""
-        x, y, h = self.locomotion.poses(self._robots([robot]))[0].tolist()
+        one = self._all[robot : robot + 1] if type(robot) is int and 0 <= robot < self.n else self._robots([robot])
+        x, y, h = self.locomotion.poses(one)[0].tolist()
         return (x, y, h)
 
     def on_platform(self, robots=None) -> np.ndarray:
@@ -217,6 +218,9 @@ class BatchedMaze:
 
     def checked_actions(self, actions, m: int) -> np.ndarray:
         """``actions`` as (m,) int64 in 0..4, or a one-line ValueError."""
+        if m == 1 and type(actions) is np.ndarray and actions.shape == (1,) and actions.dtype == np.int64 \
+                and 0 <= int(actions[0]) <= 4:  # one robot: Python comparisons, not two reductions
+            return actions.copy()
         a = np.asarray(actions)
         if a.shape != (m,) or (m and (a.dtype.kind not in "iu")):
             raise InputError(f"actions must be {m} integers in 0..4 ({', '.join(ACTION_NAMES)}), got {actions!r}")

@@ -104,19 +104,12 @@ class KinematicMoves:
     def ranges(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> np.ndarray:
         """Range readings (..., n_rays), metres, for robots at (x, y) heading h (arrays of one shape):
         rays against the walls and every face of the panels that the rays' height meets."""
-        ang = np.asarray(h)[..., None] + self.ray_angles  # (..., rays)
-        dx, dy = np.cos(ang)[..., None], np.sin(ang)[..., None]  # (..., rays, 1)
-        px, py = np.asarray(x)[..., None, None], np.asarray(y)[..., None, None]
-        is_x = self._axis == 0
-        origin = np.where(is_x, px, py)
-        direction = np.where(is_x, dx, dy)
-        other_o = np.where(is_x, py, px)
-        other_d = np.where(is_x, dy, dx)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (self._pos - origin) / direction
-        hit = other_o + t * other_d
-        ok = (t > 1e-9) & (hit >= self._lo) & (hit <= self._hi)
-        return np.where(ok, t, np.inf).min(axis=-1)
+        x, y, ang = np.broadcast_arrays(np.asarray(x, float)[..., None], np.asarray(y, float)[..., None],
+                                        np.asarray(h)[..., None] + self.ray_angles)
+        out = np.empty(ang.shape)
+        _ranges_kernel(x.ravel(), y.ravel(), np.cos(ang).ravel(), np.sin(ang).ravel(), self._axis, self._pos,
+                       self._lo, self._hi, out.reshape(-1))
+        return out
 
     # ------------------------------------------------------------------ moves
     def move(self, poses: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -181,6 +174,25 @@ def _ray_fast(px, py, dx, dy, room, spans, span_start):
 def _ranges_fast_kernel(x, y, cos, sin, room, spans, span_start, out):
     for i in range(x.shape[0]):
         out[i] = _ray_fast(x[i], y[i], cos[i], sin[i], room, spans, span_start)
+
+
+@_kernel
+def _ranges_kernel(x, y, cos, sin, axis, pos, lo, hi, out):
+    """The reading of each ray from (x, y) along (cos, sin): the nearest plane hit at t > 1e-9
+    within its span (``axis`` 0: a plane x = ``pos``, spanning ``lo..hi`` in y; 1: y = ``pos``)."""
+    for i in range(x.shape[0]):
+        px, py, dx, dy = x[i], y[i], cos[i], sin[i]
+        best = math.inf
+        for j in range(pos.shape[0]):
+            if axis[j] == 0:
+                t = (pos[j] - px) / dx
+                hit = py + t * dy
+            else:
+                t = (pos[j] - py) / dy
+                hit = px + t * dx
+            if t > 1e-9 and hit >= lo[j] and hit <= hi[j]:
+                best = min(best, t)
+        out[i] = best
 
 
 @_kernel
