@@ -12,13 +12,13 @@ two columns. For every pose, camera and panel this module
    would give: the nearer end is the tallest),
 4. drops what segmentation drops (narrower than ``min_width`` or lower than
    ``min_height`` pixels), merges panels of one colour whose pixels touch, as
-   8-connected labelling does, and fills each colour's bins left to right,
+   8-connected labelling does, and fills each colour's bins left to right.
 
-one numba kernel (``@njit(cache=True)``: compiled once, then loaded from the
-cache by every process) loops over poses, cameras and panels in scalar code: one
-code path for one pose and for many, so a pose's vector does not depend on the
-batch it comes in, and one pose costs the call, not a hundred numpy calls
-(``benchmarks/bench_fastpath.py``). The heading's cosine and sine come from numpy;
+One numba kernel (``@njit(cache=True)``: compiled once, then loaded from the
+cache by every process) does the four steps in scalar code, looping over poses,
+cameras and panels: one code path for one pose and for many, so a pose's vector
+does not depend on the batch it comes in, and one pose costs a call, not a
+hundred numpy calls (``benchmarks/bench_fastpath.py``). The heading's cosine and sine come from numpy;
 everything else is the same IEEE arithmetic, operation for operation, as the numpy
 implementation it replaced (``tests/analytic_reference.py``), so the vectors are
 equal bit for bit (``tests/test_analytic.py``). It is the test oracle for the
@@ -67,7 +67,9 @@ class AnalyticCamera:
         corners = np.stack([front_a, front_b, front_a + back, front_b + back], axis=1).reshape(len(panels), 8)
         dz_top = np.array([p.top - cam.height for p in panels])
         dz_bot = np.array([p.bottom - cam.height for p in panels])
-        self._panel = np.ascontiguousarray(np.column_stack([corners, self.focal * dz_top, self.focal * dz_bot]))
+        camera = [[self.width, self.height, self.focal, self.tan_half, params.min_width, params.min_height, 0, 0, 0, 0]]
+        self._panel = np.ascontiguousarray(np.vstack([np.column_stack([corners, self.focal * dz_top, self.focal * dz_bot]),
+                                                      camera]))  # (P + 1, 10): the last row is the camera's
         # the colour groups, in bin order: each group's panels (in layout order), first bin and bin count
         group_panels, group = [], []
         for colour in BINS_PER_COLOUR:
@@ -76,21 +78,17 @@ class AnalyticCamera:
                 group.append((len(group_panels), len(group_panels) + len(mine), BIN_OFFSETS[colour],
                               BINS_PER_COLOUR[colour]))
                 group_panels += mine
-        self._group_panels = np.array(group_panels, np.int64)
-        self._groups = np.array(group, np.int64).reshape(-1, 4)
-        self._scalars = np.array([self.width, self.height, self.focal, self.tan_half, params.min_width,
-                                  params.min_height], float)
+        groups = np.zeros((len(group) + 1, max(4, len(panels))), np.int64)  # the last row: the panels
+        groups[: len(group), :4] = np.array(group, np.int64).reshape(-1, 4)
+        groups[-1, : len(group_panels)] = group_panels
+        self._groups = groups
 
     # ------------------------------------------------------------------ public
     def vectors(self, poses: np.ndarray) -> np.ndarray:
         """(n, 54) float32 perception vectors of poses (n, 3) = (x m, y m, heading rad)."""
-        poses = np.asarray(poses, float)
-        if poses.ndim != 2 or poses.shape[1] != 3 or not _finite(poses):
-            raise InputError(f"expected finite poses of shape (n, 3), got {poses.dtype} {poses.shape}")
-        heading = poses[:, 2:3] + self.yaws  # (n, cameras)
-        out = np.zeros((len(poses), len(self.yaws) * N_BINS), np.float32)
-        _vectors_kernel(poses, np.cos(heading), np.sin(heading), self._panel, self._scalars, self._group_panels,
-                        self._groups, out)
+        heading = self._headings(poses)
+        out = np.zeros((len(heading), len(self.yaws) * N_BINS), np.float32)
+        _vectors_kernel(heading, np.cos(heading), np.sin(heading), self._panel, self._groups, out)
         return out
 
     def vectors_at(self, locomotion, robots: np.ndarray) -> np.ndarray:
@@ -103,14 +101,21 @@ class AnalyticCamera:
     def boxes(self, poses: np.ndarray) -> dict[str, np.ndarray]:
         """Per pose, camera and panel (n, 3, P): pixel columns ``c0..c1`` and rows ``r0..r1``
         (inclusive) covered, and ``visible`` after the sliver rules, before merging."""
-        poses = np.asarray(poses, float)
-        if poses.ndim != 2 or poses.shape[1] != 3 or not _finite(poses):
-            raise InputError(f"expected finite poses of shape (n, 3), got {poses.dtype} {poses.shape}")
-        heading = poses[:, 2:3] + self.yaws
-        box = np.zeros((len(poses), len(self.yaws), len(self.panels), 5))
-        _boxes_kernel(poses, np.cos(heading), np.sin(heading), self._panel, self._scalars, box)
+        heading = self._headings(poses)
+        box = np.zeros((len(heading), len(self.yaws), len(self.panels), 5))
+        _boxes_kernel(heading, np.cos(heading), np.sin(heading), self._panel, box)
         return {"c0": box[..., 0], "c1": box[..., 1], "r0": box[..., 2], "r1": box[..., 3],
                 "visible": box[..., 4] != 0}
+
+    def _headings(self, poses) -> np.ndarray:
+        """(n, 2 + cameras): each pose's x, y and its cameras' headings (what the kernels take; the
+        cosines and sines come from numpy, as they did), or the one-line error for bad poses."""
+        poses = np.asarray(poses, float)
+        ok = poses.ndim == 2 and poses.shape[1] == 3
+        heading = _headings(poses, self.yaws) if ok else None
+        if heading is None:
+            raise InputError(f"expected finite poses of shape (n, 3), got {poses.dtype} {poses.shape}")
+        return heading
 
 
 # ---------------------------------------------------------------------- the kernel
@@ -122,11 +127,17 @@ _kernel = numba.njit(cache=True, error_model="numpy")
 
 
 @_kernel
-def _finite(poses) -> bool:
-    for v in poses.flat:
-        if not math.isfinite(v):
-            return False
-    return True
+def _headings(poses, yaws):
+    """(n, 2 + cameras): x, y and heading + yaw of each camera; None if a pose is not finite."""
+    out = np.empty((poses.shape[0], 2 + yaws.shape[0]))
+    for i in range(poses.shape[0]):
+        x, y, h = poses[i, 0], poses[i, 1], poses[i, 2]
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(h)):
+            return None
+        out[i, 0], out[i, 1] = x, y
+        for k in range(yaws.shape[0]):
+            out[i, 2 + k] = h + yaws[k]
+    return out
 
 
 @_kernel
@@ -145,13 +156,16 @@ def _depth_at_column(col, da, xa, db, xb, half_w, f):
 
 
 @_kernel
-def _camera_boxes(px, py, cos, sin, panel, scalars, box):
+def _camera_boxes(px, py, cos, sin, panel, box):
     """The boxes of every panel (P, 5: c0, c1, r0, r1, visible) seen by one camera at (px, py) whose
-    heading has cosine ``cos`` and sine ``sin``."""
-    W, H, f, tan_half, min_w, min_h = scalars[0], scalars[1], scalars[2], scalars[3], scalars[4], scalars[5]
+    heading has cosine ``cos`` and sine ``sin``. ``panel``: rows 0..P-1 the panels' constants, row P
+    the camera's (image width and height, focal length, tan of half the field of view, min width
+    and height)."""
+    n_panels = panel.shape[0] - 1
+    W, H, f, tan_half, min_w, min_h = panel[-1, 0], panel[-1, 1], panel[-1, 2], panel[-1, 3], panel[-1, 4], panel[-1, 5]
     half_w, half_h = W / 2, H / 2
     inf = math.inf
-    for p in range(panel.shape[0]):
+    for p in range(n_panels):
         # the four footprint corners in camera coordinates
         rx = panel[p, 0] - px
         ry = panel[p, 1] - py
@@ -209,27 +223,31 @@ def _camera_boxes(px, py, cos, sin, panel, scalars, box):
 
 
 @_kernel
-def _boxes_kernel(poses, cos, sin, panel, scalars, box):
+def _boxes_kernel(heading, cos, sin, panel, box):
     """:func:`_camera_boxes` of every pose and camera into ``box`` (n, cameras, P, 5)."""
-    for i in range(poses.shape[0]):
-        for k in range(cos.shape[1]):
-            _camera_boxes(poses[i, 0], poses[i, 1], cos[i, k], sin[i, k], panel, scalars, box[i, k])
+    for i in range(heading.shape[0]):
+        for k in range(box.shape[1]):
+            _camera_boxes(heading[i, 0], heading[i, 1], cos[i, 2 + k], sin[i, 2 + k], panel, box[i, k])
 
 
 @_kernel
-def _vectors_kernel(poses, cos, sin, panel, scalars, group_panels, groups, out):
+def _vectors_kernel(heading, cos, sin, panel, groups, out):
     """The vectors (n, cameras x 18) of poses into ``out`` (zeros): per pose and camera the boxes, then
     per colour its visible boxes left to right (ties in panel order), merged where their pixels touch
     (8-connected, as labelling merges them: coplanar panels never overlap in the image, so a box can
-    only touch the last kept box before it), their heights filling the colour's bins in order."""
-    n_panels = panel.shape[0]
+    only touch the last kept box before it), their heights filling the colour's bins in order.
+    ``groups``: per colour its first row in the last row (the panels sorted by colour), its last row,
+    first bin and bin count."""
+    n_panels = panel.shape[0] - 1
+    n_cams = heading.shape[1] - 2
     box = np.empty((n_panels, 5))
     order = np.empty(n_panels, np.int64)
-    n_bins = out.shape[1] // cos.shape[1]
-    for i in range(poses.shape[0]):
-        for k in range(cos.shape[1]):
-            _camera_boxes(poses[i, 0], poses[i, 1], cos[i, k], sin[i, k], panel, scalars, box)
-            for g in range(groups.shape[0]):
+    n_bins = out.shape[1] // n_cams
+    group_panels = groups[-1]
+    for i in range(heading.shape[0]):
+        for k in range(n_cams):
+            _camera_boxes(heading[i, 0], heading[i, 1], cos[i, 2 + k], sin[i, 2 + k], panel, box)
+            for g in range(groups.shape[0] - 1):
                 start, stop, first_bin, n_colour_bins = groups[g, 0], groups[g, 1], groups[g, 2], groups[g, 3]
                 m = 0  # the visible boxes of this colour, sorted by c0 (stable insertion sort)
                 for j in range(start, stop):

@@ -34,6 +34,7 @@ import numpy as np
 import mujoco
 
 from ..config import Config
+from ..errors import InputError
 from ..world import panel_layout
 from .common import Moves
 from .physics import WheelRobot, rest_height
@@ -94,22 +95,26 @@ class KinematicMoves:
     def ranges_fast(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> np.ndarray:
         """:meth:`ranges` without the panels' 2 mm end faces (they only matter at grazing rays):
         the wall each ray meets, moved forward to a panel's front face where the hit is on one."""
-        x, y, ang = np.broadcast_arrays(np.asarray(x, float)[..., None], np.asarray(y, float)[..., None],
-                                        np.asarray(h)[..., None] + self.ray_angles)
+        x, y, ang, shape = self._rays(x, y, h)
         out = np.empty(ang.shape)
-        _ranges_fast_kernel(x.ravel(), y.ravel(), np.cos(ang).ravel(), np.sin(ang).ravel(), self._room,
-                            self._spans, self._span_start, out.reshape(-1))
-        return out
+        _ranges_fast_kernel(x, y, np.cos(ang), np.sin(ang), self._room, self._spans, self._span_start, out)
+        return out.reshape(shape)
 
     def ranges(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> np.ndarray:
         """Range readings (..., n_rays), metres, for robots at (x, y) heading h (arrays of one shape):
         rays against the walls and every face of the panels that the rays' height meets."""
-        x, y, ang = np.broadcast_arrays(np.asarray(x, float)[..., None], np.asarray(y, float)[..., None],
-                                        np.asarray(h)[..., None] + self.ray_angles)
+        x, y, ang, shape = self._rays(x, y, h)
         out = np.empty(ang.shape)
-        _ranges_kernel(x.ravel(), y.ravel(), np.cos(ang).ravel(), np.sin(ang).ravel(), self._axis, self._pos,
-                       self._lo, self._hi, out.reshape(-1))
-        return out
+        _ranges_kernel(x, y, np.cos(ang), np.sin(ang), self._axis, self._pos, self._lo, self._hi, out)
+        return out.reshape(shape)
+
+    def _rays(self, x, y, h) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple]:
+        """Robots (m,) at ``x, y``, their rays' angles (m, n_rays), broadcast as numpy would, and the
+        readings' shape (..., n_rays)."""
+        x, y, h = np.asarray(x, float), np.asarray(y, float), np.asarray(h, float)
+        if not x.shape == y.shape == h.shape:
+            x, y, h = np.broadcast_arrays(x, y, h)
+        return x.reshape(-1), y.reshape(-1), h.reshape(-1, 1) + self.ray_angles, (*h.shape, len(self.ray_angles))
 
     # ------------------------------------------------------------------ moves
     def move(self, poses: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -119,14 +124,19 @@ class KinematicMoves:
         and the distance driven (n,) metres.
         """
         poses = np.asarray(poses, float)
-        h = _wrap(poses[:, 2] + self.turns[np.asarray(actions)])
-        ang = h[:, None] + self._forward_angles  # the forward rays, the only ones avoidance reads
-        n = len(poses)
-        out, avoided, on_platform, travelled = np.empty((n, 3)), np.empty(n, bool), np.empty(n, bool), np.empty(n)
-        _drive_kernel(poses, h, np.cos(h), np.sin(h), np.cos(ang), np.sin(ang), self._samples, self._room,
-                      self._spans, self._span_start, self._drive, out, avoided, on_platform, travelled)
-        stopped = np.flatnonzero(avoided)  # the turn away from the wall, from the readings at the stop
-        if len(stopped):
+        if poses.ndim != 2 or poses.shape[1] != 3:
+            raise InputError(f"poses must be of shape (n, 3), got {poses.shape}")
+        turn = self.turns[np.asarray(actions)]
+        if turn.shape != (len(poses),):
+            turn = np.broadcast_to(turn, (len(poses),))
+        # per robot: its heading after the turn, then the angles of its forward rays (the only ones
+        # avoidance reads); their cosines and sines from numpy, as they were
+        ang = _turned(poses, turn, self._forward_angles)
+        out, avoided, on_platform, travelled, n_avoided = _drive_kernel(
+            poses, ang, np.cos(ang), np.sin(ang), self._samples, self._room, self._spans, self._span_start,
+            self._drive)
+        if n_avoided:  # the turn away from the wall, from the readings at the stop
+            stopped = np.flatnonzero(avoided)
             readings = self.ranges(out[stopped, 0], out[stopped, 1], out[stopped, 2])
             for i, walls in zip(stopped, estimate_walls_many(readings, self.ray_angles)):
                 turn = avoidance_heading(walls, self.beyond)
@@ -173,7 +183,8 @@ def _ray_fast(px, py, dx, dy, room, spans, span_start):
 @_kernel
 def _ranges_fast_kernel(x, y, cos, sin, room, spans, span_start, out):
     for i in range(x.shape[0]):
-        out[i] = _ray_fast(x[i], y[i], cos[i], sin[i], room, spans, span_start)
+        for q in range(cos.shape[1]):
+            out[i, q] = _ray_fast(x[i], y[i], cos[i, q], sin[i, q], room, spans, span_start)
 
 
 @_kernel
@@ -181,34 +192,52 @@ def _ranges_kernel(x, y, cos, sin, axis, pos, lo, hi, out):
     """The reading of each ray from (x, y) along (cos, sin): the nearest plane hit at t > 1e-9
     within its span (``axis`` 0: a plane x = ``pos``, spanning ``lo..hi`` in y; 1: y = ``pos``)."""
     for i in range(x.shape[0]):
-        px, py, dx, dy = x[i], y[i], cos[i], sin[i]
-        best = math.inf
-        for j in range(pos.shape[0]):
-            if axis[j] == 0:
-                t = (pos[j] - px) / dx
-                hit = py + t * dy
-            else:
-                t = (pos[j] - py) / dy
-                hit = px + t * dx
-            if t > 1e-9 and hit >= lo[j] and hit <= hi[j]:
-                best = min(best, t)
-        out[i] = best
+        px, py = x[i], y[i]
+        for q in range(cos.shape[1]):
+            dx, dy = cos[i, q], sin[i, q]
+            best = math.inf
+            for j in range(pos.shape[0]):
+                if axis[j] == 0:
+                    t = (pos[j] - px) / dx
+                    hit = py + t * dy
+                else:
+                    t = (pos[j] - py) / dy
+                    hit = px + t * dx
+                if t > 1e-9 and hit >= lo[j] and hit <= hi[j]:
+                    best = min(best, t)
+            out[i, q] = best
 
 
 @_kernel
-def _drive_kernel(poses, h, ux, uy, ray_cos, ray_sin, samples, room, spans, span_start, drive,
-                  out, avoided, on_platform, travelled):
-    """The drive of each robot after its turn to heading ``h`` (unit vector ``ux, uy``; its forward
-    rays' ``ray_cos, ray_sin``): where the nearest forward reading, sampled at ``samples`` along the
-    path, first falls below the avoidance limit (linear interpolation between samples; 0 when already
+def _turned(poses, turn, forward):
+    """(n, 1 + forward rays): each robot's heading after turning by ``turn``, wrapped to [-pi, pi)
+    (Python's float modulo is numpy's), then its forward rays' angles."""
+    out = np.empty((poses.shape[0], 1 + forward.shape[0]))
+    for i in range(poses.shape[0]):
+        h = (poses[i, 2] + turn[i] + math.pi) % (2 * math.pi) - math.pi
+        out[i, 0] = h
+        for q in range(forward.shape[0]):
+            out[i, 1 + q] = h + forward[q]
+    return out
+
+
+@_kernel
+def _drive_kernel(poses, ang, cos, sin, samples, room, spans, span_start, drive):
+    """The drive of each robot after its turn (``ang``, ``cos``, ``sin``: :func:`_turned`'s angles,
+    the heading first): where the nearest forward reading, sampled at ``samples`` along the path,
+    first falls below the avoidance limit (linear interpolation between samples; 0 when already
     below at the start) and where the path enters the platform (a line meets a circle); whichever
-    comes first ends it. ``drive``: step, limit, margin, platform x, y, radius."""
+    comes first ends it. ``drive``: step, limit, margin, platform x, y, radius. Returns the new
+    poses, avoided, on the platform, the distance driven and how many avoided."""
     W, D = room[0], room[1]
     step, limit, margin, cx, cy, r = drive[0], drive[1], drive[2], drive[3], drive[4], drive[5]
-    n_s = samples.shape[0]
-    for i in range(poses.shape[0]):
-        x0, y0 = poses[i, 0], poses[i, 1]
-        x1, y1 = x0 + step * ux[i], y0 + step * uy[i]
+    n, n_s, n_rays = poses.shape[0], samples.shape[0], ang.shape[1]
+    out, travelled = np.empty((n, 3)), np.empty(n)
+    avoided, on_platform = np.empty(n, np.bool_), np.empty(n, np.bool_)
+    n_avoided = 0
+    for i in range(n):
+        x0, y0, ux, uy = poses[i, 0], poses[i, 1], cos[i, 0], sin[i, 0]
+        x1, y1 = x0 + step * ux, y0 + step * uy
         stop = math.inf
         # a reading is never shorter than the distance to the nearest wall, which along a straight
         # path is smallest at one end: robots that stay further than the limit from every wall
@@ -217,10 +246,10 @@ def _drive_kernel(poses, h, ux, uy, ray_cos, ray_sin, samples, room, spans, span
         if clearance < margin:
             k, w_prev, w_k = -1, 0.0, 0.0
             for j in range(n_s):
-                xs, ys = x0 + samples[j] * ux[i], y0 + samples[j] * uy[i]
+                xs, ys = x0 + samples[j] * ux, y0 + samples[j] * uy
                 wall = math.inf
-                for q in range(ray_cos.shape[1]):
-                    wall = min(wall, _ray_fast(xs, ys, ray_cos[i, q], ray_sin[i, q], room, spans, span_start))
+                for q in range(1, n_rays):
+                    wall = min(wall, _ray_fast(xs, ys, cos[i, q], sin[i, q], room, spans, span_start))
                 if wall < limit:
                     k, w_k = j, wall
                     break
@@ -232,7 +261,7 @@ def _drive_kernel(poses, h, ux, uy, ray_cos, ray_sin, samples, room, spans, span
                 stop = samples[k - 1] + (samples[k] - samples[k - 1]) * frac
         # the first s in [0, step] with the centre on the platform, else inf
         dx, dy = x0 - cx, y0 - cy
-        b = dx * ux[i] + dy * uy[i]
+        b = dx * ux + dy * uy
         c = dx * dx + dy * dy - r * r
         disc = b * b - c
         if c <= 0:
@@ -245,8 +274,10 @@ def _drive_kernel(poses, h, ux, uy, ray_cos, ray_sin, samples, room, spans, span
         on = entry <= min(stop, step)
         avoid = not on and stop <= step
         t = entry if on else (stop if avoid else step)
-        out[i, 0], out[i, 1], out[i, 2] = x0 + t * ux[i], y0 + t * uy[i], h[i]
+        out[i, 0], out[i, 1], out[i, 2] = x0 + t * ux, y0 + t * uy, ang[i, 0]
         avoided[i], on_platform[i], travelled[i] = avoid, on, t
+        n_avoided += avoid
+    return out, avoided, on_platform, travelled, n_avoided
 
 
 def _wrap(a):
