@@ -4,7 +4,9 @@ kinematic move, and the fast single Gymnasium environment's steps/s, measured in
     .venv/bin/python benchmarks/bench_fastpath.py [--rounds 7] [--no-compile]
 
 Every pair is timed in interleaved rounds (each round times each variant once, on the same machine
-load) and the medians over rounds are compared. The numba kernels (watermaze_mj/analytic.py,
+load) and the medians over rounds are compared. Times are this process's CPU seconds
+(``time.process_time``): what our code costs, not the time other processes take the cores on a
+shared machine (the fixed 5,000 steps/s budget could not be compared with wall time under load). The numba kernels (watermaze_mj/analytic.py,
 watermaze_mj/robot/kinematic.py) run against the numpy implementations they replaced
 (tests/analytic_reference.py, tests/kinematic_reference.py), which give the same numbers bit for bit.
 ``--no-compile`` skips the two fresh processes that time the kernels' compilation and cache load.
@@ -40,11 +42,14 @@ BATCH = 2000
 ENV_BUDGET_S = 1 / 5000  # the fast single environment's target: 5,000 steps/s
 
 
+CLOCK = time.process_time
+
+
 def _per_call(fn, calls: int) -> float:
-    t = time.perf_counter()
+    t = CLOCK()
     for i in range(calls):
         fn(i)
-    return (time.perf_counter() - t) / calls
+    return (CLOCK() - t) / calls
 
 
 def _rounds(variants: dict, rounds: int) -> dict[str, float]:
@@ -64,13 +69,16 @@ def analytic_times(rounds: int) -> dict[str, float]:
     cam, ref = AnalyticCamera(cfg), NumpyAnalyticCamera(cfg)
     poses = draw_poses(cfg, BATCH, seed=1)
     one = [poses[i : i + 1] for i in range(BATCH)]
+    eight = [poses[i : i + 8] for i in range(0, BATCH, 8)]  # MazeVecEnv's robots per step
     t = _rounds({
         "kernel, one pose": (lambda i: cam.vectors(one[i % BATCH]), 2000),
+        "kernel, 8 poses": (lambda i: cam.vectors(eight[i % len(eight)]), 500),
         "kernel, batch": (lambda i: cam.vectors(poses), 20),
         "numpy, one pose": (lambda i: ref.vectors(one[i % BATCH]), 200),
         "numpy, batch": (lambda i: ref.vectors(poses), 2),
     }, rounds)
     t["kernel, batch"] /= BATCH
+    t["kernel, 8 poses"] /= 8
     t["numpy, batch"] /= BATCH
     return t
 
@@ -101,12 +109,12 @@ def env_step_time(rounds: int, steps: int = 3000) -> float:
     actions = rng.integers(0, 5, steps).tolist()
 
     def run() -> float:
-        t = time.perf_counter()
+        t = CLOCK()
         for a in actions:
             _, _, terminated, truncated, _ = env.step(a)
             if terminated or truncated:
                 env.reset()
-        return (time.perf_counter() - t) / steps
+        return (CLOCK() - t) / steps
 
     run()
     per_step = float(np.median([run() for _ in range(rounds)]))
@@ -166,6 +174,7 @@ def main() -> None:
     for impl in ("kernel", "numpy"):
         one, batch = a[f"{impl}, one pose"], a[f"{impl}, batch"]
         print(f"  {impl:10s} {one * us:9.2f} {batch * us:11.2f} {one / batch:6.1f}")
+    print(f"  kernel, 8 poses per call (MazeVecEnv's batch): {a['kernel, 8 poses'] * us:.2f} us per pose")
     print(f"  one pose: kernel / numpy batch per pose = {a['kernel, one pose'] / a['numpy, batch']:.2f}; "
           f"numpy / kernel = {a['numpy, one pose'] / a['kernel, one pose']:.0f} x")
     m = move_times(args.rounds)

@@ -309,10 +309,10 @@ class KinematicLocomotion:
         self._poses[robots] = poses
 
     def poses(self, robots: np.ndarray) -> np.ndarray:
-        return self._poses[robots]
+        return self._poses.take(robots, axis=0)  # (fancy indexing, three times slower for one robot)
 
     def move(self, robots: np.ndarray, actions: np.ndarray) -> Moves:
-        new, avoided, on, travelled = self.kinematics.move(self._poses[robots], actions)
+        new, avoided, on, travelled = self.kinematics.move(self._poses.take(robots, axis=0), actions)
         self._poses[robots] = new
         sim_time = nominal_time(self.cfg, self.kinematics.turns[actions], travelled)
         return Moves(new, on, avoided, sim_time, np.zeros(len(robots), bool))
