@@ -16,12 +16,15 @@ It is the ``sim="kinematic"`` backend of :class:`~watermaze_mj.maze.BatchedMaze`
 one robot and a thousand in lock step give the same numbers.
 ``tests/test_kinematic.py`` states how closely the kinematic path agrees with
 MuJoCo physics. The drive (the samples, the fast range finder, the crossing and
-the platform) is one numba kernel over robots (``@njit(cache=True)``), scalar
-code that does numpy's arithmetic operation for operation, so a robot's move
-does not depend on its batch and equals the numpy implementation it replaced
-(``tests/kinematic_reference.py``) bit for bit (``tests/test_fastsim.py``);
-one robot costs the call (``benchmarks/bench_fastpath.py``). The MuJoCo state (for the cameras and the range finder
-sensors) is written only when a reader asks for it (:meth:`KinematicLocomotion.data`).
+the platform) and both range finders are numba kernels over robots
+(``@njit(cache=True)``; docs/ARCHITECTURE.md, "The fast path's kernels"):
+scalar code that does numpy's arithmetic operation for operation, so a robot's
+move does not depend on its batch and equals the numpy implementation it
+replaced (``tests/kinematic_reference.py``) bit for bit
+(``tests/test_fastsim.py``); one robot costs a call
+(``benchmarks/bench_fastpath.py``). The MuJoCo state (for the cameras and the
+range finder sensors) is written only when a reader asks for it
+(:meth:`KinematicLocomotion.data`).
 """
 
 from __future__ import annotations
@@ -113,7 +116,8 @@ class KinematicMoves:
         readings' shape (..., n_rays)."""
         x, y, h = np.asarray(x, float), np.asarray(y, float), np.asarray(h, float)
         if not x.shape == y.shape == h.shape:
-            x, y, h = np.broadcast_arrays(x, y, h)
+            shape = np.broadcast_shapes(x.shape, y.shape, h.shape)
+            x, y, h = (np.array(np.broadcast_to(a, shape)) for a in (x, y, h))
         return x.reshape(-1), y.reshape(-1), h.reshape(-1, 1) + self.ray_angles, (*h.shape, len(self.ray_angles))
 
     # ------------------------------------------------------------------ moves
