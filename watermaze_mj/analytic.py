@@ -236,8 +236,8 @@ def _vectors_kernel(heading, cos, sin, panel, groups, out):
     per colour its visible boxes left to right (ties in panel order), merged where their pixels touch
     (8-connected, as labelling merges them: coplanar panels never overlap in the image, so a box can
     only touch the last kept box before it), their heights filling the colour's bins in order.
-    ``groups``: per colour its first row in the last row (the panels sorted by colour), its last row,
-    first bin and bin count."""
+    ``groups``: one row per colour (where its panels start and stop in the last row, which lists the
+    panels sorted by colour; its first bin; its number of bins), then that list."""
     n_panels = panel.shape[0] - 1
     n_cams = heading.shape[1] - 2
     box = np.empty((n_panels, 5))
