@@ -1,6 +1,8 @@
 """KinematicMoves as it was before its numba kernel (watermaze_mj/robot/kinematic.py): numpy, vectorised over
 robots. Kept only as the reference that the kernel must equal bit for bit (tests/test_fastsim.py) and as
-the baseline of benchmarks/bench_fastpath.py; nothing in the package imports it."""
+the baseline of benchmarks/bench_fastpath.py; nothing in the package imports it. Its wall fits are
+watermaze_mj/robot/walls.py's estimate_walls_many as it was then (reference_walls_many), so that the
+avoidance's turns are compared with the old code too."""
 
 from __future__ import annotations
 
@@ -9,7 +11,7 @@ import math
 import numpy as np
 
 from watermaze_mj.config import Config
-from watermaze_mj.robot.walls import avoidance_heading, estimate_walls_many
+from watermaze_mj.robot.walls import WALL_SEGMENT_RESIDUAL, Wall, avoidance_heading
 from watermaze_mj.world import panel_layout
 
 KINEMATIC_STEP = 0.05  # m: the range finder is read this often along a drive
@@ -130,7 +132,7 @@ class NumpyKinematicMoves:
         stopped = np.flatnonzero(avoided)  # the turn away from the wall, from the readings at the stop
         if len(stopped):
             readings = self.ranges(out[stopped, 0], out[stopped, 1], out[stopped, 2])
-            for i, walls in zip(stopped, estimate_walls_many(readings, self.ray_angles)):
+            for i, walls in zip(stopped, reference_walls_many(readings, self.ray_angles)):
                 turn = avoidance_heading(walls, self.beyond)
                 if turn is not None:
                     out[i, 2] = _wrap(out[i, 2] + turn)
@@ -174,3 +176,53 @@ class NumpyKinematicMoves:
 
 def _wrap(a):
     return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
+
+
+def reference_walls_many(scans: np.ndarray, angles: np.ndarray, max_range: float = 3.0) -> list[list[Wall]]:
+    """watermaze_mj/robot/walls.py's estimate_walls_many as it was: the walls of each scan (m, n)."""
+    scans = np.asarray(scans, float)
+    oks = ((scans > 0) & (scans < max_range)).tolist()
+    xs, ys = (scans * np.cos(angles)).tolist(), (scans * np.sin(angles)).tolist()  # elementwise: the same bits
+    found = [_reference_runs(x, y, ok) for x, y, ok in zip(xs, ys, oks)]
+    groups: dict[int, list[tuple[int, int, np.ndarray]]] = {}
+    for i, (pts, runs) in enumerate(found):
+        for j, r in enumerate(runs):
+            groups.setdefault(len(r), []).append((i, j, pts[r]))
+    walls: list[list] = [[None] * len(runs) for _, runs in found]
+    for items in groups.values():
+        stack = np.stack([p for _, _, p in items])  # (g, k, 2)
+        centre = stack.mean(axis=1)
+        _, _, vt = np.linalg.svd(stack - centre[:, None, :], full_matrices=False)
+        for (i, j, _), c, v in zip(items, centre, vt):
+            walls[i][j] = _reference_wall_from(c, v[1])
+    return [sorted(w, key=lambda w: w.distance) for w in walls]
+
+
+def _reference_runs(xs: list, ys: list, ok: list) -> tuple[np.ndarray, list[list[int]]]:
+    """A scan's points (n, 2) and its runs of at least 3 collinear points (estimate_walls)."""
+    runs, run = [], []
+    for i in range(len(xs)):
+        if not ok[i]:
+            runs.append(run)
+            run = []
+        elif len(run) >= 2 and _reference_off_line(xs, ys, run[0], run[-1], i) > WALL_SEGMENT_RESIDUAL:
+            runs.append(run)
+            run = [run[-1], i]
+        else:
+            run.append(i)
+    runs.append(run)
+    return np.column_stack([xs, ys]), [r for r in runs if len(r) >= 3]
+
+
+def _reference_off_line(xs: list, ys: list, a: int, b: int, i: int) -> float:
+    """Distance (m) of point i from the line through points a and b."""
+    dx, dy = xs[b] - xs[a], ys[b] - ys[a]
+    return abs(dx * (ys[i] - ys[a]) - dy * (xs[i] - xs[a])) / math.hypot(dx, dy)
+
+
+def _reference_wall_from(centre: np.ndarray, n: np.ndarray) -> Wall:
+    """The wall through ``centre`` with unit normal ``n`` (the second right singular vector)."""
+    dist = float(centre @ n)
+    if dist < 0:  # orient the normal from the robot to the wall
+        n, dist = -n, -dist
+    return Wall(distance=dist, normal=math.atan2(-n[1], -n[0]))

@@ -52,42 +52,52 @@ def estimate_walls_many(scans: np.ndarray, angles: np.ndarray, max_range: float 
     call does; ``tests/test_avoidance.py`` compares the two)."""
     scans = np.asarray(scans, float)
     oks = ((scans > 0) & (scans < max_range)).tolist()
-    xs, ys = (scans * np.cos(angles)).tolist(), (scans * np.sin(angles)).tolist()  # elementwise: the same bits
-    found = [_runs(x, y, ok) for x, y, ok in zip(xs, ys, oks)]
-    groups: dict[int, list[tuple[int, int, np.ndarray]]] = {}
-    for i, (pts, runs) in enumerate(found):
+    px, py = scans * np.cos(angles), scans * np.sin(angles)  # elementwise: the same bits
+    points = np.stack([px, py], axis=-1)  # (m, n, 2): the values _runs's column_stack would make
+    found = [_run_indices(x, y, ok) for x, y, ok in zip(px.tolist(), py.tolist(), oks)]
+    groups: dict[int, tuple[list[int], list[int], list[list[int]]]] = {}
+    for i, runs in enumerate(found):
         for j, r in enumerate(runs):
-            groups.setdefault(len(r), []).append((i, j, pts[r]))
-    walls: list[list] = [[None] * len(runs) for _, runs in found]
-    for items in groups.values():
-        stack = np.stack([p for _, _, p in items])  # (g, k, 2)
+            scan_of, run_of, rows = groups.setdefault(len(r), ([], [], []))
+            scan_of.append(i)
+            run_of.append(j)
+            rows.append(r)
+    walls: list[list] = [[None] * len(runs) for runs in found]
+    for scan_of, run_of, rows in groups.values():
+        stack = points[np.array(scan_of)[:, None], np.array(rows)]  # (g, k, 2), C order as np.stack gives
         centre = stack.mean(axis=1)
         _, _, vt = np.linalg.svd(stack - centre[:, None, :], full_matrices=False)
-        for (i, j, _), c, v in zip(items, centre, vt):
+        for i, j, c, v in zip(scan_of, run_of, centre, vt):
             walls[i][j] = _wall_from(c, v[1])
     return [sorted(w, key=lambda w: w.distance) for w in walls]
 
 
 def _runs(xs: list, ys: list, ok: list) -> tuple[np.ndarray, list[list[int]]]:
     """A scan's points (n, 2) and its runs of at least 3 collinear points (estimate_walls)."""
+    return np.column_stack([xs, ys]), _run_indices(xs, ys, ok)
+
+
+def _run_indices(xs: list, ys: list, ok: list) -> list[list[int]]:
+    """The runs of at least 3 collinear points of a scan (estimate_walls): a point further than
+    ``WALL_SEGMENT_RESIDUAL`` from the line through its run's first and last points starts a new run
+    with the run's last point."""
     runs, run = [], []
     for i in range(len(xs)):
         if not ok[i]:
             runs.append(run)
             run = []
-        elif len(run) >= 2 and _off_line(xs, ys, run[0], run[-1], i) > WALL_SEGMENT_RESIDUAL:
-            runs.append(run)
-            run = [run[-1], i]
+        elif len(run) >= 2:
+            a, b = run[0], run[-1]
+            dx, dy = xs[b] - xs[a], ys[b] - ys[a]
+            if abs(dx * (ys[i] - ys[a]) - dy * (xs[i] - xs[a])) / math.hypot(dx, dy) > WALL_SEGMENT_RESIDUAL:
+                runs.append(run)
+                run = [b, i]
+            else:
+                run.append(i)
         else:
             run.append(i)
     runs.append(run)
-    return np.column_stack([xs, ys]), [r for r in runs if len(r) >= 3]
-
-
-def _off_line(xs: list, ys: list, a: int, b: int, i: int) -> float:
-    """Distance (m) of point i from the line through points a and b."""
-    dx, dy = xs[b] - xs[a], ys[b] - ys[a]
-    return abs(dx * (ys[i] - ys[a]) - dy * (xs[i] - xs[a])) / math.hypot(dx, dy)
+    return [r for r in runs if len(r) >= 3]
 
 
 def _wall_of(pts: np.ndarray) -> Wall:
