@@ -149,3 +149,50 @@ def test_batched_wall_fits_equal_one_scan_at_a_time():
     assert sum(len(w) for w in batch) > n  # most scans see one wall or two
     for scan, walls in zip(scans, batch):
         assert walls == estimate_walls(scan, km.ray_angles)  # dataclass equality: exact floats
+
+
+def _stops(maze, starts, actions, event_driven):
+    """The nearest forward reading (m) where each avoidance brake ended (None: no avoidance), and the moves."""
+    import mujoco
+
+    robot = maze.batch.locomotion.controllers[0]
+    robot.event_driven = event_driven
+    avoid, stops, results = robot._avoid, [], []
+
+    def recorded(out):
+        mujoco.mj_forward(maze.model, maze.data)
+        stops[-1] = robot._wall_ahead()
+        avoid(out)
+
+    robot._avoid = recorded
+    try:
+        for start, action in zip(starts, actions):
+            maze.reset(pose=start, observe=False)
+            stops.append(None)
+            results.append(maze.move(action))
+    finally:
+        del robot._avoid
+        robot.event_driven = True
+    return stops, results
+
+
+def test_avoidance_stops_with_the_wall_at_the_avoidance_distance_as_per_step(maze):
+    """The issue's accuracy: where avoidance engages, the robot stops with the nearest wall reading at 0.4 m
+    +- 2 cm, event-driven as per-step, and both engage on the same moves (the approaches above and 300
+    near-wall starts)."""
+    rng = np.random.default_rng(5)
+    starts = [approach(w, inc, side) for w in sorted(WALLS) for inc in range(10, 81, 10) for side in (1, -1)]
+    starts += near_wall_starts(rng, 300)
+    actions = [2] * 64 + rng.integers(5, size=300).tolist()
+    new, new_res = _stops(maze, starts, actions, True)
+    ref, ref_res = _stops(maze, starts, actions, False)
+    assert [s is None for s in new] == [s is None for s in ref]
+    assert [r.on_platform for r in new_res] == [r.on_platform for r in ref_res]
+    engaged = [(a, b) for a, b in zip(new, ref) if a is not None]
+    assert len(engaged) >= 200
+    worst = max(abs(a - 0.4) for a, _ in engaged)
+    worst_ref = max(abs(b - 0.4) for _, b in engaged)
+    apart = max(abs(a - b) for a, b in engaged)
+    print(f"{len(engaged)} avoidance stops: the wall at 0.4 m within {worst * 100:.2f} cm (per-step "
+          f"{worst_ref * 100:.2f} cm), the two stops within {apart * 1000:.1f} mm of each other")
+    assert worst <= 0.02 and worst_ref <= 0.02

@@ -33,3 +33,57 @@ def test_random_starts_are_off_the_platform_and_away_from_walls(maze):
         assert 0.5 <= x <= 9.5 and 0.5 <= y <= 7.5
         assert math.hypot(x - PX, y - PY) > R
         assert -math.pi <= h < math.pi
+
+
+def _detections(maze, starts, actions, event_driven):
+    """Where each move's controller first found the robot on the platform ((x, y) or None)."""
+    robot = maze.batch.locomotion.controllers[0]
+    robot.event_driven = event_driven
+    step, block, found = robot._step, robot._step_block, []
+
+    def check():
+        if found[-1] is None and robot.on_platform():
+            found[-1] = robot.pose[:2]
+
+    def watched_step(out):
+        step(out)
+        check()
+
+    def watched_block(out, periods):
+        block(out, periods)
+        check()
+
+    robot._step, robot._step_block = watched_step, watched_block
+    try:
+        for start, action in zip(starts, actions):
+            maze.reset(pose=start, observe=False)
+            found.append(None)
+            res = maze.move(action)
+            assert res.on_platform == (found[-1] is not None)
+    finally:
+        del robot._step, robot._step_block
+        robot.event_driven = True
+    return found
+
+
+def test_the_platform_is_detected_within_a_centimetre_of_where_per_step_checking_detects_it(maze):
+    """Event-driven blocks end before the platform's edge could be reached: 300 moves from starts around the
+    platform (0.05-0.9 m outside its edge, any heading, any action) find it, or miss it, as the per-step
+    controller does, and where they find it lies within 1 cm of the per-step controller's point."""
+    rng = np.random.default_rng(8)
+    starts = []
+    for _ in range(300):
+        bearing, gap = rng.uniform(-math.pi, math.pi), rng.uniform(0.05, 0.9)
+        x, y = PX + (R + gap) * math.cos(bearing), PY + (R + gap) * math.sin(bearing)
+        towards = math.atan2(PY - y, PX - x)
+        starts.append((x, y, towards + rng.uniform(-0.9, 0.9)))
+    actions = rng.integers(5, size=300).tolist()
+    new = _detections(maze, starts, actions, True)
+    ref = _detections(maze, starts, actions, False)
+    assert [p is None for p in new] == [p is None for p in ref]
+    pairs = [(a, b) for a, b in zip(new, ref) if a is not None]
+    assert len(pairs) >= 100
+    apart = max(math.hypot(a[0] - b[0], a[1] - b[1]) for a, b in pairs)
+    print(f"{len(pairs)} of 300 moves found the platform; the event-driven point within {apart * 1000:.1f} mm "
+          f"of the per-step one")
+    assert apart <= 0.01

@@ -9,6 +9,38 @@ in place until its forward axis points ``avoid_beyond`` degrees beyond
 parallel with the wall, away from it. The platform is checked at every
 control step: the move ends the moment the robot's centre is on it.
 
+Event-driven control (the default; ``WheelRobot.event_driven = False``, or
+``PhysicsLocomotion.event_driven = False``, gives the per-step controller, one
+loop per control period of ``motion.control_every`` physics steps, kept as the
+reference the tests compare with). Each loop computes the per-step law from
+the state, then holds it for a block of ``n`` control periods, one
+``mujoco.mj_step(model, data, nstep=n * control_every)`` call (the same physics
+as ``n`` single calls; the sensors, the range finder included, are computed in
+every step as before and read at the block's end). ``n`` is the largest count
+such that:
+
+- the block lasts at most ``MAX_BLOCK`` (0.1 s) and ends within
+  ``max_move_time``;
+- it is at most ``BLOCK_SHARE`` (half) of the time the primitive still needs at
+  its speed bound: the angle left / the turn rate (turns), the room left (the
+  goal, or the planned stop before a wall) / the speed (drives), the speed /
+  twice the planned deceleration (braking). Near the end of a turn, a drive or
+  a brake, ``n`` falls to 1: the loop steps one period at a time there;
+- while driving and braking, no event can occur within it: at the speed bound
+  (the larger of the speed and the command, plus ``SPEED_MARGIN``) the robot
+  cannot reach the platform's circle (its centre's distance minus the radius),
+  and the nearest forward range reading cannot fall within ``WALL_MARGIN`` of
+  ``avoid_distance`` (a reading falls by at most the distance driven / cos(half
+  the widest gap between rays + 3 degrees)). So the platform and the walls are
+  detected by the loop stepping one period at a time, as by the per-step one.
+
+The command held is the law at the block's middle, the state there predicted
+from the present speeds (the mean of what the per-step loop would command over
+the block); where the law is saturated (top speed, top turn rate) the block is
+the per-step loop exactly. ``tests/test_motion.py``, ``tests/test_avoidance.py``
+and ``tests/test_platform.py`` compare the two controllers (turns, drives,
+avoidance stops, platform detection, the random policy's level).
+
 :class:`WheelRobot` drives one ``MjData``; :class:`PhysicsLocomotion` is the
 backend of :class:`~watermaze_mj.maze.BatchedMaze`: ``n`` robots, each with
 its own ``MjData`` of one shared model, moved one after the other.
@@ -31,6 +63,12 @@ TURN_TOLERANCE = math.radians(0.05)  # rad: a turn ends this close to its target
 STILL_RATE = 0.02  # rad/s: ... turning slower than this
 DRIVE_TOLERANCE = 0.001  # m: a drive ends this close to its goal
 
+# event-driven control (the module docstring)
+MAX_BLOCK = 0.1  # s: the longest block of held command
+BLOCK_SHARE = 0.5  # a block lasts at most this share of the time the primitive still needs
+SPEED_MARGIN = 0.05  # m/s (and rad/s) added to the speed bound of a block
+WALL_MARGIN = 0.06  # m: the last stretch before the avoidance distance is driven one period at a time
+
 
 @dataclass
 class MoveOutcome:
@@ -50,8 +88,9 @@ class WheelRobot:
     read the state through numpy views of ``data`` (no copies in the loop).
     """
 
-    def __init__(self, cfg: Config, model: mujoco.MjModel, data: mujoco.MjData):
+    def __init__(self, cfg: Config, model: mujoco.MjModel, data: mujoco.MjData, event_driven: bool = True):
         self.cfg, self.model, self.data = cfg, model, data
+        self.event_driven = event_driven  # False: the per-step controller (one control period per loop)
         mc = cfg.motion
         self.turns = np.radians(mc.turns)
         self.step_length = mc.step
@@ -74,6 +113,15 @@ class WheelRobot:
         self.platform_r2 = cfg.platform.radius**2
         self._max_steps = int(math.ceil(mc.max_move_time / mc.timestep))
         self.rest_height = 0.0
+        # event-driven control: the forward half of the fan as a view, the control period, the longest block
+        self._ranges_fwd = self._ranges[self._fwd]
+        self._period = mc.control_every * float(model.opt.timestep)
+        self._max_block = max(1, int(MAX_BLOCK / self._period + 1e-9))
+        # the nearest forward reading of a wall shrinks by at most travel / cos(half the widest gap between
+        # rays, plus 3 degrees for the heading's wobble) (the module docstring)
+        fan = self.ray_angles[self._fwd]
+        gap = float(np.max(np.diff(fan))) / 2 if len(fan) > 1 else math.pi / 2
+        self._wall_shrink = 1.0 / math.cos(min(gap + math.radians(3.0), math.radians(80.0)))
 
     # ------------------------------------------------------------------ read-outs
     @property
@@ -139,6 +187,13 @@ class WheelRobot:
         mujoco.mj_step(self.model, self.data, nstep=k)
         out.steps += k
 
+    def _step_block(self, out: MoveOutcome, periods: int) -> None:
+        """``periods`` control periods with the command held: one ``mj_step`` call (the same physics as
+        ``periods`` calls of :meth:`_step`)."""
+        k = self.cfg.motion.control_every * periods
+        mujoco.mj_step(self.model, self.data, nstep=k)
+        out.steps += k
+
     def _speed(self) -> float:
         v = self._v
         return math.hypot(v[0], v[1])
@@ -155,6 +210,9 @@ class WheelRobot:
 
     def turn_to(self, target: float, out: MoveOutcome) -> None:
         """Turn in place to heading ``target`` (rad), closed-loop on the simulated heading."""
+        if self.event_driven:
+            self._turn_to_events(target, out)
+            return
         mc = self.cfg.motion
         alpha = mc.drive_accel / self.half_track  # rad/s^2 at the wheels' planned acceleration
         while True:
@@ -172,6 +230,16 @@ class WheelRobot:
 
     def drive(self, distance: float, out: MoveOutcome) -> None:
         """Drive ``distance`` m straight ahead, stopping for walls and the platform."""
+        if self.event_driven:
+            self._drive_events(distance, out)
+        else:
+            self._drive_per_step(distance, out)
+        self._brake(out)
+        if out.avoided and not out.on_platform:
+            self._avoid(out)
+
+    def _drive_per_step(self, distance: float, out: MoveOutcome) -> None:
+        """The drive's loop, one control period at a time."""
         mc = self.cfg.motion
         q = self._q
         x0, y0, h0 = float(q[0]), float(q[1]), self._heading()
@@ -199,15 +267,145 @@ class WheelRobot:
             omega = 8.0 * wrap(h0 - self._heading()) - 20.0 * across
             self._command(v, omega)
             self._step(out)
-        self._brake(out)
-        if out.avoided and not out.on_platform:
-            self._avoid(out)
+
+    # ------------------------------------------------------------------ event-driven loops
+    def _turn_to_events(self, target: float, out: MoveOutcome) -> None:
+        """:meth:`turn_to` in blocks: the per-step loop's law, held while the target is out of reach."""
+        mc = self.cfg.motion
+        alpha2 = 2 * mc.drive_accel / self.half_track  # 2 x rad/s^2 at the wheels' planned acceleration
+        max_rate, period, max_block, max_steps = mc.turn_rate, self._period, self._max_block, self._max_steps
+        share, every = BLOCK_SHARE, mc.control_every
+        r, b = self.wheel_radius, self.half_track
+        q, vel, ctrl, il, ir = self._q, self._v, self.data.ctrl, self._ctrl_l, self._ctrl_r
+        sqrt, atan2, pi, tau = math.sqrt, math.atan2, math.pi, 2 * math.pi
+        while True:
+            _, _, _, w, x, y, z = q.tolist()
+            err = (target - atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)) + pi) % tau - pi
+            a, rate_now = abs(err), float(vel[5])
+            if a < TURN_TOLERANCE and abs(rate_now) < STILL_RATE:
+                break
+            if out.steps >= max_steps:
+                out.timed_out = True
+                break
+            rate = min(max_rate, sqrt(alpha2 * a), 25.0 * a)
+            # a share of the time the turn still needs at its present rate, in control periods
+            n = min(max_block, int(share * a / ((max(abs(rate_now), rate) + SPEED_MARGIN) * period)),
+                    (max_steps - out.steps) // every)
+            if n > 1:  # the law at the block's middle: the mean of what the per-step loop would command
+                toward = rate_now if err > 0 else -rate_now
+                mid = max(a - 0.5 * (toward + rate) * 0.5 * (n - 1) * period, 0.0)
+                rate = min(max_rate, sqrt(alpha2 * mid), 25.0 * mid)
+            wr = (rate if err > 0 else -rate) * b / r  # _command(0, +-rate), the same floats
+            ctrl[il], ctrl[ir] = -wr, wr
+            if n > 1:
+                self._step_block(out, n)
+            else:
+                self._step(out)
+        self._command(0.0, 0.0)
+
+    def _drive_events(self, distance: float, out: MoveOutcome) -> None:
+        """The drive's loop in blocks: the per-step loop's law, held while no event can occur (the module
+        docstring)."""
+        mc = self.cfg.motion
+        q, vel, ctrl, il, ir = self._q, self._v, self.data.ctrl, self._ctrl_l, self._ctrl_r
+        fwd = self._ranges_fwd
+        x0, y0, h0 = float(q[0]), float(q[1]), self._heading()
+        ux, uy = math.cos(h0), math.sin(h0)
+        px, py = self.platform_xy
+        r2, radius = self.platform_r2, math.sqrt(self.platform_r2)
+        avoid, stop_at = mc.avoid_distance, mc.avoid_distance - 0.02
+        speed, accel2 = mc.drive_speed, 2 * mc.drive_accel
+        period, max_block, max_steps, shrink = self._period, self._max_block, self._max_steps, self._wall_shrink
+        share, every = BLOCK_SHARE, mc.control_every
+        r, b = self.wheel_radius, self.half_track
+        closing, last = 1.0, (math.nan, math.inf)  # how fast the wall reading falls per metre driven, measured
+        sqrt, atan2, pi, tau, inf = math.sqrt, math.atan2, math.pi, 2 * math.pi, math.inf
+        while True:
+            x, y, _, w, qx, qy, qz = q.tolist()
+            dx, dy = x - x0, y - y0
+            remaining = distance - (dx * ux + dy * uy)
+            ex, ey = x - px, y - py
+            d2 = ex * ex + ey * ey
+            if d2 <= r2:
+                out.on_platform = True
+                break
+            rl = fwd.tolist()
+            wall = min(rl)
+            if wall < 0:  # some ray hit nothing
+                wall = min([d for d in rl if d >= 0], default=inf)
+            if wall < avoid:
+                out.avoided = True
+                break
+            if remaining < DRIVE_TOLERANCE:
+                break
+            if out.steps >= max_steps:
+                out.timed_out = True
+                break
+            room = max(min(remaining, wall - stop_at), 0.0)
+            v = min(speed, sqrt(accel2 * room), 20.0 * remaining + 0.02)
+            along, (last_along, last_wall) = distance - remaining, last
+            if along > last_along + 0.005 and wall != inf and last_wall != inf:
+                closing = min(max((last_wall - wall) / (along - last_along), 0.0), shrink)
+            last = (along, wall)
+            steps = out.steps
+            vx, vy = vel[0], vel[1]
+            now = sqrt(vx * vx + vy * vy)
+            reach = (max(now, v) + SPEED_MARGIN) * period  # the most the robot can travel in one period
+            # periods before an event could occur (the platform's edge; a wall at the avoidance distance), and
+            # a share of the time the drive still needs
+            n = min(max_block, int(share * room / reach),
+                    int(min(sqrt(d2) - radius, (wall - avoid - WALL_MARGIN) / shrink) / reach),
+                    (max_steps - steps) // every)
+            if n > 1:  # the law at the block's middle: the mean of what the per-step loop would command
+                half = 0.5 * (n - 1) * period
+                ahead = 0.5 * (now + v) * half  # metres to the block's middle
+                rem_mid = remaining - ahead
+                wall_mid = wall - closing * ahead  # until measured, as if the wall were straight ahead
+                room = max(min(rem_mid, wall_mid - stop_at), 0.0)
+                v = min(speed, sqrt(accel2 * room), 20.0 * rem_mid + 0.02)
+            heading = atan2(2 * (w * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+            across = -dx * uy + dy * ux
+            if n > 1:  # the heading hold's law at the block's middle too
+                heading += float(vel[5]) * half
+                across += (-vx * uy + vy * ux) * half
+            omega = 8.0 * ((h0 - heading + pi) % tau - pi) - 20.0 * across
+            ctrl[il], ctrl[ir] = (v - omega * b) / r, (v + omega * b) / r
+            if n > 1:
+                self._step_block(out, n)
+            else:
+                self._step(out)
 
     def _brake(self, out: MoveOutcome) -> None:
         """Stop the wheels and wait until the chassis is still."""
         self._command(0.0, 0.0)
+        if self.event_driven:
+            self._brake_events(out)
+            return
         while self._speed() > 0.005 and out.steps < self._max_steps:
             self._step(out)
+            if self.on_platform():
+                out.on_platform = True
+
+    def _brake_events(self, out: MoveOutcome) -> None:
+        """:meth:`_brake` in blocks: a share of the time to stop at twice the planned deceleration (the wheels
+        brake at about that), ending before the platform's edge could be reached."""
+        mc = self.cfg.motion
+        q, vel, period = self._q, self._v, self._period
+        px, py = self.platform_xy
+        radius = math.sqrt(self.platform_r2)
+        decel, max_block, every = 2 * mc.drive_accel, self._max_block, mc.control_every
+        while out.steps < self._max_steps:
+            vx, vy = vel[0], vel[1]
+            now = math.sqrt(vx * vx + vy * vy)
+            if now <= 0.005:
+                break
+            reach = (now + SPEED_MARGIN) * period
+            n = min(max_block, int(BLOCK_SHARE * now / decel / period),
+                    int((math.hypot(q[0] - px, q[1] - py) - radius) / reach), (self._max_steps - out.steps) // every)
+            if n > 1:
+                self._step_block(out, n)
+            else:
+                self._step(out)
             if self.on_platform():
                 out.on_platform = True
 
@@ -235,11 +433,11 @@ class PhysicsLocomotion:
     """``n`` robots under MuJoCo physics, each with its own ``MjData`` (``datas[i]``), which always
     holds robot ``i``'s true state. Poses are read from the free joint."""
 
-    def __init__(self, cfg: Config, model: mujoco.MjModel, n: int):
+    def __init__(self, cfg: Config, model: mujoco.MjModel, n: int, event_driven: bool = True):
         self.cfg, self.model = cfg, model
         height = rest_height(cfg, model)
         self.datas = [mujoco.MjData(model) for _ in range(n)]
-        self.controllers = [WheelRobot(cfg, model, d) for d in self.datas]
+        self.controllers = [WheelRobot(cfg, model, d, event_driven) for d in self.datas]
         for robot in self.controllers:
             robot.rest_height = height
             robot.place(cfg.room.width / 2, cfg.room.depth / 2, 0.0)
@@ -266,6 +464,18 @@ class PhysicsLocomotion:
             on[j] = out.on_platform or self._platform_sensor(data)
             avoided[j], timed_out[j], sim_time[j] = out.avoided, out.timed_out, out.sim_time
         return Moves(self.poses(robots), on, avoided, sim_time, timed_out)
+
+    @property
+    def event_driven(self) -> bool:
+        """True (the default): the controllers hold their command over blocks of control periods in which
+        no event can occur; False: the per-step controllers, one control period per loop (the reference the
+        tests compare with)."""
+        return all(c.event_driven for c in self.controllers)
+
+    @event_driven.setter
+    def event_driven(self, on: bool) -> None:
+        for c in self.controllers:
+            c.event_driven = bool(on)
 
     def data(self, robot: int) -> mujoco.MjData:
         """Robot ``robot``'s ``MjData`` (always up to date under physics)."""
