@@ -108,7 +108,7 @@ def near_wall_starts(rng, n):
 
 def test_random_moves_near_walls_and_corners_stay_in_the_room_and_end_in_bounded_time():
     """A soak of obstacle avoidance where it fires: 850 walks of three random moves from near-wall starts
-    (2,550 moves, 1,283 of them avoidance, 535 in corners; 10,000 moves of a random walk through the
+    (2,550 moves, 1,283 of them avoidance, 536 in corners; 10,000 moves of a random walk through the
     room gave 1,170 and 155, at four times the cost)."""
     maze = WaterMaze(seed=7)
     rng = np.random.default_rng(7)
