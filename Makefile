@@ -6,7 +6,7 @@ OUT ?= out
 BASE := $(VENV)/.installed-base
 FULL := $(VENV)/.installed-full
 
-.PHONY: run test bench setup system-deps clean
+.PHONY: run test bench bench-all setup system-deps clean
 
 # `make run` needs the package alone; `make test` and `make bench` add the dev, bench, ray and rl extras
 # (rl: Stable-Baselines3 and torch, for the deep-RL baselines).
@@ -38,7 +38,11 @@ run: $(BASE)
 test: $(FULL)
 	$(PY) -m pytest -n 2 --dist loadgroup tests
 
+# `make bench`: the table of every stage beside its limit (docs/benchmarks.md); `make bench-all`: every benchmark.
 bench: $(FULL)
+	$(PY) benchmarks/bench_table.py
+
+bench-all: $(FULL)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 clean:
