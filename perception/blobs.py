@@ -210,33 +210,6 @@ def _label_type(n_pixels: int) -> int:
     return cv2.CV_16U if (n_pixels + 1) // 2 + 1 < 65535 else cv2.CV_32S
 
 
-def _components(mask: np.ndarray, params: SegmentParams, x0: int, y0: int) -> list[Row]:
-    """Blobs of one colour mask that pass the sliver and noise filters.
-
-    Args:
-        mask: (h, w) uint8, row-contiguous; nonzero = pixel of the colour.
-        params: thresholds.
-        x0, y0: image column and row of the mask's pixel (0, 0).
-
-    Returns:
-        one row (x0, cx, y0, y1, area, x1) per blob, image coordinates.
-    """
-    x, y, w, h = cv2.boundingRect(mask)
-    if w == 0:
-        return []
-    crop = mask[y : y + h, x : x + w]
-    _, _, stats, centroids = cv2.connectedComponentsWithStats(
-        crop, connectivity=params.connectivity, ltype=_label_type(w * h)
-    )
-    x, y = x + x0, y + y0
-    min_w, min_h, min_a = params.min_width, params.min_height, params.min_area
-    return [
-        (x + left, x + cx, y + top, y + top + height, area, x + left + width)
-        for (left, top, width, height, area), cx in zip(stats[1:].tolist(), centroids[1:, 0].tolist())
-        if width >= min_w and height >= min_h and area >= min_a
-    ]
-
-
 class _Scratch(threading.local):
     """Per-thread arrays reused between calls, one set per image-stack shape.
 
@@ -248,10 +221,14 @@ class _Scratch(threading.local):
     MAX_SHAPES = 4
 
     def __init__(self) -> None:
-        self.sets: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, list[np.ndarray]]] = {}
+        self.sets: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray]] = {}
 
-    def get(self, rows: int, width: int) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
-        """(rgb (rows, width, 3), hsv (rows, width, 3), four (rows, width) planes), uint8."""
+    def get(self, rows: int, width: int) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray]:
+        """(rgb (rows, width, 3), hsv (rows, width, 3), four (rows, width) planes, composite), uint8.
+
+        The composite (flat) holds the colour tiles of ``_components``: at most
+        one tile per colour and image, each at most (H, W) plus a separator row.
+        """
         key = (rows, width)
         if key not in self.sets:
             if len(self.sets) >= self.MAX_SHAPES:
@@ -260,6 +237,7 @@ class _Scratch(threading.local):
                 np.empty((rows, width, 3), np.uint8),
                 np.empty((rows, width, 3), np.uint8),
                 [np.empty((rows, width), np.uint8) for _ in range(4)],
+                np.empty(len(COLOURS) * (rows + N_CAMERAS) * width, np.uint8),
             )
         return self.sets[key]
 
@@ -267,7 +245,7 @@ class _Scratch(threading.local):
 _SCRATCH = _Scratch()
 
 
-def _flags(images: np.ndarray) -> np.ndarray:
+def _flags(images: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Class bits (``colours.class_flags``) of stacked RGB images.
 
     Args:
@@ -275,47 +253,136 @@ def _flags(images: np.ndarray) -> np.ndarray:
             stacked along rows, image i at rows [i H, (i + 1) H).
 
     Returns:
-        (rows, W) uint8 class bits, in a per-thread scratch array that the
-        next call overwrites.
+        (rows, W) uint8 class bits and the flat composite scratch array, both
+        per-thread scratch arrays that the next call overwrites.
     """
     width = images.shape[-2]
     rows = images.size // (3 * width)
-    rgb, hsv, planes = _SCRATCH.get(rows, width)
+    rgb, hsv, planes, composite = _SCRATCH.get(rows, width)
     if images.flags.c_contiguous:
         rgb = images.reshape(rows, width, 3)
     else:
         np.copyto(rgb.reshape(images.shape), images)
     cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV, dst=hsv)
-    return class_flags(hsv, out=planes)
+    return class_flags(hsv, out=planes), composite
 
 
-def _image_rows(flags: np.ndarray, params: SegmentParams) -> dict[str, list[Row]]:
-    """Blobs of one image as rows per colour (only colours present).
+_BITS = np.array([1 << k for k in range(len(COLOURS))], np.uint8)
+_N_BINS_OF = np.array([c.n_bins for c in COLOUR_TABLE], np.int64)
+_OFFSET_OF = np.array([BIN_OFFSETS[c.name] for c in COLOUR_TABLE], np.int64)
+_MASK_LUTS = [np.where(np.arange(256) == 1 << k, 255, 0).astype(np.uint8) for k in range(len(COLOURS))]
+"""Per colour: class bits -> 255 for that colour, else 0 (a table, not ``cv2.compare`` with a
+number: OpenCV reads a 1 x 1 image and a number as two scalars)."""
+
+
+def _colour_boxes(flags: np.ndarray, n_images: int, height: int) -> tuple[np.ndarray, ...]:
+    """Bounding box of each colour present in each image, from row and column ORs.
 
     Args:
-        flags: (H, W) uint8 class bits of one image.
-        params: thresholds.
+        flags: (n_images * height, W) uint8 class bits, C-contiguous.
+        n_images, height: how the images are stacked.
+
+    Returns:
+        (image, colour, x0, y0, x1, y1) int64 arrays, one entry per (image,
+        colour) present, image-major; y0, y1 are rows of ``flags`` (image i
+        starts at row i * height), x1, y1 exclusive.
     """
-    x, y, w, h = cv2.boundingRect(flags)  # of all panel-coloured pixels
-    if w == 0:
-        return {}
-    crop = flags[y : y + h, x : x + w]
-    present = int(np.bitwise_or.reduce(crop, axis=None))
-    return {
-        name: _components(np.bitwise_and(crop, 1 << k), params, x, y)
-        for k, name in enumerate(COLOURS)
-        if present & (1 << k)
-    }
+    width = flags.shape[1]
+    if width % 8 == 0:  # OR eight pixels at a time, then the eight bytes of each row's word
+        words = np.bitwise_or.reduce(flags.view(np.uint64), axis=1)
+        row_bits = np.bitwise_or.reduce(words.view(np.uint8).reshape(-1, 8), axis=1)
+    else:
+        row_bits = np.bitwise_or.reduce(flags, axis=1)
+    col_bits = np.bitwise_or.reduce(flags.reshape(n_images, height, width), axis=1)
+    rows = (row_bits.reshape(n_images, height, 1) & _BITS) != 0  # (n, H, 4)
+    cols = (col_bits.reshape(n_images, width, 1) & _BITS) != 0  # (n, W, 4)
+    image, colour = np.nonzero(cols.any(axis=1))
+    rows, cols = rows[image, :, colour], cols[image, :, colour]  # (m, H), (m, W)
+    y0 = image * height + rows.argmax(axis=1)
+    y1 = (image + 1) * height - rows[:, ::-1].argmax(axis=1)
+    x0 = cols.argmax(axis=1)
+    x1 = width - cols[:, ::-1].argmax(axis=1)
+    return image, colour, x0, y0, x1, y1
 
 
-def _fill(rows: dict[str, list[Row]], select: Callable[[list[Row], int], list[Row]]) -> np.ndarray:
-    """(18,) float32 bins from rows per colour, by an overflow rule."""
-    out = np.zeros(N_BINS, np.float32)
-    for colour in COLOUR_TABLE:
-        if group := rows.get(colour.name):
-            chosen = select(group, colour.n_bins)
-            start = BIN_OFFSETS[colour.name]
-            out[start : start + len(chosen)] = [r[3] - r[2] for r in chosen]
+def _components(flags: np.ndarray, composite: np.ndarray, n_images: int, height: int,
+                params: SegmentParams) -> tuple[np.ndarray, ...] | None:
+    """The blobs of stacked images that pass the sliver and noise filters, in one labelling.
+
+    Each colour of each image is cropped to its bounding box and its mask
+    (255 where the pixel has that colour) written as one tile of a composite
+    binary image: tiles stacked top to bottom, left-aligned, one zero row
+    between tiles and zeros right of narrower tiles, so that no blob joins
+    pixels of two colours or two images. One
+    ``cv2.connectedComponentsWithStats`` labels the composite; each component
+    is mapped back to its image and colour by the tile its top row lies in.
+    Inside a tile, coordinates are those of the colour's crop, so areas,
+    bounds and centroids are exactly those of labelling each colour's crop
+    on its own.
+
+    Args:
+        flags: (n_images * height, W) uint8 class bits, C-contiguous.
+        composite: flat uint8 scratch of at least 4 (n_images * height +
+            n_images) W bytes.
+        n_images, height: how the images are stacked.
+        params: thresholds and connectivity.
+
+    Returns:
+        None when no pixel has a panel colour; else arrays (image, colour,
+        x0, cx, y0, y1, area, x1) with one entry per blob kept, in image
+        coordinates (rows within its own image; ``colour`` indexes COLOURS).
+    """
+    image, colour, x0, y0, x1, y1 = _colour_boxes(flags, n_images, height)
+    if len(image) == 0:
+        return None
+    tile_h = y1 - y0
+    tile_top = np.zeros(len(image), np.int64)  # composite row of each tile
+    np.cumsum(tile_h[:-1] + 1, out=tile_top[1:])
+    rows, width = int(tile_top[-1] + tile_h[-1]), int((x1 - x0).max())
+    canvas = composite[: rows * width].reshape(rows, width)
+    canvas.fill(0)
+    for k, a, b, c, d, top in zip(colour.tolist(), x0.tolist(), y0.tolist(), x1.tolist(), y1.tolist(),
+                                  tile_top.tolist()):
+        cv2.LUT(flags[b:d, a:c], _MASK_LUTS[k], dst=canvas[top : top + d - b, : c - a])
+    _, _, stats, centroids = cv2.connectedComponentsWithStats(
+        canvas, connectivity=params.connectivity, ltype=_label_type(rows * width)
+    )
+    left, top, w, h, area = stats[1:].T
+    keep = (w >= params.min_width) & (h >= params.min_height) & (area >= params.min_area)
+    tile = np.searchsorted(tile_top, top[keep], side="right") - 1
+    left, top, w, h, area = left[keep], top[keep], w[keep], h[keep], area[keep]
+    x = x0[tile]
+    bx0 = x + left
+    by0 = top + (y0 - image * height - tile_top)[tile]
+    return image[tile], colour[tile], bx0, x + centroids[1:, 0][keep], by0, by0 + h, area, bx0 + w
+
+
+def _bins(blobs: tuple[np.ndarray, ...] | None, n_images: int, overflow: str) -> np.ndarray:
+    """(n_images * 18,) float32 bins of ``_components``' blobs by an overflow rule, vectorised.
+
+    The same choice and order as ``OVERFLOW_RULES[overflow]`` applied to each
+    image and colour: rows sorted by (x0, cx, y0, y1, area, x1); "largest"
+    first keeps the n_bins of largest area (ties by that order).
+    """
+    out = np.zeros(n_images * N_BINS, np.float32)
+    if blobs is None:
+        return out
+    image, colour, x0, cx, y0, y1, area, x1 = blobs
+    group = image * len(COLOURS) + colour
+    n_bins = _N_BINS_OF[colour]
+    if overflow == "largest" and np.any(np.bincount(group, minlength=n_images * len(COLOURS))[group] > n_bins):
+        order = np.lexsort((x1, area, y1, y0, cx, x0, -area, group))
+        ranked = group[order]
+        kept = order[np.arange(len(order)) - np.searchsorted(ranked, ranked) < n_bins[order]]
+        image, colour, x0, cx, y0, y1, area, x1, group, n_bins = (
+            a[kept] for a in (image, colour, x0, cx, y0, y1, area, x1, group, n_bins)
+        )
+    order = np.lexsort((x1, area, y1, y0, cx, x0, group))
+    ranked = group[order]
+    rank = np.arange(len(order)) - np.searchsorted(ranked, ranked)
+    chosen = rank < n_bins[order]
+    order = order[chosen]
+    out[image[order] * N_BINS + _OFFSET_OF[colour[order]] + rank[chosen]] = y1[order] - y0[order]
     return out
 
 
@@ -333,12 +400,23 @@ def segment(image: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> list[B
         ValueError: wrong dtype, shape or channel count (expected vs got).
     """
     image = _as_uint8_images(image, "(H, W, 3)", ndim=3)
-    tagged = [
-        (*row, _COLOUR_RANK[colour], colour)
-        for colour, rows in _image_rows(_flags(image), params).items()
-        for row in rows
-    ]
-    return [Blob(colour, x0, x1, y0, y1, area, cx) for x0, cx, y0, y1, area, x1, _, colour in sorted(tagged)]
+    blobs = _components(*_flags(image), 1, image.shape[0], params)
+    if blobs is None:
+        return []
+    _, colour, x0, cx, y0, y1, area, x1 = (a.tolist() for a in blobs)
+    tagged = sorted(zip(x0, cx, y0, y1, area, x1, colour))
+    return [Blob(COLOURS[k], x0, x1, y0, y1, area, cx) for x0, cx, y0, y1, area, x1, k in tagged]
+
+
+def _fill(rows: dict[str, list[Row]], select: Callable[[list[Row], int], list[Row]]) -> np.ndarray:
+    """(18,) float32 bins from rows per colour, by an overflow rule."""
+    out = np.zeros(N_BINS, np.float32)
+    for colour in COLOUR_TABLE:
+        if group := rows.get(colour.name):
+            chosen = select(group, colour.n_bins)
+            start = BIN_OFFSETS[colour.name]
+            out[start : start + len(chosen)] = [r[3] - r[2] for r in chosen]
+    return out
 
 
 def fill_bins(blobs: Iterable[Blob], *, overflow: str = "largest") -> np.ndarray:
@@ -368,9 +446,12 @@ def fill_bins(blobs: Iterable[Blob], *, overflow: str = "largest") -> np.ndarray
 
 
 def _perceive_pose(images: np.ndarray, params: SegmentParams) -> np.ndarray:
-    """The perception vector of one validated pose.
+    """The perception vector of one validated pose, in one pass over its three images.
 
-    The three images go through ``cv2.cvtColor`` as one (3 H, W, 3) array.
+    One ``cv2.cvtColor`` and one class-bit step for the three images stacked
+    as one (3 H, W, 3) array, one ``cv2.connectedComponentsWithStats`` over a
+    composite of every colour's crop of every image (``_components``), then
+    the bins filled with numpy (``_bins``).
 
     Args:
         images: (3, H, W, 3) uint8.
@@ -380,10 +461,7 @@ def _perceive_pose(images: np.ndarray, params: SegmentParams) -> np.ndarray:
         (54,) float32.
     """
     n_cams, height = images.shape[:2]
-    flags = _flags(images)
-    select = OVERFLOW_RULES[params.overflow]
-    bins = [_fill(_image_rows(flags[i * height : (i + 1) * height], params), select) for i in range(n_cams)]
-    return np.concatenate(bins)
+    return _bins(_components(*_flags(images), n_cams, height, params), n_cams, params.overflow)
 
 
 def perceive(images: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> np.ndarray:

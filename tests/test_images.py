@@ -49,3 +49,33 @@ def test_observe_renders_the_current_state(maze):
     maze.move(2)
     b = maze.observe().images
     assert not np.array_equal(a, b)
+
+
+def test_one_pass_perceive_equals_the_per_colour_reference_on_500_rendered_poses(maze):
+    """perceive (one colour conversion, one labelling for the three images) gives bit for bit the
+    vectors of the per-image, per-colour labelling it replaced (tests/perception_reference.py), on
+    rendered poses: 300 random starts, 200 within 0.5 m of a wall (corners included); and
+    perceive_batch equals perceive pose by pose."""
+    from perception import SegmentParams, perceive, perceive_batch
+    from perception_reference import perceive as reference_perceive
+    from watermaze_mj.task import random_start
+
+    rng = np.random.default_rng(2007)
+    room, r = maze.config.room, float(maze.model.geom("chassis").size[0])
+    poses = [random_start(maze.config, rng) for _ in range(300)]
+    for _ in range(200):  # hug one wall or two: x or y (or both) within 0.5 m of a wall
+        near = rng.integers(1, 4)
+        x, y = rng.uniform(r, room.width - r), rng.uniform(r, room.depth - r)
+        if near & 1:
+            x = rng.choice([rng.uniform(r, r + 0.5), rng.uniform(room.width - r - 0.5, room.width - r)])
+        if near & 2:
+            y = rng.choice([rng.uniform(r, r + 0.5), rng.uniform(room.depth - r - 0.5, room.depth - r)])
+        poses.append((float(x), float(y), float(rng.uniform(-math.pi, math.pi))))
+    images = np.stack([maze.reset(pose=pose).images for pose in poses])
+    leftmost = SegmentParams(overflow="leftmost")
+    for params in (SegmentParams(), leftmost):
+        want = np.stack([reference_perceive(pose_images, params) for pose_images in images])
+        got = np.stack([perceive(pose_images, params) for pose_images in images])
+        np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(perceive_batch(images, params), got)
+    assert np.count_nonzero(want.any(axis=1)) > 450  # the poses see panels

@@ -25,6 +25,7 @@ import perception
 from perception import (
     BINS_PER_COLOUR,
     COLOURS,
+    DEFAULT_PARAMS,
     N_FEATURES,
     Blob,
     SegmentParams,
@@ -511,3 +512,144 @@ def test_real_rendered_frames_give_their_expected_bins(name):
     entry = _RENDERED_TABLE[name]
     image = iio.imread(RENDERED / entry["file"])
     np.testing.assert_array_equal(fill_bins(segment(image)), np.array(entry["bins"], np.float32))
+
+
+# --- the one-pass perceive equals the per-image, per-colour labelling it replaced ---
+
+import perception_reference as reference  # noqa: E402  (tests/perception_reference.py)
+
+ALL_PNGS = sorted(FIXTURES.glob("*.png")) + sorted(RENDERED.glob("*.png"))
+PARAM_SETS = [
+    SegmentParams(),
+    SegmentParams(overflow="leftmost"),
+    SegmentParams(connectivity=4),
+    SegmentParams(min_width=1, min_height=1, min_area=1),
+    SegmentParams(min_width=3, min_height=3, min_area=9, connectivity=4, overflow="leftmost"),
+]
+
+
+def load_png(path: Path) -> np.ndarray:
+    """Any fixture PNG as (H, W, 3) uint8 RGB."""
+    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    assert bgr is not None, path
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def blob_tuples(blobs: list[Blob]) -> list[tuple]:
+    return [(b.colour, b.x0, b.x1, b.y0, b.y1, b.area, b.cx) for b in blobs]
+
+
+def assert_same_as_reference(images: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> None:
+    """perceive and segment give bit for bit what the old per-colour labelling gives."""
+    want = reference.perceive(images, params)
+    got = perceive(images, params)
+    assert got.dtype == np.float32
+    np.testing.assert_array_equal(got, want)
+    for image in images:
+        assert blob_tuples(segment(image, params)) == reference.segment(image, params)
+
+
+def test_there_are_fixture_pngs_of_both_kinds():
+    assert len(ALL_PNGS) >= 17 + 9
+
+
+@pytest.mark.parametrize("params", PARAM_SETS, ids=repr)
+def test_perceive_equals_the_reference_on_every_fixture_png(params):
+    images = [load_png(path) for path in ALL_PNGS]
+    rng = np.random.default_rng(11)
+    for i, image in enumerate(images):  # each PNG in each camera slot, partners drawn at random
+        for slot in range(3):
+            triple = [images[j] for j in rng.choice(len(images), 3)]
+            triple[slot] = image
+            assert_same_as_reference(np.stack(triple), params)
+
+
+@st.composite
+def adversarial_triples(draw) -> np.ndarray:
+    """(3, H, W, 3): palette images with many blobs, touching colours, diagonal contacts, border
+    blobs; widths both multiples of 8 and not."""
+    h = draw(st.integers(1, 30))
+    w = draw(st.sampled_from([1, 2, 3, 7, 8, 9, 16, 23, 24, 40]))
+    index = draw(hnp.arrays(np.uint8, (3, h, w), elements=st.integers(0, len(PALETTE) - 1)))
+    return PALETTE[index]
+
+
+param_sets = st.builds(
+    SegmentParams,
+    min_width=st.integers(1, 3),
+    min_height=st.integers(1, 3),
+    min_area=st.integers(1, 6),
+    connectivity=st.sampled_from([4, 8]),
+    overflow=st.sampled_from(["largest", "leftmost"]),
+)
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(adversarial_triples(), param_sets)
+def test_perceive_equals_the_reference_on_any_palette_image(images, params):
+    assert_same_as_reference(images, params)
+
+
+def test_the_same_colour_across_the_boundary_of_two_frames_stays_two_blobs():
+    images = np.stack([canvas(), canvas(), canvas()])
+    images[0, 15:, 4:12] = lit("green")  # bottom of the left frame
+    images[1, :5, 4:12] = lit("green")  # top of the forward frame: the next rows of the stacked array
+    images[1, 15:, 10:20] = lit("red")
+    images[2, :6, 8:22] = lit("red")
+    vec = perceive(images)
+    np.testing.assert_array_equal(vec[:18], bins_of({"green": [5]}))
+    np.testing.assert_array_equal(vec[18:36], bins_of({"green": [5], "red": [5]}))
+    np.testing.assert_array_equal(vec[36:], bins_of({"red": [6]}))
+    assert_same_as_reference(images)
+
+
+def test_blobs_cut_by_every_border_and_corner_are_kept():
+    image = canvas(24, 32)
+    image[:5, :4] = lit("green")  # top-left corner
+    image[:3, 10:20] = lit("yellow")  # top edge
+    image[19:, 28:] = lit("blue")  # bottom-right corner
+    image[8:16, :2] = lit("red")  # left edge, 2 px wide
+    image[8:12, 30:] = lit("red")  # right edge
+    image[21:, 6:12] = lit("green")  # bottom edge
+    images = np.stack([image, image[::-1, ::-1].copy(), np.full_like(image, lit("blue"))])
+    expected = bins_of({"green": [5, 3], "yellow": [3], "blue": [5], "red": [8, 4]})
+    np.testing.assert_array_equal(perceive(images)[:18], expected)
+    np.testing.assert_array_equal(perceive(images)[36:], bins_of({"blue": [24]}))
+    assert_same_as_reference(images)
+
+
+@pytest.mark.parametrize("overflow", ["largest", "leftmost"])
+def test_more_blobs_than_bins_in_every_frame_and_colour(overflow):
+    rng = np.random.default_rng(5)
+    images = np.stack([canvas(40, 96) for _ in range(3)])
+    for frame in range(3):
+        for row, colour in enumerate(COLOURS):  # 9 to 11 blobs a colour, areas with ties
+            for x in range(0, 96 - 4, 9):
+                height = int(rng.integers(2, 6))
+                images[frame, 10 * row : 10 * row + height, x : x + int(rng.choice([2, 3]))] = lit(colour)
+    assert_same_as_reference(images, SegmentParams(overflow=overflow))
+    assert np.count_nonzero(perceive(images, SegmentParams(overflow=overflow))) == 54
+
+
+def test_diagonal_contacts_join_within_a_colour_never_across_colours():
+    image = canvas(16, 16)
+    image[2:5, 2:5] = lit("blue")
+    image[5:8, 5:8] = lit("blue")  # corner contact, same colour: one blob with 8-connectivity
+    image[8:11, 8:11] = lit("yellow")  # corner contact, other colour: its own blob
+    image[11:14, 5:8] = lit("yellow")  # corner contact with the yellow above: joins it
+    images = np.stack([image, image.transpose(1, 0, 2).copy(), image[:, ::-1].copy()])
+    eight = segment(image)
+    assert [(b.colour, b.x0, b.x1, b.y0, b.y1) for b in eight] == [("blue", 2, 8, 2, 8), ("yellow", 5, 11, 8, 14)]
+    four = segment(image, SegmentParams(connectivity=4))
+    assert len(four) == 4
+    for params in (SegmentParams(), SegmentParams(connectivity=4)):
+        assert_same_as_reference(images, params)
+
+
+def test_perceive_batch_equals_perceive_on_adversarial_poses():
+    rng = np.random.default_rng(3)
+    batch = PALETTE[rng.integers(0, len(PALETTE), (40, 3, 20, 24))]
+    for params in PARAM_SETS:
+        got = perceive_batch(batch, params)
+        np.testing.assert_array_equal(got, np.stack([perceive(images, params) for images in batch]))
+        np.testing.assert_array_equal(got, np.stack([reference.perceive(images, params) for images in batch]))
