@@ -12,10 +12,15 @@ each of the three: the first step of perception and a floor it cannot go
 under. The ratio of the two is what to compare across machines. Also prints
 ``segment`` + ``fill_bins`` for the three images, ``perceive_batch`` per pose,
 and ``perceive`` on three noisy fixtures (salt specks everywhere make every
-colour's crop the whole image: a worst case, not a rendered frame).
+colour's crop the whole image: a worst case, not a rendered frame), on three
+real rendered frames (tests/fixtures/rendered/), and the per-image,
+per-colour labelling that ``perceive`` replaced (tests/perception_reference.py)
+on the same three images.
 Beside the wall-clock median: its 5th percentile and the median thread CPU
 time, the better estimates of the unloaded cost on a shared machine.
-Takes about 5 seconds.
+``table_rows()`` gives the row of the common benchmark table: ``perceive`` vs
+``cv2.cvtColor`` x3 on the same images in the same run, target ratio 2.5
+(docs/perception.md, Speed). Takes about 10 seconds.
 """
 
 from __future__ import annotations
@@ -33,9 +38,12 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from perception import fill_bins, perceive, perceive_batch, segment  # noqa: E402
+from perception import DEFAULT_PARAMS, fill_bins, perceive, perceive_batch, segment  # noqa: E402
 
 FIXTURES = ROOT / "tests" / "fixtures"
+RENDERED = ("centre_north_east", "south_west_corner_looking_north", "near_east_wall")
+TARGET = 2.5
+"""Largest allowed ratio perceive / cvtColor x3 (the issue "Every stage at its limit", item 3)."""
 CAMERAS = ("five_green", "touching", "shading")  # left, forward, right
 NOISY = ("mixed", "salt", "too_many_red")
 ROUNDS, CALLS = 10, 60
@@ -71,38 +79,88 @@ def per_call_times(fns: dict[str, Callable[[], object]]) -> dict[str, tuple[np.n
     return {name: (np.array(wall[name]), np.array(cpu[name])) for name in fns}
 
 
-def main() -> None:
-    """Measure and print."""
+def load_rendered(pose: str) -> np.ndarray:
+    """The three rendered camera frames of one pose of tests/fixtures/rendered/, (3, 120, 160, 3)."""
+    names = [f"{pose}_cam_{cam}" for cam in ("left", "forward", "right")]
+    return np.stack([load(f"rendered/{name}") for name in names])
+
+
+def reference_perceive() -> Callable[[np.ndarray], np.ndarray]:
+    """The per-image, per-colour labelling perceive replaced (tests/perception_reference.py)."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    try:
+        import perception_reference
+    finally:
+        sys.path.remove(str(ROOT / "tests"))
+    return lambda images: perception_reference.perceive(images, DEFAULT_PARAMS)
+
+
+def measure() -> tuple[dict[str, float], dict[str, float], dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """Median wall and CPU microseconds per call of each function, and the raw times."""
     images = np.stack([load(name) for name in CAMERAS])
     noisy = np.stack([load(name) for name in NOISY])
+    rendered = load_rendered(RENDERED[0])
     batch = np.stack([images, noisy, images[::-1], noisy[::-1]])  # 4 poses
+    before = reference_perceive()
     fns: dict[str, Callable[[], object]] = {
         "perceive": lambda: perceive(images),
         "cvtColor x3": lambda: [cv2.cvtColor(image, cv2.COLOR_RGB2HSV) for image in images],
+        "perceive before": lambda: before(images),
         "segment+fill_bins x3": lambda: [fill_bins(segment(image)) for image in images],
         "perceive noisy": lambda: perceive(noisy),
+        "perceive rendered": lambda: perceive(rendered),
+        "cvtColor x3 rendered": lambda: [cv2.cvtColor(image, cv2.COLOR_RGB2HSV) for image in rendered],
         "perceive_batch": lambda: perceive_batch(batch),
     }
     times = per_call_times(fns)
     wall, cpu = times["perceive_batch"]
     times["perceive_batch"] = (wall / len(batch), cpu / len(batch))
-
     median = {name: float(np.median(w)) * 1e6 for name, (w, _) in times.items()}
     median_cpu = {name: float(np.median(c)) * 1e6 for name, (_, c) in times.items()}
+    return median, median_cpu, times
+
+
+def rows_from(median: dict[str, float]) -> list[dict]:
+    """The common table's row from measured medians (us)."""
+    return [
+        {
+            "stage": "perceive, 3 images 160 x 120",
+            "ours_s": median["perceive"] * 1e-6,
+            "limit_s": median["cvtColor x3"] * 1e-6,
+            "limit": "cv2.cvtColor RGB2HSV of the three images alone (3 calls), same images, same run",
+            "target": TARGET,
+        }
+    ]
+
+
+def table_rows() -> list[dict]:
+    """One row for the common benchmark table, measured in this call (interleaved rounds)."""
+    return rows_from(measure()[0])
+
+
+def main() -> None:
+    """Measure and print."""
+    median, median_cpu, times = measure()
     load_avg = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"perception benchmark: 3 images {images.shape[2]}x{images.shape[1]} ({', '.join(CAMERAS)})")
-    print(f"  noisy set: {', '.join(NOISY)}")
+    print(f"perception benchmark: 3 images 160x120 ({', '.join(CAMERAS)})")
+    print(f"  noisy set: {', '.join(NOISY)}; rendered: {RENDERED[0]} (tests/fixtures/rendered/)")
     print(f"  cpus {os.cpu_count()}, load average {load_avg:.2f}, opencv {cv2.__version__}, numpy {np.__version__}")
     print(f"  {'':22s} {'median':>8s} {'p5':>8s} {'cpu med':>8s}  (us per call, {ROUNDS * CALLS} calls)")
     for name, (w, _) in times.items():
         p5 = float(np.percentile(w, 5)) * 1e6
         print(f"  {name:22s} {median[name]:8.1f} {p5:8.1f} {median_cpu[name]:8.1f}")
-    print(f"  (perceive_batch: per pose, {len(batch)} poses per call, half of them noisy)")
-    ratio = median["perceive"] / median["cvtColor x3"]
-    ratio_cpu = median_cpu["perceive"] / median_cpu["cvtColor x3"]
-    print(f"  ratio perceive / cvtColor x3: {ratio:.2f} (wall), {ratio_cpu:.2f} (cpu)")
-    print(f"  perceive median under 500 us: wall {'yes' if median['perceive'] < 500 else 'NO'}, "
-          f"cpu {'yes' if median_cpu['perceive'] < 500 else 'NO'}")
+    print("  (perceive_batch: per pose, 4 poses per call, half of them noisy;")
+    print("   perceive before: the per-image, per-colour labelling of tests/perception_reference.py)")
+    for label, ours, limit in (("", "perceive", "cvtColor x3"), (" rendered", "perceive rendered", "cvtColor x3 rendered")):
+        ratio = median[ours] / median[limit]
+        ratio_cpu = median_cpu[ours] / median_cpu[limit]
+        verdict = "yes" if ratio <= TARGET else "NO"
+        print(f"  ratio perceive / cvtColor x3{label}: {ratio:.2f} (wall), {ratio_cpu:.2f} (cpu); "
+              f"within {TARGET}: {verdict}")
+    print(f"  speed-up over before: {median['perceive before'] / median['perceive']:.2f} x (wall)")
+    print("table rows:")
+    for row in rows_from(median):
+        print(f"  {row}")
 
 
 if __name__ == "__main__":

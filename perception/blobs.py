@@ -2,20 +2,27 @@
 
 Pipeline (pure numpy + OpenCV)::
 
-    RGB (H, W, 3) uint8
-      -> cv2.cvtColor to HSV; one class bit per pixel    (colours.class_flags)
-      -> per colour present in the image: its mask, cropped to the mask's
-         bounding box (cv2.boundingRect), then
+    RGB (H, W, 3) uint8, the three images of a pose stacked as (3 H, W, 3)
+      -> one cv2.cvtColor to HSV; one class bit per pixel (colours.class_flags)
+      -> bounding box of each colour in each image, from row and column ORs
+      -> each colour's crop of each image as a 0/255 tile of one composite
+         image (tiles one above the other, a zero row between them), one
          cv2.connectedComponentsWithStats (8-connected by default)
+      -> each component back to its image and colour by its tile
       -> filter: drop slivers and noise                  (SegmentParams)
       -> Blob list                                       (segment)
       -> per colour: choose at most n_bins blobs, order left to right,
          write their heights                             (fill_bins, 18 bins)
 
-``perceive`` does the same for the three cameras (left, forward, right) and
-concatenates their 18-bin vectors into 54 features; it converts the three
-images to HSV in one call. ``perceive(images)`` equals the concatenation of
-``fill_bins(segment(image), overflow=...)`` over the three images.
+``perceive`` does the same for the three cameras (left, forward, right) in
+one pass: one colour conversion and one labelling for the three images, the
+bins filled with numpy; ``perceive(images)`` equals the concatenation of
+``fill_bins(segment(image), overflow=...)`` over the three images. The tiles
+give every colour of every image its own labelling (a zero row between
+tiles, zeros right of narrower ones), so the result is that of labelling
+each colour's crop on its own, centroids included
+(tests/perception_reference.py keeps that per-colour labelling, and the
+tests compare bit for bit).
 
 Rules (defaults in ``SegmentParams``; see docs/perception.md):
 
@@ -49,6 +56,7 @@ Rules (defaults in ``SegmentParams``; see docs/perception.md):
 
 from __future__ import annotations
 
+import bisect
 import threading
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -221,23 +229,30 @@ class _Scratch(threading.local):
     MAX_SHAPES = 4
 
     def __init__(self) -> None:
-        self.sets: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray]] = {}
+        self.sets: dict[tuple[int, int], tuple] = {}
 
-    def get(self, rows: int, width: int) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray]:
-        """(rgb (rows, width, 3), hsv (rows, width, 3), four (rows, width) planes, composite), uint8.
+    def get(self, rows: int, width: int) -> tuple:
+        """Working arrays for ``rows`` stacked image rows of ``width`` pixels, uint8.
 
-        The composite (flat) holds the colour tiles of ``_components``: at most
-        one tile per colour and image, each at most (H, W) plus a separator row.
+        (rgb (rows, width, 3), hsv (rows, width, 3), four (rows, width)
+        planes, padded, bands, composite): the last plane, where the class
+        bits go, is the top of ``padded`` (rows + 1, width), whose last row
+        stays 0; ``bands`` holds one colour mask per colour of the images'
+        distinct rows, the composite (flat) the tiles cut from them.
         """
         key = (rows, width)
         if key not in self.sets:
             if len(self.sets) >= self.MAX_SHAPES:
                 self.sets.clear()
+            padded = np.zeros((rows + 1, width), np.uint8)
+            most = 2 * rows + 1  # distinct rows and separators: at most an image's rows + 1 each
             self.sets[key] = (
                 np.empty((rows, width, 3), np.uint8),
                 np.empty((rows, width, 3), np.uint8),
-                [np.empty((rows, width), np.uint8) for _ in range(4)],
-                np.empty(len(COLOURS) * (rows + N_CAMERAS) * width, np.uint8),
+                [np.empty((rows, width), np.uint8) for _ in range(3)] + [padded[:rows]],
+                padded,
+                np.empty((len(COLOURS), most, width), np.uint8),
+                np.empty(len(COLOURS) * (most + 1) * width, np.uint8),
             )
         return self.sets[key]
 
@@ -245,7 +260,7 @@ class _Scratch(threading.local):
 _SCRATCH = _Scratch()
 
 
-def _flags(images: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _flags(images: np.ndarray) -> tuple[np.ndarray, ...]:
     """Class bits (``colours.class_flags``) of stacked RGB images.
 
     Args:
@@ -253,137 +268,269 @@ def _flags(images: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             stacked along rows, image i at rows [i H, (i + 1) H).
 
     Returns:
-        (rows, W) uint8 class bits and the flat composite scratch array, both
-        per-thread scratch arrays that the next call overwrites.
+        (padded, bands, composite): ``padded`` (rows + 1, W) uint8, the class
+        bits of the rows, then one row of zeros; the other two are the
+        working arrays of ``_components``. All are per-thread scratch arrays
+        that the next call overwrites.
     """
     width = images.shape[-2]
     rows = images.size // (3 * width)
-    rgb, hsv, planes, composite = _SCRATCH.get(rows, width)
+    rgb, hsv, planes, padded, bands, composite = _SCRATCH.get(rows, width)
     if images.flags.c_contiguous:
         rgb = images.reshape(rows, width, 3)
     else:
         np.copyto(rgb.reshape(images.shape), images)
     cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV, dst=hsv)
-    return class_flags(hsv, out=planes), composite
+    class_flags(hsv, out=planes)  # into padded[:rows]
+    return padded, bands, composite
 
 
-_BITS = np.array([1 << k for k in range(len(COLOURS))], np.uint8)
-_N_BINS_OF = np.array([c.n_bins for c in COLOUR_TABLE], np.int64)
-_OFFSET_OF = np.array([BIN_OFFSETS[c.name] for c in COLOUR_TABLE], np.int64)
+_COLOUR_OF_BIT = {1 << k: k for k in range(len(COLOURS))}
 _MASK_LUTS = [np.where(np.arange(256) == 1 << k, 255, 0).astype(np.uint8) for k in range(len(COLOURS))]
 """Per colour: class bits -> 255 for that colour, else 0 (a table, not ``cv2.compare`` with a
 number: OpenCV reads a 1 x 1 image and a number as two scalars)."""
 
 
-def _colour_boxes(flags: np.ndarray, n_images: int, height: int) -> tuple[np.ndarray, ...]:
-    """Bounding box of each colour present in each image, from row and column ORs.
+def _distinct_rows(padded: np.ndarray, n_images: int, height: int
+                   ) -> tuple[np.ndarray, list[int], list[int], list[int], list[int]]:
+    """The stacked images with every run of equal consecutive rows kept once.
+
+    A row equal to the row above it changes no blob's connectivity (the same
+    pixels touch the same neighbours above and below), so it can be dropped
+    when the row kept for the run counts as many rows as the run has. Panels
+    are upright in the camera images, so most rows repeat the row above: on
+    rendered poses about 43 of the 360 rows of a pose remain.
 
     Args:
-        flags: (n_images * height, W) uint8 class bits, C-contiguous.
+        padded: (n_images * height + 1, W) uint8 class bits of the stacked
+            images, then a row of zeros (``_flags``).
         n_images, height: how the images are stacked.
 
     Returns:
-        (image, colour, x0, y0, x1, y1) int64 arrays, one entry per (image,
-        colour) present, image-major; y0, y1 are rows of ``flags`` (image i
-        starts at row i * height), x1, y1 exclusive.
+        (rows, weight, first, image, block): ``rows`` (m, W) uint8, each
+        image's distinct rows followed by one zero row (so that no blob joins
+        two images); per row of ``rows``, lists of how many image rows it
+        stands for (0 for a separator), its first image row (within its image)
+        and its image (-1 for a separator); ``block``, the index in ``rows``
+        of each image's first row, then m.
     """
-    width = flags.shape[1]
-    if width % 8 == 0:  # OR eight pixels at a time, then the eight bytes of each row's word
-        words = np.bitwise_or.reduce(flags.view(np.uint64), axis=1)
-        row_bits = np.bitwise_or.reduce(words.view(np.uint8).reshape(-1, 8), axis=1)
-    else:
-        row_bits = np.bitwise_or.reduce(flags, axis=1)
-    col_bits = np.bitwise_or.reduce(flags.reshape(n_images, height, width), axis=1)
-    rows = (row_bits.reshape(n_images, height, 1) & _BITS) != 0  # (n, H, 4)
-    cols = (col_bits.reshape(n_images, width, 1) & _BITS) != 0  # (n, W, 4)
-    image, colour = np.nonzero(cols.any(axis=1))
-    rows, cols = rows[image, :, colour], cols[image, :, colour]  # (m, H), (m, W)
-    y0 = image * height + rows.argmax(axis=1)
-    y1 = (image + 1) * height - rows[:, ::-1].argmax(axis=1)
-    x0 = cols.argmax(axis=1)
-    x1 = width - cols[:, ::-1].argmax(axis=1)
-    return image, colour, x0, y0, x1, y1
+    total = n_images * height
+    starts = set(range(0, total, height))  # an image's first row starts a run
+    if total > 1:
+        changed = cv2.reduce(cv2.compare(padded[1:total], padded[: total - 1], cv2.CMP_NE), 1, cv2.REDUCE_SUM,
+                             dtype=cv2.CV_32S)  # REDUCE_MAX is some 50 times slower (OpenCV 5.1)
+        starts.update((np.flatnonzero(changed) + 1).tolist())
+    kept = sorted(starts)
+    source, weight, first, image, block = [], [], [], [], []
+    for row, end in zip(kept, kept[1:] + [total]):  # runs end at images' ends: their first rows are kept
+        i, r = divmod(row, height)
+        if r == 0:
+            block.append(len(source))
+        source.append(row)
+        weight.append(end - row)
+        first.append(r)
+        image.append(i)
+        if end % height == 0:  # image i's last run, then a zero row
+            source.append(total)
+            weight.append(0)
+            first.append(0)
+            image.append(-1)
+    block.append(len(source))
+    return padded[source], weight, first, image, block
 
 
-def _components(flags: np.ndarray, composite: np.ndarray, n_images: int, height: int,
-                params: SegmentParams) -> tuple[np.ndarray, ...] | None:
-    """The blobs of stacked images that pass the sliver and noise filters, in one labelling.
+def _weighted_sums(keys: np.ndarray, row_weight: np.ndarray, n_keys: int, n_pixels: int
+                   ) -> tuple[list[int], list[int]]:
+    """Per key: the sum of row weights over its pixels (an area in image
+    pixels) and of row weight times column (a column sum), exact integers.
 
-    Each colour of each image is cropped to its bounding box and its mask
-    (255 where the pixel has that colour) written as one tile of a composite
-    binary image: tiles stacked top to bottom, left-aligned, one zero row
-    between tiles and zeros right of narrower tiles, so that no blob joins
-    pixels of two colours or two images. One
-    ``cv2.connectedComponentsWithStats`` labels the composite; each component
-    is mapped back to its image and colour by the tile its top row lies in.
-    Inside a tile, coordinates are those of the colour's crop, so areas,
-    bounds and centroids are exactly those of labelling each colour's crop
-    on its own.
+    One ``np.bincount`` adds, per pixel, weight * (1 + column * 2**shift): the
+    area stays below 2**shift (at most ``n_pixels``) and every partial sum an
+    integer below 2**53, so float64 adds them exactly and the two sums come
+    apart by bit shifts. Beyond that range, two bincounts.
 
     Args:
-        flags: (n_images * height, W) uint8 class bits, C-contiguous.
-        composite: flat uint8 scratch of at least 4 (n_images * height +
-            n_images) W bytes.
+        keys: (rows, cols) non-negative integers below ``n_keys``.
+        row_weight: (rows,) float64 weight of each row.
+        n_keys: number of keys.
+        n_pixels: an upper bound of any area.
+    """
+    cols = keys.shape[1]
+    flat = keys.ravel()
+    shift = n_pixels.bit_length()
+    if (n_pixels * cols) << shift < 1 << 53:
+        codes = (row_weight[:, None] * (1.0 + np.arange(cols) * float(1 << shift))).ravel()
+        packed = [int(v) for v in np.bincount(flat, codes, n_keys).tolist()]
+        mask = (1 << shift) - 1
+        return [v & mask for v in packed], [v >> shift for v in packed]
+    area = np.bincount(flat, np.repeat(row_weight, cols), n_keys)
+    col_sum = np.bincount(flat, (row_weight[:, None] * np.arange(cols)).ravel(), n_keys)
+    return [int(v) for v in area.tolist()], [int(v) for v in col_sum.tolist()]
+
+
+Labelled = tuple[int, int, int, int, int, int, int, int, int]
+"""A component before filtering: (image, colour index, x0, y0, y1, area, width,
+column sum, x), the column sum counted from column x of the image."""
+
+
+def _union_components(rows: np.ndarray, weight: list[int], first: list[int], image: list[int],
+                      params: SegmentParams, n_pixels: int) -> tuple[list[Labelled], set[int]]:
+    """Components of all panel colours at once, and the images where two colours touch.
+
+    The distinct rows are cropped to the columns with a panel colour, and each
+    run of equal consecutive columns is kept once, as rows are
+    (``_distinct_rows``). One ``cv2.connectedComponentsWithStats`` labels what
+    remains (any nonzero class bit is foreground); one ``np.bincount`` over
+    (label, class bit) gives each label's colours with their areas and column
+    sums, each kept pixel counted as many times as the image pixels it stands
+    for. A label of one colour is exactly a component of that colour's mask;
+    a label of several colours (panels of two colours touching, which no
+    rendered pose of the room showed) marks its image for
+    ``_tile_components``.
+
+    Returns:
+        (components of the images without touching colours, those images).
+    """
+    x, _, w, _ = cv2.boundingRect(rows)
+    if w == 0:
+        return [], set()
+    crop = rows[:, x : x + w]
+    starts = [0]
+    if w > 1:
+        changed = cv2.reduce(cv2.compare(crop[:, 1:], crop[:, :-1], cv2.CMP_NE), 0, cv2.REDUCE_SUM,
+                             dtype=cv2.CV_32S)
+        starts += (np.flatnonzero(changed) + 1).tolist()
+    ends = starts[1:] + [w]
+    cols = crop[:, starts]
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(cols, connectivity=params.connectivity,
+                                                           ltype=cv2.CV_32S)
+    keys = np.multiply(labels, 16)
+    keys += cols
+    shift = n_pixels.bit_length()  # areas < 2**shift
+    if (n_pixels * w) << shift >= 1 << 53:  # column sums * 2**shift not exact in float64
+        raise PerceptionError(f"images of {n_pixels} pixels are too large for perception (at most about 10**7)")
+    column_code = np.array([(e - s) + ((s + e - 1) * (e - s) // 2 << shift) for s, e in zip(starts, ends)],
+                           np.float64)  # pixels of the run, plus their column sum (from x) times 2**shift
+    sums = np.bincount(keys.ravel(), np.multiply.outer(np.array(weight, np.float64), column_code).ravel(),
+                       16 * len(stats))
+    where = np.flatnonzero(sums[16:]) + 16  # (label, class bit) of every label but the background
+    mask = (1 << shift) - 1
+    stats_list = stats.tolist()
+    found: list[Labelled] = []
+    mixed: set[int] = set()
+    previous = 0
+    for key, code in zip(where.tolist(), sums[where].tolist()):
+        label = key >> 4
+        left, top, width, h, _ = stats_list[label]
+        if label == previous:  # a second colour in one label
+            mixed.add(image[top])
+            continue
+        previous = label
+        code = int(code)
+        last = top + h - 1
+        x0 = x + starts[left]
+        found.append((image[top], _COLOUR_OF_BIT[key & 15], x0, first[top], first[last] + weight[last],
+                      code & mask, x + ends[left + width - 1] - x0, code >> shift, x))
+    if mixed:
+        found = [c for c in found if c[0] not in mixed]
+    return found, mixed
+
+
+def _tile_components(rows: np.ndarray, weight: list[int], first: list[int], i: int, bands: np.ndarray,
+                     composite: np.ndarray, params: SegmentParams, n_pixels: int) -> list[Labelled]:
+    """Components of one image, each colour labelled apart: the exact path for touching colours.
+
+    Each colour's mask (255 where a pixel has that colour) of the image's
+    distinct rows is cropped to its bounding box and written as one tile of a
+    composite binary image: tiles stacked top to bottom, left-aligned, one
+    zero row between tiles and zeros right of narrower tiles, so that no blob
+    joins pixels of two colours. One ``cv2.connectedComponentsWithStats``
+    labels the composite; each component goes back to its colour by the tile
+    its top row lies in.
+
+    Args:
+        rows, weight, first: image i's distinct rows (then its zero row) and
+            their tables (``_distinct_rows``).
+        i: the image.
+        bands, composite: working arrays (``_flags``).
+    """
+    m = len(rows)
+    tiles = []  # (colour, x, y, w, h) of each colour's crop of rows
+    for k, lut in enumerate(_MASK_LUTS):
+        x, y, w, h = cv2.boundingRect(cv2.LUT(rows, lut, dst=bands[k, :m]))
+        if w:
+            tiles.append((k, x, y, w, h))
+    if not tiles:
+        return []
+    n_rows = sum(t[4] for t in tiles) + len(tiles) - 1
+    n_cols = max(t[3] for t in tiles)
+    canvas = composite[: n_rows * n_cols].reshape(n_rows, n_cols)
+    canvas.fill(0)
+    tile_top, row_of = [], []  # composite row of each tile; row of rows of each composite row
+    top = 0
+    for k, x, y, w, h in tiles:
+        canvas[top : top + h, :w] = bands[k, y : y + h, x : x + w]
+        tile_top.append(top)
+        row_of += range(y, y + h)
+        row_of.append(m - 1)  # separator: the zero row that ends the image
+        top += h + 1
+    del row_of[-1]
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(canvas, connectivity=params.connectivity,
+                                                           ltype=cv2.CV_32S)
+    area, col_sum = _weighted_sums(labels, np.array(weight, np.float64)[row_of], len(stats), n_pixels)
+    found: list[Labelled] = []
+    for label, (left, top, w, h, _) in enumerate(stats.tolist()[1:], start=1):
+        t = bisect.bisect_right(tile_top, top) - 1
+        k, x, y, _, _ = tiles[t]
+        top_u = top - tile_top[t] + y
+        last_u = top_u + h - 1
+        found.append((i, k, x + left, first[top_u], first[last_u] + weight[last_u], area[label], w,
+                      col_sum[label], x))
+    return found
+
+
+def _components(padded: np.ndarray, bands: np.ndarray, composite: np.ndarray, n_images: int, height: int,
+                params: SegmentParams) -> dict[tuple[int, int], list[Row]]:
+    """The blobs of stacked images that pass the sliver and noise filters.
+
+    Repeated rows are dropped first (``_distinct_rows``); then one labelling
+    of all colours of all images (``_union_components``), and for an image
+    where two colours touch, one labelling of its colours apart
+    (``_tile_components``). Areas and column sums count each distinct row as
+    many times as the rows it stands for, so the result is exactly that of
+    labelling each colour's crop of each image on its own (what
+    tests/perception_reference.py does), centroids included: the centroid is
+    computed from exact integer sums relative to that crop.
+
+    Args:
+        padded: (n_images * height + 1, W) uint8 class bits of the stacked
+            images, then a row of zeros (``_flags``).
+        bands, composite: working arrays (``_flags``).
         n_images, height: how the images are stacked.
         params: thresholds and connectivity.
 
     Returns:
-        None when no pixel has a panel colour; else arrays (image, colour,
-        x0, cx, y0, y1, area, x1) with one entry per blob kept, in image
-        coordinates (rows within its own image; ``colour`` indexes COLOURS).
+        {(image, colour index): rows (x0, cx, y0, y1, area, x1)} of the blobs
+        kept, image coordinates (rows within the blob's own image).
     """
-    image, colour, x0, y0, x1, y1 = _colour_boxes(flags, n_images, height)
-    if len(image) == 0:
-        return None
-    tile_h = y1 - y0
-    tile_top = np.zeros(len(image), np.int64)  # composite row of each tile
-    np.cumsum(tile_h[:-1] + 1, out=tile_top[1:])
-    rows, width = int(tile_top[-1] + tile_h[-1]), int((x1 - x0).max())
-    canvas = composite[: rows * width].reshape(rows, width)
-    canvas.fill(0)
-    for k, a, b, c, d, top in zip(colour.tolist(), x0.tolist(), y0.tolist(), x1.tolist(), y1.tolist(),
-                                  tile_top.tolist()):
-        cv2.LUT(flags[b:d, a:c], _MASK_LUTS[k], dst=canvas[top : top + d - b, : c - a])
-    _, _, stats, centroids = cv2.connectedComponentsWithStats(
-        canvas, connectivity=params.connectivity, ltype=_label_type(rows * width)
-    )
-    left, top, w, h, area = stats[1:].T
-    keep = (w >= params.min_width) & (h >= params.min_height) & (area >= params.min_area)
-    tile = np.searchsorted(tile_top, top[keep], side="right") - 1
-    left, top, w, h, area = left[keep], top[keep], w[keep], h[keep], area[keep]
-    x = x0[tile]
-    bx0 = x + left
-    by0 = top + (y0 - image * height - tile_top)[tile]
-    return image[tile], colour[tile], bx0, x + centroids[1:, 0][keep], by0, by0 + h, area, bx0 + w
-
-
-def _bins(blobs: tuple[np.ndarray, ...] | None, n_images: int, overflow: str) -> np.ndarray:
-    """(n_images * 18,) float32 bins of ``_components``' blobs by an overflow rule, vectorised.
-
-    The same choice and order as ``OVERFLOW_RULES[overflow]`` applied to each
-    image and colour: rows sorted by (x0, cx, y0, y1, area, x1); "largest"
-    first keeps the n_bins of largest area (ties by that order).
-    """
-    out = np.zeros(n_images * N_BINS, np.float32)
-    if blobs is None:
-        return out
-    image, colour, x0, cx, y0, y1, area, x1 = blobs
-    group = image * len(COLOURS) + colour
-    n_bins = _N_BINS_OF[colour]
-    if overflow == "largest" and np.any(np.bincount(group, minlength=n_images * len(COLOURS))[group] > n_bins):
-        order = np.lexsort((x1, area, y1, y0, cx, x0, -area, group))
-        ranked = group[order]
-        kept = order[np.arange(len(order)) - np.searchsorted(ranked, ranked) < n_bins[order]]
-        image, colour, x0, cx, y0, y1, area, x1, group, n_bins = (
-            a[kept] for a in (image, colour, x0, cx, y0, y1, area, x1, group, n_bins)
-        )
-    order = np.lexsort((x1, area, y1, y0, cx, x0, group))
-    ranked = group[order]
-    rank = np.arange(len(order)) - np.searchsorted(ranked, ranked)
-    chosen = rank < n_bins[order]
-    order = order[chosen]
-    out[image[order] * N_BINS + _OFFSET_OF[colour[order]] + rank[chosen]] = y1[order] - y0[order]
-    return out
+    rows, weight, first, image, block = _distinct_rows(padded, n_images, height)
+    n_pixels = n_images * height * padded.shape[1]
+    found, mixed = _union_components(rows, weight, first, image, params, n_pixels)
+    for i in sorted(mixed):
+        b0, b1 = block[i], block[i + 1]
+        found += _tile_components(rows[b0:b1], weight[b0:b1], first[b0:b1], i, bands, composite, params,
+                                  n_pixels)
+    crop_left: dict[tuple[int, int], int] = {}  # left edge of each colour's crop of each image
+    for i, k, x0, *_ in found:
+        if crop_left.get((i, k), x0 + 1) > x0:
+            crop_left[(i, k)] = x0
+    min_w, min_h, min_a = params.min_width, params.min_height, params.min_area
+    groups: dict[tuple[int, int], list[Row]] = {}
+    for i, k, x0, y0, y1, a, w, s, x in found:
+        if w >= min_w and y1 - y0 >= min_h and a >= min_a:
+            c = crop_left[(i, k)]  # s sums columns from x; the crop's columns start at c
+            groups.setdefault((i, k), []).append((x0, c + (s + a * (x - c)) / a, y0, y1, a, x0 + w))
+    return groups
 
 
 def segment(image: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> list[Blob]:
@@ -400,12 +547,13 @@ def segment(image: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> list[B
         ValueError: wrong dtype, shape or channel count (expected vs got).
     """
     image = _as_uint8_images(image, "(H, W, 3)", ndim=3)
-    blobs = _components(*_flags(image), 1, image.shape[0], params)
-    if blobs is None:
-        return []
-    _, colour, x0, cx, y0, y1, area, x1 = (a.tolist() for a in blobs)
-    tagged = sorted(zip(x0, cx, y0, y1, area, x1, colour))
+    groups = _components(*_flags(image), 1, image.shape[0], params)
+    tagged = sorted((*row, k) for (_, k), rows in groups.items() for row in rows)
     return [Blob(COLOURS[k], x0, x1, y0, y1, area, cx) for x0, cx, y0, y1, area, x1, k in tagged]
+
+
+_N_BINS_OF = [c.n_bins for c in COLOUR_TABLE]
+_OFFSET_OF = [BIN_OFFSETS[c.name] for c in COLOUR_TABLE]
 
 
 def _fill(rows: dict[str, list[Row]], select: Callable[[list[Row], int], list[Row]]) -> np.ndarray:
@@ -451,7 +599,8 @@ def _perceive_pose(images: np.ndarray, params: SegmentParams) -> np.ndarray:
     One ``cv2.cvtColor`` and one class-bit step for the three images stacked
     as one (3 H, W, 3) array, one ``cv2.connectedComponentsWithStats`` over a
     composite of every colour's crop of every image (``_components``), then
-    the bins filled with numpy (``_bins``).
+    then the bins by ``OVERFLOW_RULES`` in Python (a pose has a few dozen
+    blobs at most, where numpy's per-call cost is the larger).
 
     Args:
         images: (3, H, W, 3) uint8.
@@ -461,7 +610,14 @@ def _perceive_pose(images: np.ndarray, params: SegmentParams) -> np.ndarray:
         (54,) float32.
     """
     n_cams, height = images.shape[:2]
-    return _bins(_components(*_flags(images), n_cams, height, params), n_cams, params.overflow)
+    groups = _components(*_flags(images), n_cams, height, params)
+    select = OVERFLOW_RULES[params.overflow]
+    out = np.zeros(n_cams * N_BINS, np.float32)
+    for (i, k), rows in groups.items():
+        chosen = select(rows, _N_BINS_OF[k])
+        start = i * N_BINS + _OFFSET_OF[k]
+        out[start : start + len(chosen)] = [r[3] - r[2] for r in chosen]
+    return out
 
 
 def perceive(images: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> np.ndarray:
