@@ -12,15 +12,16 @@ each of the three: the first step of perception and a floor it cannot go
 under. The ratio of the two is what to compare across machines. Also prints
 ``segment`` + ``fill_bins`` for the three images, ``perceive_batch`` per pose,
 and ``perceive`` on three noisy fixtures (salt specks everywhere make every
-colour's crop the whole image: a worst case, not a rendered frame), on three
-real rendered frames (tests/fixtures/rendered/), and the per-image,
-per-colour labelling that ``perceive`` replaced (tests/perception_reference.py)
-on the same three images.
+colour's crop the whole image: a worst case, not a rendered frame) and on
+the three rendered poses of tests/fixtures/rendered/ (three frames each),
+each beside the per-image, per-colour labelling that ``perceive`` replaced
+(tests/perception_reference.py, "before") on the same images, and their
+ratios to cvtColor x3.
 Beside the wall-clock median: its 5th percentile and the median thread CPU
 time, the better estimates of the unloaded cost on a shared machine.
 ``table_rows()`` gives the row of the common benchmark table: ``perceive`` vs
 ``cv2.cvtColor`` x3 on the same images in the same run, target ratio 2.5
-(docs/perception.md, Speed). Takes about 10 seconds.
+(docs/perception.md, Speed). Takes about 15 seconds.
 """
 
 from __future__ import annotations
@@ -99,7 +100,7 @@ def measure() -> tuple[dict[str, float], dict[str, float], dict[str, tuple[np.nd
     """Median wall and CPU microseconds per call of each function, and the raw times."""
     images = np.stack([load(name) for name in CAMERAS])
     noisy = np.stack([load(name) for name in NOISY])
-    rendered = load_rendered(RENDERED[0])
+    rendered = {pose: load_rendered(pose) for pose in RENDERED}
     batch = np.stack([images, noisy, images[::-1], noisy[::-1]])  # 4 poses
     before = reference_perceive()
     fns: dict[str, Callable[[], object]] = {
@@ -108,10 +109,12 @@ def measure() -> tuple[dict[str, float], dict[str, float], dict[str, tuple[np.nd
         "perceive before": lambda: before(images),
         "segment+fill_bins x3": lambda: [fill_bins(segment(image)) for image in images],
         "perceive noisy": lambda: perceive(noisy),
-        "perceive rendered": lambda: perceive(rendered),
-        "cvtColor x3 rendered": lambda: [cv2.cvtColor(image, cv2.COLOR_RGB2HSV) for image in rendered],
+        "before noisy": lambda: before(noisy),
         "perceive_batch": lambda: perceive_batch(batch),
     }
+    for pose, frames in rendered.items():
+        fns[f"perceive {pose}"] = lambda frames=frames: perceive(frames)
+        fns[f"before {pose}"] = lambda frames=frames: before(frames)
     times = per_call_times(fns)
     wall, cpu = times["perceive_batch"]
     times["perceive_batch"] = (wall / len(batch), cpu / len(batch))
@@ -143,21 +146,22 @@ def main() -> None:
     median, median_cpu, times = measure()
     load_avg = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"perception benchmark: 3 images 160x120 ({', '.join(CAMERAS)})")
-    print(f"  noisy set: {', '.join(NOISY)}; rendered: {RENDERED[0]} (tests/fixtures/rendered/)")
+    print(f"  noisy set: {', '.join(NOISY)}; rendered poses (tests/fixtures/rendered/): {', '.join(RENDERED)}")
     print(f"  cpus {os.cpu_count()}, load average {load_avg:.2f}, opencv {cv2.__version__}, numpy {np.__version__}")
-    print(f"  {'':22s} {'median':>8s} {'p5':>8s} {'cpu med':>8s}  (us per call, {ROUNDS * CALLS} calls)")
+    print(f"  {'':40s} {'median':>8s} {'p5':>8s} {'cpu med':>8s}  (us per call, {ROUNDS * CALLS} calls)")
     for name, (w, _) in times.items():
         p5 = float(np.percentile(w, 5)) * 1e6
-        print(f"  {name:22s} {median[name]:8.1f} {p5:8.1f} {median_cpu[name]:8.1f}")
+        print(f"  {name:40s} {median[name]:8.1f} {p5:8.1f} {median_cpu[name]:8.1f}")
     print("  (perceive_batch: per pose, 4 poses per call, half of them noisy;")
-    print("   perceive before: the per-image, per-colour labelling of tests/perception_reference.py)")
-    for label, ours, limit in (("", "perceive", "cvtColor x3"), (" rendered", "perceive rendered", "cvtColor x3 rendered")):
-        ratio = median[ours] / median[limit]
-        ratio_cpu = median_cpu[ours] / median_cpu[limit]
-        verdict = "yes" if ratio <= TARGET else "NO"
-        print(f"  ratio perceive / cvtColor x3{label}: {ratio:.2f} (wall), {ratio_cpu:.2f} (cpu); "
-              f"within {TARGET}: {verdict}")
-    print(f"  speed-up over before: {median['perceive before'] / median['perceive']:.2f} x (wall)")
+    print("   before: the per-image, per-colour labelling of tests/perception_reference.py)")
+    pairs = [("fixtures", "perceive", "perceive before"), ("noisy", "perceive noisy", "before noisy")]
+    pairs += [(pose, f"perceive {pose}", f"before {pose}") for pose in RENDERED]
+    print("  ratio to cvtColor x3 (wall, cpu): perceive | before")
+    for label, ours, old in pairs:
+        now = (median[ours] / median["cvtColor x3"], median_cpu[ours] / median_cpu["cvtColor x3"])
+        then = (median[old] / median["cvtColor x3"], median_cpu[old] / median_cpu["cvtColor x3"])
+        verdict = "yes" if now[0] <= TARGET else "NO"
+        print(f"    {label:32s} {now[0]:5.2f} {now[1]:5.2f} | {then[0]:5.2f} {then[1]:5.2f}  within {TARGET}: {verdict}")
     print("table rows:")
     for row in rows_from(median):
         print(f"  {row}")

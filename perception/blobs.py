@@ -4,25 +4,31 @@ Pipeline (pure numpy + OpenCV)::
 
     RGB (H, W, 3) uint8, the three images of a pose stacked as (3 H, W, 3)
       -> one cv2.cvtColor to HSV; one class bit per pixel (colours.class_flags)
-      -> bounding box of each colour in each image, from row and column ORs
-      -> each colour's crop of each image as a 0/255 tile of one composite
-         image (tiles one above the other, a zero row between them), one
-         cv2.connectedComponentsWithStats (8-connected by default)
-      -> each component back to its image and colour by its tile
+      -> of the class bits, each run of equal consecutive rows of an image
+         kept once, a zero row after each image          (_distinct_rows)
+      -> of those, the columns with a panel colour, each run of equal
+         consecutive columns kept once; each kept pixel weighted by the image
+         pixels it stands for; one cv2.connectedComponentsWithStats (8-connected
+         by default), all colours at once; one np.bincount over (label,
+         colour) gives each label's colours, weighted areas and column sums
+                                                         (_union_components)
+      -> an image where two colours touch (one label, two colours) is
+         labelled again, each colour's mask a tile of its own
+                                                         (_tile_components)
       -> filter: drop slivers and noise                  (SegmentParams)
       -> Blob list                                       (segment)
       -> per colour: choose at most n_bins blobs, order left to right,
          write their heights                             (fill_bins, 18 bins)
 
 ``perceive`` does the same for the three cameras (left, forward, right) in
-one pass: one colour conversion and one labelling for the three images, the
-bins filled with numpy; ``perceive(images)`` equals the concatenation of
-``fill_bins(segment(image), overflow=...)`` over the three images. The tiles
-give every colour of every image its own labelling (a zero row between
-tiles, zeros right of narrower ones), so the result is that of labelling
-each colour's crop on its own, centroids included
-(tests/perception_reference.py keeps that per-colour labelling, and the
-tests compare bit for bit).
+one pass: one colour conversion and one labelling for the three images;
+``perceive(images)`` equals the concatenation of
+``fill_bins(segment(image), overflow=...)`` over the three images. Dropping a
+row equal to the row above (or a column equal to the one on its left)
+changes no blob's connectivity, and the weights restore areas, bounds and
+column sums, so the result is exactly that of labelling each colour's crop
+of each image on its own, centroids included (tests/perception_reference.py
+keeps that per-colour labelling, and the tests compare bit for bit).
 
 Rules (defaults in ``SegmentParams``; see docs/perception.md):
 
@@ -406,20 +412,29 @@ def _union_components(rows: np.ndarray, weight: list[int], first: list[int], ima
                                                            ltype=cv2.CV_32S)
     keys = np.multiply(labels, 16)
     keys += cols
+    weights = np.array(weight, np.float64)
+    n_keys = 16 * len(stats)
+    runs = list(zip(starts, ends))
     shift = n_pixels.bit_length()  # areas < 2**shift
-    if (n_pixels * w) << shift >= 1 << 53:  # column sums * 2**shift not exact in float64
-        raise PerceptionError(f"images of {n_pixels} pixels are too large for perception (at most about 10**7)")
-    column_code = np.array([(e - s) + ((s + e - 1) * (e - s) // 2 << shift) for s, e in zip(starts, ends)],
-                           np.float64)  # pixels of the run, plus their column sum (from x) times 2**shift
-    sums = np.bincount(keys.ravel(), np.multiply.outer(np.array(weight, np.float64), column_code).ravel(),
-                       16 * len(stats))
-    where = np.flatnonzero(sums[16:]) + 16  # (label, class bit) of every label but the background
+    if (n_pixels * (x + w)) << shift < 1 << 53:  # column sums * 2**shift + areas: exact in float64
+        column_code = np.array([(e - s) + ((s + e - 1) * (e - s) // 2 << shift) for s, e in runs],
+                               np.float64)  # pixels of the run, plus their column sum (from x) times 2**shift
+        sums = np.bincount(keys.ravel(), np.multiply.outer(weights, column_code).ravel(), n_keys)
+        where = np.flatnonzero(sums[16:]) + 16  # (label, class bit) of every label but the background
+        codes = sums[where].tolist()
+    else:  # images of millions of pixels: the two sums apart
+        run_w = np.array([e - s for s, e in runs], np.float64)
+        run_x = np.array([(s + e - 1) * (e - s) // 2 for s, e in runs], np.float64)
+        area = np.bincount(keys.ravel(), np.multiply.outer(weights, run_w).ravel(), n_keys)
+        where = np.flatnonzero(area[16:]) + 16
+        column_sum = np.bincount(keys.ravel(), np.multiply.outer(weights, run_x).ravel(), n_keys)
+        codes = [int(a) + (int(c) << shift) for a, c in zip(area[where].tolist(), column_sum[where].tolist())]
     mask = (1 << shift) - 1
     stats_list = stats.tolist()
     found: list[Labelled] = []
     mixed: set[int] = set()
     previous = 0
-    for key, code in zip(where.tolist(), sums[where].tolist()):
+    for key, code in zip(where.tolist(), codes):
         label = key >> 4
         left, top, width, h, _ = stats_list[label]
         if label == previous:  # a second colour in one label
@@ -597,10 +612,10 @@ def _perceive_pose(images: np.ndarray, params: SegmentParams) -> np.ndarray:
     """The perception vector of one validated pose, in one pass over its three images.
 
     One ``cv2.cvtColor`` and one class-bit step for the three images stacked
-    as one (3 H, W, 3) array, one ``cv2.connectedComponentsWithStats`` over a
-    composite of every colour's crop of every image (``_components``), then
-    then the bins by ``OVERFLOW_RULES`` in Python (a pose has a few dozen
-    blobs at most, where numpy's per-call cost is the larger).
+    as one (3 H, W, 3) array, one ``cv2.connectedComponentsWithStats`` for
+    the three images' distinct rows and columns (``_components``), then the
+    bins by ``OVERFLOW_RULES`` in Python (a pose has a few dozen blobs at
+    most, where numpy's per-call cost is the larger).
 
     Args:
         images: (3, H, W, 3) uint8.

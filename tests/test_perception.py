@@ -653,3 +653,12 @@ def test_perceive_batch_equals_perceive_on_adversarial_poses():
         got = perceive_batch(batch, params)
         np.testing.assert_array_equal(got, np.stack([perceive(images, params) for images in batch]))
         np.testing.assert_array_equal(got, np.stack([reference.perceive(images, params) for images in batch]))
+
+
+def test_large_images_equal_the_reference():
+    """1200 x 1600 frames: areas and column sums too large to share one float64 (the two-sum path)."""
+    rng = np.random.default_rng(9)
+    small = PALETTE[rng.integers(0, len(PALETTE), (3, 12, 16))]
+    images = np.stack([cv2.resize(image, (1600, 1200), interpolation=cv2.INTER_NEAREST) for image in small])
+    assert_same_as_reference(images)
+    assert np.count_nonzero(perceive(images)) > 20
