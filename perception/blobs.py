@@ -627,11 +627,14 @@ def _perceive_pose(images: np.ndarray, params: SegmentParams) -> np.ndarray:
     n_cams, height = images.shape[:2]
     groups = _components(*_flags(images), n_cams, height, params)
     select = OVERFLOW_RULES[params.overflow]
-    out = np.zeros(n_cams * N_BINS, np.float32)
+    index, heights = [], []
     for (i, k), rows in groups.items():
-        chosen = select(rows, _N_BINS_OF[k])
         start = i * N_BINS + _OFFSET_OF[k]
-        out[start : start + len(chosen)] = [r[3] - r[2] for r in chosen]
+        for j, row in enumerate(select(rows, _N_BINS_OF[k]), start=start):
+            index.append(j)
+            heights.append(row[3] - row[2])
+    out = np.zeros(n_cams * N_BINS, np.float32)
+    out[index] = heights
     return out
 
 
