@@ -3,7 +3,11 @@
 Pipeline (pure numpy + OpenCV)::
 
     RGB (H, W, 3) uint8, the three images of a pose stacked as (3 H, W, 3)
-      -> one cv2.cvtColor to HSV; one class bit per pixel (colours.class_flags)
+      -> the rows equal to the row above, in RGB (one compare, one row sum)
+      -> one cv2.cvtColor to HSV and one class bit per pixel
+         (colours.class_flags): of one row per run of equal RGB rows where at
+         most half the rows start a run (flat colours: rendered frames,
+         _row_flags), else of all rows (_flags)
       -> of the class bits, each run of equal consecutive rows of an image
          kept once, a zero row after each image          (_distinct_rows)
       -> of those, the columns with a panel colour, each run of equal
@@ -21,7 +25,8 @@ Pipeline (pure numpy + OpenCV)::
          write their heights                             (fill_bins, 18 bins)
 
 ``perceive`` does the same for the three cameras (left, forward, right) in
-one pass: one colour conversion and one labelling for the three images;
+one pass: one colour conversion and one labelling for the three images
+(a second labelling only for an image where panels of two colours touch);
 ``perceive(images)`` equals the concatenation of
 ``fill_bins(segment(image), overflow=...)`` over the three images. Dropping a
 row equal to the row above (or a column equal to the one on its left)
@@ -291,13 +296,31 @@ def _flags(images: np.ndarray) -> tuple[np.ndarray, ...]:
     return padded, bands, composite
 
 
+def _rgb_rows(images: np.ndarray, rows: int, width: int) -> np.ndarray:
+    """The stacked images as (rows, 3 W) uint8 C-contiguous (a per-thread copy if they are not)."""
+    if not images.flags.c_contiguous:
+        scratch = _SCRATCH.get(rows, width)[0]
+        np.copyto(scratch.reshape(images.shape), images)
+        images = scratch
+    return images.reshape(rows, 3 * width)
+
+
+def _row_flags(rgb_rows: np.ndarray, width: int) -> np.ndarray:
+    """Class bits of some RGB rows ((m, 3 W) uint8), then a row of zeros: (m + 1, W) uint8."""
+    m = len(rgb_rows)
+    padded = np.zeros((m + 1, width), np.uint8)
+    hsv = cv2.cvtColor(rgb_rows.reshape(m, width, 3), cv2.COLOR_RGB2HSV)
+    class_flags(hsv, out=[np.empty((m, width), np.uint8) for _ in range(3)] + [padded[:m]])
+    return padded
+
+
 _COLOUR_OF_BIT = {1 << k: k for k in range(len(COLOURS))}
 _MASK_LUTS = [np.where(np.arange(256) == 1 << k, 255, 0).astype(np.uint8) for k in range(len(COLOURS))]
 """Per colour: class bits -> 255 for that colour, else 0 (a table, not ``cv2.compare`` with a
 number: OpenCV reads a 1 x 1 image and a number as two scalars)."""
 
 
-def _distinct_rows(padded: np.ndarray, n_images: int, height: int
+def _distinct_rows(padded: np.ndarray, n_images: int, height: int, image_rows: list[int] | None = None
                    ) -> tuple[np.ndarray, list[int], list[int], list[int], list[int]]:
     """The stacked images with every run of equal consecutive rows kept once.
 
@@ -308,9 +331,12 @@ def _distinct_rows(padded: np.ndarray, n_images: int, height: int
     rendered poses about 43 of the 360 rows of a pose remain.
 
     Args:
-        padded: (n_images * height + 1, W) uint8 class bits of the stacked
-            images, then a row of zeros (``_flags``).
+        padded: (n + 1, W) uint8 class bits of n rows of the stacked images,
+            then a row of zeros (``_flags``, ``_row_flags``).
         n_images, height: how the images are stacked.
+        image_rows: the row of the stacked images of each of the n rows,
+            increasing, each image's first row among them, each row the first
+            of a run of equal RGB rows; None: all rows (n = n_images * height).
 
     Returns:
         (rows, weight, first, image, block): ``rows`` (m, W) uint8, each
@@ -321,23 +347,30 @@ def _distinct_rows(padded: np.ndarray, n_images: int, height: int
         of each image's first row, then m.
     """
     total = n_images * height
-    starts = set(range(0, total, height))  # an image's first row starts a run
-    if total > 1:
-        changed = cv2.reduce(cv2.compare(padded[1:total], padded[: total - 1], cv2.CMP_NE), 1, cv2.REDUCE_SUM,
+    n = len(padded) - 1  # rows of class bits
+    if image_rows is None:
+        starts = set(range(0, n, height))  # an image's first row starts a run
+        image_rows = range(n)
+    else:
+        starts = {j for j, g in enumerate(image_rows) if g % height == 0}
+    if n > 1:
+        changed = cv2.reduce(cv2.compare(padded[1:n], padded[: n - 1], cv2.CMP_NE), 1, cv2.REDUCE_SUM,
                              dtype=cv2.CV_32S)  # REDUCE_MAX is some 50 times slower (OpenCV 5.1)
         starts.update((np.flatnonzero(changed) + 1).tolist())
     kept = sorted(starts)
     source, weight, first, image, block = [], [], [], [], []
-    for row, end in zip(kept, kept[1:] + [total]):  # runs end at images' ends: their first rows are kept
+    for j, after in zip(kept, kept[1:] + [n]):  # runs end at images' ends: their first rows are kept
+        row = image_rows[j]
+        end = image_rows[after] if after < n else total
         i, r = divmod(row, height)
         if r == 0:
             block.append(len(source))
-        source.append(row)
+        source.append(j)
         weight.append(end - row)
         first.append(r)
         image.append(i)
         if end % height == 0:  # image i's last run, then a zero row
-            source.append(total)
+            source.append(n)
             weight.append(0)
             first.append(0)
             image.append(-1)
@@ -504,23 +537,24 @@ def _tile_components(rows: np.ndarray, weight: list[int], first: list[int], i: i
     return found
 
 
-def _components(padded: np.ndarray, bands: np.ndarray, composite: np.ndarray, n_images: int, height: int,
+def _components(images: np.ndarray, n_images: int, height: int,
                 params: SegmentParams) -> dict[tuple[int, int], list[Row]]:
     """The blobs of stacked images that pass the sliver and noise filters.
 
-    Repeated rows are dropped first (``_distinct_rows``); then one labelling
-    of all colours of all images (``_union_components``), and for an image
-    where two colours touch, one labelling of its colours apart
-    (``_tile_components``). Areas and column sums count each distinct row as
+    Where at most half the rows differ from the row above in RGB (flat
+    colours, as MuJoCo renders the room), only one row of each run is
+    converted to HSV and class bits (``_row_flags``); else all rows
+    (``_flags``). Repeated rows of class bits are dropped
+    (``_distinct_rows``); then one labelling of all colours of all images
+    (``_union_components``), and for an image where two colours touch, one
+    labelling of its colours apart (``_tile_components``). Areas and column sums count each distinct row as
     many times as the rows it stands for, so the result is exactly that of
     labelling each colour's crop of each image on its own (what
     tests/perception_reference.py does), centroids included: the centroid is
     computed from exact integer sums relative to that crop.
 
     Args:
-        padded: (n_images * height + 1, W) uint8 class bits of the stacked
-            images, then a row of zeros (``_flags``).
-        bands, composite: working arrays (``_flags``).
+        images: (n_images, height, W, 3) or (height, W, 3) uint8 RGB, validated.
         n_images, height: how the images are stacked.
         params: thresholds and connectivity.
 
@@ -528,10 +562,25 @@ def _components(padded: np.ndarray, bands: np.ndarray, composite: np.ndarray, n_
         {(image, colour index): rows (x0, cx, y0, y1, area, x1)} of the blobs
         kept, image coordinates (rows within the blob's own image).
     """
-    rows, weight, first, image, block = _distinct_rows(padded, n_images, height)
-    n_pixels = n_images * height * padded.shape[1]
+    total = n_images * height
+    width = images.shape[-2]
+    rgb = _rgb_rows(images, total, width)
+    starts = set(range(0, total, height))  # an image's first row starts a run
+    if total > 1:
+        differ = _SCRATCH.get(total, width)[1].reshape(total, 3 * width)[1:]  # a fresh 170 kB array: page faults
+        cv2.compare(rgb[1:], rgb[:-1], cv2.CMP_NE, dst=differ)
+        changed = cv2.reduce(differ, 1, cv2.REDUCE_SUM, dtype=cv2.CV_32S)
+        starts.update((np.flatnonzero(changed) + 1).tolist())
+    if 2 * len(starts) <= total:  # flat colours (rendered frames): convert one row of each run
+        kept = sorted(starts)
+        rows, weight, first, image, block = _distinct_rows(_row_flags(rgb[kept], width), n_images, height, kept)
+    else:  # noise or shading in every row
+        rows, weight, first, image, block = _distinct_rows(_flags(images)[0], n_images, height)
+    n_pixels = total * width
     found, mixed = _union_components(rows, weight, first, image, params, n_pixels)
-    for i in sorted(mixed):
+    if mixed:
+        _, bands, composite = _SCRATCH.get(total, width)[3:]
+    for i in sorted(mixed):  # image i labelled again, each colour apart
         b0, b1 = block[i], block[i + 1]
         found += _tile_components(rows[b0:b1], weight[b0:b1], first[b0:b1], i, bands, composite, params,
                                   n_pixels)
@@ -562,7 +611,7 @@ def segment(image: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> list[B
         ValueError: wrong dtype, shape or channel count (expected vs got).
     """
     image = _as_uint8_images(image, "(H, W, 3)", ndim=3)
-    groups = _components(*_flags(image), 1, image.shape[0], params)
+    groups = _components(image, 1, image.shape[0], params)
     tagged = sorted((*row, k) for (_, k), rows in groups.items() for row in rows)
     return [Blob(COLOURS[k], x0, x1, y0, y1, area, cx) for x0, cx, y0, y1, area, x1, k in tagged]
 
@@ -625,7 +674,7 @@ def _perceive_pose(images: np.ndarray, params: SegmentParams) -> np.ndarray:
         (54,) float32.
     """
     n_cams, height = images.shape[:2]
-    groups = _components(*_flags(images), n_cams, height, params)
+    groups = _components(images, n_cams, height, params)
     select = OVERFLOW_RULES[params.overflow]
     index, heights = [], []
     for (i, k), rows in groups.items():
