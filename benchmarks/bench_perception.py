@@ -161,7 +161,8 @@ def main() -> None:
         now = (median[ours] / median["cvtColor x3"], median_cpu[ours] / median_cpu["cvtColor x3"])
         then = (median[old] / median["cvtColor x3"], median_cpu[old] / median_cpu["cvtColor x3"])
         verdict = "yes" if now[0] <= TARGET else "NO"
-        print(f"    {label:32s} {now[0]:5.2f} {now[1]:5.2f} | {then[0]:5.2f} {then[1]:5.2f}  within {TARGET}: {verdict}")
+        print(f"    {label:32s} {now[0]:5.2f} {now[1]:5.2f} | {then[0]:5.2f} {then[1]:5.2f}  "
+              f"within {TARGET}: {verdict}")
     print("table rows:")
     for row in rows_from(median):
         print(f"  {row}")

@@ -224,11 +224,6 @@ def _as_uint8_images(images: object, layout: str, ndim: int) -> np.ndarray:
     return arr
 
 
-def _label_type(n_pixels: int) -> int:
-    """Narrowest label type of connectedComponents that cannot overflow."""
-    return cv2.CV_16U if (n_pixels + 1) // 2 + 1 < 65535 else cv2.CV_32S
-
-
 class _Scratch(threading.local):
     """Per-thread arrays reused between calls, one set per image-stack shape.
 
