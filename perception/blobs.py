@@ -2,20 +2,38 @@
 
 Pipeline (pure numpy + OpenCV)::
 
-    RGB (H, W, 3) uint8
-      -> cv2.cvtColor to HSV; one class bit per pixel    (colours.class_flags)
-      -> per colour present in the image: its mask, cropped to the mask's
-         bounding box (cv2.boundingRect), then
-         cv2.connectedComponentsWithStats (8-connected by default)
+    RGB (H, W, 3) uint8, the three images of a pose stacked as (3 H, W, 3)
+      -> the rows equal to the row above, in RGB (one compare, one row sum)
+      -> one cv2.cvtColor to HSV and one class bit per pixel
+         (colours.class_flags): of one row per run of equal RGB rows where at
+         most half the rows start a run (flat colours: rendered frames,
+         _row_flags), else of all rows (_flags)
+      -> of the class bits, each run of equal consecutive rows of an image
+         kept once, a zero row after each image          (_distinct_rows)
+      -> of those, the columns with a panel colour, each run of equal
+         consecutive columns kept once; each kept pixel weighted by the image
+         pixels it stands for; one cv2.connectedComponentsWithStats (8-connected
+         by default), all colours at once; one np.bincount over (label,
+         colour) gives each label's colours, weighted areas and column sums
+                                                         (_union_components)
+      -> an image where two colours touch (one label, two colours) is
+         labelled again, each colour's mask a tile of its own
+                                                         (_tile_components)
       -> filter: drop slivers and noise                  (SegmentParams)
       -> Blob list                                       (segment)
       -> per colour: choose at most n_bins blobs, order left to right,
          write their heights                             (fill_bins, 18 bins)
 
-``perceive`` does the same for the three cameras (left, forward, right) and
-concatenates their 18-bin vectors into 54 features; it converts the three
-images to HSV in one call. ``perceive(images)`` equals the concatenation of
-``fill_bins(segment(image), overflow=...)`` over the three images.
+``perceive`` does the same for the three cameras (left, forward, right) in
+one pass: one colour conversion and one labelling for the three images
+(a second labelling only for an image where panels of two colours touch);
+``perceive(images)`` equals the concatenation of
+``fill_bins(segment(image), overflow=...)`` over the three images. Dropping a
+row equal to the row above (or a column equal to the one on its left)
+changes no blob's connectivity, and the weights restore areas, bounds and
+column sums, so the result is exactly that of labelling each colour's crop
+of each image on its own, centroids included (tests/perception_reference.py
+keeps that per-colour labelling, and the tests compare bit for bit).
 
 Rules (defaults in ``SegmentParams``; see docs/perception.md):
 
@@ -49,6 +67,7 @@ Rules (defaults in ``SegmentParams``; see docs/perception.md):
 
 from __future__ import annotations
 
+import bisect
 import threading
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -205,38 +224,6 @@ def _as_uint8_images(images: object, layout: str, ndim: int) -> np.ndarray:
     return arr
 
 
-def _label_type(n_pixels: int) -> int:
-    """Narrowest label type of connectedComponents that cannot overflow."""
-    return cv2.CV_16U if (n_pixels + 1) // 2 + 1 < 65535 else cv2.CV_32S
-
-
-def _components(mask: np.ndarray, params: SegmentParams, x0: int, y0: int) -> list[Row]:
-    """Blobs of one colour mask that pass the sliver and noise filters.
-
-    Args:
-        mask: (h, w) uint8, row-contiguous; nonzero = pixel of the colour.
-        params: thresholds.
-        x0, y0: image column and row of the mask's pixel (0, 0).
-
-    Returns:
-        one row (x0, cx, y0, y1, area, x1) per blob, image coordinates.
-    """
-    x, y, w, h = cv2.boundingRect(mask)
-    if w == 0:
-        return []
-    crop = mask[y : y + h, x : x + w]
-    _, _, stats, centroids = cv2.connectedComponentsWithStats(
-        crop, connectivity=params.connectivity, ltype=_label_type(w * h)
-    )
-    x, y = x + x0, y + y0
-    min_w, min_h, min_a = params.min_width, params.min_height, params.min_area
-    return [
-        (x + left, x + cx, y + top, y + top + height, area, x + left + width)
-        for (left, top, width, height, area), cx in zip(stats[1:].tolist(), centroids[1:, 0].tolist())
-        if width >= min_w and height >= min_h and area >= min_a
-    ]
-
-
 class _Scratch(threading.local):
     """Per-thread arrays reused between calls, one set per image-stack shape.
 
@@ -248,18 +235,30 @@ class _Scratch(threading.local):
     MAX_SHAPES = 4
 
     def __init__(self) -> None:
-        self.sets: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, list[np.ndarray]]] = {}
+        self.sets: dict[tuple[int, int], tuple] = {}
 
-    def get(self, rows: int, width: int) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
-        """(rgb (rows, width, 3), hsv (rows, width, 3), four (rows, width) planes), uint8."""
+    def get(self, rows: int, width: int) -> tuple:
+        """Working arrays for ``rows`` stacked image rows of ``width`` pixels, uint8.
+
+        (rgb (rows, width, 3), hsv (rows, width, 3), four (rows, width)
+        planes, padded, bands, composite): the last plane, where the class
+        bits go, is the top of ``padded`` (rows + 1, width), whose last row
+        stays 0; ``bands`` holds one colour mask per colour of the images'
+        distinct rows, the composite (flat) the tiles cut from them.
+        """
         key = (rows, width)
         if key not in self.sets:
             if len(self.sets) >= self.MAX_SHAPES:
                 self.sets.clear()
+            padded = np.zeros((rows + 1, width), np.uint8)
+            most = 2 * rows + 1  # distinct rows and separators: at most an image's rows + 1 each
             self.sets[key] = (
                 np.empty((rows, width, 3), np.uint8),
                 np.empty((rows, width, 3), np.uint8),
-                [np.empty((rows, width), np.uint8) for _ in range(4)],
+                [np.empty((rows, width), np.uint8) for _ in range(3)] + [padded[:rows]],
+                padded,
+                np.empty((len(COLOURS), most, width), np.uint8),
+                np.empty(len(COLOURS) * (most + 1) * width, np.uint8),
             )
         return self.sets[key]
 
@@ -267,7 +266,7 @@ class _Scratch(threading.local):
 _SCRATCH = _Scratch()
 
 
-def _flags(images: np.ndarray) -> np.ndarray:
+def _flags(images: np.ndarray) -> tuple[np.ndarray, ...]:
     """Class bits (``colours.class_flags``) of stacked RGB images.
 
     Args:
@@ -275,48 +274,322 @@ def _flags(images: np.ndarray) -> np.ndarray:
             stacked along rows, image i at rows [i H, (i + 1) H).
 
     Returns:
-        (rows, W) uint8 class bits, in a per-thread scratch array that the
-        next call overwrites.
+        (padded, bands, composite): ``padded`` (rows + 1, W) uint8, the class
+        bits of the rows, then one row of zeros; the other two are the
+        working arrays of ``_components``. All are per-thread scratch arrays
+        that the next call overwrites.
     """
     width = images.shape[-2]
     rows = images.size // (3 * width)
-    rgb, hsv, planes = _SCRATCH.get(rows, width)
+    rgb, hsv, planes, padded, bands, composite = _SCRATCH.get(rows, width)
     if images.flags.c_contiguous:
         rgb = images.reshape(rows, width, 3)
     else:
         np.copyto(rgb.reshape(images.shape), images)
     cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV, dst=hsv)
-    return class_flags(hsv, out=planes)
+    class_flags(hsv, out=planes)  # into padded[:rows]
+    return padded, bands, composite
 
 
-def _image_rows(flags: np.ndarray, params: SegmentParams) -> dict[str, list[Row]]:
-    """Blobs of one image as rows per colour (only colours present).
+def _rgb_rows(images: np.ndarray, rows: int, width: int) -> np.ndarray:
+    """The stacked images as (rows, 3 W) uint8 C-contiguous (a per-thread copy if they are not)."""
+    if not images.flags.c_contiguous:
+        scratch = _SCRATCH.get(rows, width)[0]
+        np.copyto(scratch.reshape(images.shape), images)
+        images = scratch
+    return images.reshape(rows, 3 * width)
+
+
+def _row_flags(rgb_rows: np.ndarray, width: int) -> np.ndarray:
+    """Class bits of some RGB rows ((m, 3 W) uint8), then a row of zeros: (m + 1, W) uint8."""
+    m = len(rgb_rows)
+    padded = np.zeros((m + 1, width), np.uint8)
+    hsv = cv2.cvtColor(rgb_rows.reshape(m, width, 3), cv2.COLOR_RGB2HSV)
+    class_flags(hsv, out=[np.empty((m, width), np.uint8) for _ in range(3)] + [padded[:m]])
+    return padded
+
+
+_COLOUR_OF_BIT = {1 << k: k for k in range(len(COLOURS))}
+_MASK_LUTS = [np.where(np.arange(256) == 1 << k, 255, 0).astype(np.uint8) for k in range(len(COLOURS))]
+"""Per colour: class bits -> 255 for that colour, else 0 (a table, not ``cv2.compare`` with a
+number: OpenCV reads a 1 x 1 image and a number as two scalars)."""
+
+
+def _distinct_rows(padded: np.ndarray, n_images: int, height: int, image_rows: list[int] | None = None
+                   ) -> tuple[np.ndarray, list[int], list[int], list[int], list[int]]:
+    """The stacked images with every run of equal consecutive rows kept once.
+
+    A row equal to the row above it changes no blob's connectivity (the same
+    pixels touch the same neighbours above and below), so it can be dropped
+    when the row kept for the run counts as many rows as the run has. Panels
+    are upright in the camera images, so most rows repeat the row above: on
+    rendered poses about 43 of the 360 rows of a pose remain.
 
     Args:
-        flags: (H, W) uint8 class bits of one image.
-        params: thresholds.
+        padded: (n + 1, W) uint8 class bits of n rows of the stacked images,
+            then a row of zeros (``_flags``, ``_row_flags``).
+        n_images, height: how the images are stacked.
+        image_rows: the row of the stacked images of each of the n rows,
+            increasing, each image's first row among them, each row the first
+            of a run of equal RGB rows; None: all rows (n = n_images * height).
+
+    Returns:
+        (rows, weight, first, image, block): ``rows`` (m, W) uint8, each
+        image's distinct rows followed by one zero row (so that no blob joins
+        two images); per row of ``rows``, lists of how many image rows it
+        stands for (0 for a separator), its first image row (within its image)
+        and its image (-1 for a separator); ``block``, the index in ``rows``
+        of each image's first row, then m.
     """
-    x, y, w, h = cv2.boundingRect(flags)  # of all panel-coloured pixels
+    total = n_images * height
+    n = len(padded) - 1  # rows of class bits
+    if image_rows is None:
+        starts = set(range(0, n, height))  # an image's first row starts a run
+        image_rows = range(n)
+    else:
+        starts = {j for j, g in enumerate(image_rows) if g % height == 0}
+    if n > 1:
+        changed = cv2.reduce(cv2.compare(padded[1:n], padded[: n - 1], cv2.CMP_NE), 1, cv2.REDUCE_SUM,
+                             dtype=cv2.CV_32S)  # REDUCE_MAX is some 50 times slower (OpenCV 5.1)
+        starts.update((np.flatnonzero(changed) + 1).tolist())
+    kept = sorted(starts)
+    source, weight, first, image, block = [], [], [], [], []
+    for j, after in zip(kept, kept[1:] + [n]):  # runs end at images' ends: their first rows are kept
+        row = image_rows[j]
+        end = image_rows[after] if after < n else total
+        i, r = divmod(row, height)
+        if r == 0:
+            block.append(len(source))
+        source.append(j)
+        weight.append(end - row)
+        first.append(r)
+        image.append(i)
+        if end % height == 0:  # image i's last run, then a zero row
+            source.append(n)
+            weight.append(0)
+            first.append(0)
+            image.append(-1)
+    block.append(len(source))
+    return padded[source], weight, first, image, block
+
+
+def _weighted_sums(keys: np.ndarray, row_weight: np.ndarray, n_keys: int, n_pixels: int
+                   ) -> tuple[list[int], list[int]]:
+    """Per key: the sum of row weights over its pixels (an area in image
+    pixels) and of row weight times column (a column sum), exact integers.
+
+    One ``np.bincount`` adds, per pixel, weight * (1 + column * 2**shift): the
+    area stays below 2**shift (at most ``n_pixels``) and every partial sum an
+    integer below 2**53, so float64 adds them exactly and the two sums come
+    apart by bit shifts. Beyond that range, two bincounts.
+
+    Args:
+        keys: (rows, cols) non-negative integers below ``n_keys``.
+        row_weight: (rows,) float64 weight of each row.
+        n_keys: number of keys.
+        n_pixels: an upper bound of any area.
+    """
+    cols = keys.shape[1]
+    flat = keys.ravel()
+    shift = n_pixels.bit_length()
+    if (n_pixels * cols) << shift < 1 << 53:
+        codes = (row_weight[:, None] * (1.0 + np.arange(cols) * float(1 << shift))).ravel()
+        packed = [int(v) for v in np.bincount(flat, codes, n_keys).tolist()]
+        mask = (1 << shift) - 1
+        return [v & mask for v in packed], [v >> shift for v in packed]
+    area = np.bincount(flat, np.repeat(row_weight, cols), n_keys)
+    col_sum = np.bincount(flat, (row_weight[:, None] * np.arange(cols)).ravel(), n_keys)
+    return [int(v) for v in area.tolist()], [int(v) for v in col_sum.tolist()]
+
+
+Labelled = tuple[int, int, int, int, int, int, int, int, int]
+"""A component before filtering: (image, colour index, x0, y0, y1, area, width,
+column sum, x), the column sum counted from column x of the image."""
+
+
+def _union_components(rows: np.ndarray, weight: list[int], first: list[int], image: list[int],
+                      params: SegmentParams, n_pixels: int) -> tuple[list[Labelled], set[int]]:
+    """Components of all panel colours at once, and the images where two colours touch.
+
+    The distinct rows are cropped to the columns with a panel colour, and each
+    run of equal consecutive columns is kept once, as rows are
+    (``_distinct_rows``). One ``cv2.connectedComponentsWithStats`` labels what
+    remains (any nonzero class bit is foreground); one ``np.bincount`` over
+    (label, class bit) gives each label's colours with their areas and column
+    sums, each kept pixel counted as many times as the image pixels it stands
+    for. A label of one colour is exactly a component of that colour's mask;
+    a label of several colours (panels of two colours touching, which no
+    rendered pose of the room showed) marks its image for
+    ``_tile_components``.
+
+    Returns:
+        (components of the images without touching colours, those images).
+    """
+    x, _, w, _ = cv2.boundingRect(rows)
     if w == 0:
-        return {}
-    crop = flags[y : y + h, x : x + w]
-    present = int(np.bitwise_or.reduce(crop, axis=None))
-    return {
-        name: _components(np.bitwise_and(crop, 1 << k), params, x, y)
-        for k, name in enumerate(COLOURS)
-        if present & (1 << k)
-    }
+        return [], set()
+    crop = rows[:, x : x + w]
+    starts = [0]
+    if w > 1:
+        changed = cv2.reduce(cv2.compare(crop[:, 1:], crop[:, :-1], cv2.CMP_NE), 0, cv2.REDUCE_SUM,
+                             dtype=cv2.CV_32S)
+        starts += (np.flatnonzero(changed) + 1).tolist()
+    ends = starts[1:] + [w]
+    cols = crop[:, starts]
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(cols, connectivity=params.connectivity,
+                                                           ltype=cv2.CV_32S)
+    keys = np.multiply(labels, 16)
+    keys += cols
+    weights = np.array(weight, np.float64)
+    n_keys = 16 * len(stats)
+    runs = list(zip(starts, ends))
+    shift = n_pixels.bit_length()  # areas < 2**shift
+    if (n_pixels * (x + w)) << shift < 1 << 53:  # column sums * 2**shift + areas: exact in float64
+        column_code = np.array([(e - s) + ((s + e - 1) * (e - s) // 2 << shift) for s, e in runs],
+                               np.float64)  # pixels of the run, plus their column sum (from x) times 2**shift
+        sums = np.bincount(keys.ravel(), np.multiply.outer(weights, column_code).ravel(), n_keys)
+        where = np.flatnonzero(sums[16:]) + 16  # (label, class bit) of every label but the background
+        codes = sums[where].tolist()
+    else:  # images of millions of pixels: the two sums apart
+        run_w = np.array([e - s for s, e in runs], np.float64)
+        run_x = np.array([(s + e - 1) * (e - s) // 2 for s, e in runs], np.float64)
+        area = np.bincount(keys.ravel(), np.multiply.outer(weights, run_w).ravel(), n_keys)
+        where = np.flatnonzero(area[16:]) + 16
+        column_sum = np.bincount(keys.ravel(), np.multiply.outer(weights, run_x).ravel(), n_keys)
+        codes = [int(a) + (int(c) << shift) for a, c in zip(area[where].tolist(), column_sum[where].tolist())]
+    mask = (1 << shift) - 1
+    stats_list = stats.tolist()
+    found: list[Labelled] = []
+    mixed: set[int] = set()
+    previous = 0
+    for key, code in zip(where.tolist(), codes):
+        label = key >> 4
+        left, top, width, h, _ = stats_list[label]
+        if label == previous:  # a second colour in one label
+            mixed.add(image[top])
+            continue
+        previous = label
+        code = int(code)
+        last = top + h - 1
+        x0 = x + starts[left]
+        found.append((image[top], _COLOUR_OF_BIT[key & 15], x0, first[top], first[last] + weight[last],
+                      code & mask, x + ends[left + width - 1] - x0, code >> shift, x))
+    if mixed:
+        found = [c for c in found if c[0] not in mixed]
+    return found, mixed
 
 
-def _fill(rows: dict[str, list[Row]], select: Callable[[list[Row], int], list[Row]]) -> np.ndarray:
-    """(18,) float32 bins from rows per colour, by an overflow rule."""
-    out = np.zeros(N_BINS, np.float32)
-    for colour in COLOUR_TABLE:
-        if group := rows.get(colour.name):
-            chosen = select(group, colour.n_bins)
-            start = BIN_OFFSETS[colour.name]
-            out[start : start + len(chosen)] = [r[3] - r[2] for r in chosen]
-    return out
+def _tile_components(rows: np.ndarray, weight: list[int], first: list[int], i: int, bands: np.ndarray,
+                     composite: np.ndarray, params: SegmentParams, n_pixels: int) -> list[Labelled]:
+    """Components of one image, each colour labelled apart: the exact path for touching colours.
+
+    Each colour's mask (255 where a pixel has that colour) of the image's
+    distinct rows is cropped to its bounding box and written as one tile of a
+    composite binary image: tiles stacked top to bottom, left-aligned, one
+    zero row between tiles and zeros right of narrower tiles, so that no blob
+    joins pixels of two colours. One ``cv2.connectedComponentsWithStats``
+    labels the composite; each component goes back to its colour by the tile
+    its top row lies in.
+
+    Args:
+        rows, weight, first: image i's distinct rows (then its zero row) and
+            their tables (``_distinct_rows``).
+        i: the image.
+        bands, composite: working arrays (``_flags``).
+    """
+    m = len(rows)
+    tiles = []  # (colour, x, y, w, h) of each colour's crop of rows
+    for k, lut in enumerate(_MASK_LUTS):
+        x, y, w, h = cv2.boundingRect(cv2.LUT(rows, lut, dst=bands[k, :m]))
+        if w:
+            tiles.append((k, x, y, w, h))
+    if not tiles:
+        return []
+    n_rows = sum(t[4] for t in tiles) + len(tiles) - 1
+    n_cols = max(t[3] for t in tiles)
+    canvas = composite[: n_rows * n_cols].reshape(n_rows, n_cols)
+    canvas.fill(0)
+    tile_top, row_of = [], []  # composite row of each tile; row of rows of each composite row
+    top = 0
+    for k, x, y, w, h in tiles:
+        canvas[top : top + h, :w] = bands[k, y : y + h, x : x + w]
+        tile_top.append(top)
+        row_of += range(y, y + h)
+        row_of.append(m - 1)  # separator: the zero row that ends the image
+        top += h + 1
+    del row_of[-1]
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(canvas, connectivity=params.connectivity,
+                                                           ltype=cv2.CV_32S)
+    area, col_sum = _weighted_sums(labels, np.array(weight, np.float64)[row_of], len(stats), n_pixels)
+    found: list[Labelled] = []
+    for label, (left, top, w, h, _) in enumerate(stats.tolist()[1:], start=1):
+        t = bisect.bisect_right(tile_top, top) - 1
+        k, x, y, _, _ = tiles[t]
+        top_u = top - tile_top[t] + y
+        last_u = top_u + h - 1
+        found.append((i, k, x + left, first[top_u], first[last_u] + weight[last_u], area[label], w,
+                      col_sum[label], x))
+    return found
+
+
+def _components(images: np.ndarray, n_images: int, height: int,
+                params: SegmentParams) -> dict[tuple[int, int], list[Row]]:
+    """The blobs of stacked images that pass the sliver and noise filters.
+
+    Where at most half the rows differ from the row above in RGB (flat
+    colours, as MuJoCo renders the room), only one row of each run is
+    converted to HSV and class bits (``_row_flags``); else all rows
+    (``_flags``). Repeated rows of class bits are dropped
+    (``_distinct_rows``); then one labelling of all colours of all images
+    (``_union_components``), and for an image where two colours touch, one
+    labelling of its colours apart (``_tile_components``). Areas and column sums count each distinct row as
+    many times as the rows it stands for, so the result is exactly that of
+    labelling each colour's crop of each image on its own (what
+    tests/perception_reference.py does), centroids included: the centroid is
+    computed from exact integer sums relative to that crop.
+
+    Args:
+        images: (n_images, height, W, 3) or (height, W, 3) uint8 RGB, validated.
+        n_images, height: how the images are stacked.
+        params: thresholds and connectivity.
+
+    Returns:
+        {(image, colour index): rows (x0, cx, y0, y1, area, x1)} of the blobs
+        kept, image coordinates (rows within the blob's own image).
+    """
+    total = n_images * height
+    width = images.shape[-2]
+    rgb = _rgb_rows(images, total, width)
+    starts = set(range(0, total, height))  # an image's first row starts a run
+    if total > 1:
+        differ = _SCRATCH.get(total, width)[1].reshape(total, 3 * width)[1:]  # a fresh 170 kB array: page faults
+        cv2.compare(rgb[1:], rgb[:-1], cv2.CMP_NE, dst=differ)
+        changed = cv2.reduce(differ, 1, cv2.REDUCE_SUM, dtype=cv2.CV_32S)
+        starts.update((np.flatnonzero(changed) + 1).tolist())
+    if 2 * len(starts) <= total:  # flat colours (rendered frames): convert one row of each run
+        kept = sorted(starts)
+        rows, weight, first, image, block = _distinct_rows(_row_flags(rgb[kept], width), n_images, height, kept)
+    else:  # noise or shading in every row
+        rows, weight, first, image, block = _distinct_rows(_flags(images)[0], n_images, height)
+    n_pixels = total * width
+    found, mixed = _union_components(rows, weight, first, image, params, n_pixels)
+    if mixed:
+        _, bands, composite = _SCRATCH.get(total, width)[3:]
+    for i in sorted(mixed):  # image i labelled again, each colour apart
+        b0, b1 = block[i], block[i + 1]
+        found += _tile_components(rows[b0:b1], weight[b0:b1], first[b0:b1], i, bands, composite, params,
+                                  n_pixels)
+    crop_left: dict[tuple[int, int], int] = {}  # left edge of each colour's crop of each image
+    for i, k, x0, *_ in found:
+        if crop_left.get((i, k), x0 + 1) > x0:
+            crop_left[(i, k)] = x0
+    min_w, min_h, min_a = params.min_width, params.min_height, params.min_area
+    groups: dict[tuple[int, int], list[Row]] = {}
+    for i, k, x0, y0, y1, a, w, s, x in found:
+        if w >= min_w and y1 - y0 >= min_h and a >= min_a:
+            c = crop_left[(i, k)]  # s sums columns from x; the crop's columns start at c
+            groups.setdefault((i, k), []).append((x0, c + (s + a * (x - c)) / a, y0, y1, a, x0 + w))
+    return groups
 
 
 def segment(image: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> list[Blob]:
@@ -333,12 +606,24 @@ def segment(image: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> list[B
         ValueError: wrong dtype, shape or channel count (expected vs got).
     """
     image = _as_uint8_images(image, "(H, W, 3)", ndim=3)
-    tagged = [
-        (*row, _COLOUR_RANK[colour], colour)
-        for colour, rows in _image_rows(_flags(image), params).items()
-        for row in rows
-    ]
-    return [Blob(colour, x0, x1, y0, y1, area, cx) for x0, cx, y0, y1, area, x1, _, colour in sorted(tagged)]
+    groups = _components(image, 1, image.shape[0], params)
+    tagged = sorted((*row, k) for (_, k), rows in groups.items() for row in rows)
+    return [Blob(COLOURS[k], x0, x1, y0, y1, area, cx) for x0, cx, y0, y1, area, x1, k in tagged]
+
+
+_N_BINS_OF = [c.n_bins for c in COLOUR_TABLE]
+_OFFSET_OF = [BIN_OFFSETS[c.name] for c in COLOUR_TABLE]
+
+
+def _fill(rows: dict[str, list[Row]], select: Callable[[list[Row], int], list[Row]]) -> np.ndarray:
+    """(18,) float32 bins from rows per colour, by an overflow rule."""
+    out = np.zeros(N_BINS, np.float32)
+    for colour in COLOUR_TABLE:
+        if group := rows.get(colour.name):
+            chosen = select(group, colour.n_bins)
+            start = BIN_OFFSETS[colour.name]
+            out[start : start + len(chosen)] = [r[3] - r[2] for r in chosen]
+    return out
 
 
 def fill_bins(blobs: Iterable[Blob], *, overflow: str = "largest") -> np.ndarray:
@@ -368,9 +653,13 @@ def fill_bins(blobs: Iterable[Blob], *, overflow: str = "largest") -> np.ndarray
 
 
 def _perceive_pose(images: np.ndarray, params: SegmentParams) -> np.ndarray:
-    """The perception vector of one validated pose.
+    """The perception vector of one validated pose, in one pass over its three images.
 
-    The three images go through ``cv2.cvtColor`` as one (3 H, W, 3) array.
+    One ``cv2.cvtColor`` and one class-bit step for the three images stacked
+    as one (3 H, W, 3) array, one ``cv2.connectedComponentsWithStats`` for
+    the three images' distinct rows and columns (``_components``), then the
+    bins by ``OVERFLOW_RULES`` in Python (a pose has a few dozen blobs at
+    most, where numpy's per-call cost is the larger).
 
     Args:
         images: (3, H, W, 3) uint8.
@@ -380,10 +669,17 @@ def _perceive_pose(images: np.ndarray, params: SegmentParams) -> np.ndarray:
         (54,) float32.
     """
     n_cams, height = images.shape[:2]
-    flags = _flags(images)
+    groups = _components(images, n_cams, height, params)
     select = OVERFLOW_RULES[params.overflow]
-    bins = [_fill(_image_rows(flags[i * height : (i + 1) * height], params), select) for i in range(n_cams)]
-    return np.concatenate(bins)
+    index, heights = [], []
+    for (i, k), rows in groups.items():
+        start = i * N_BINS + _OFFSET_OF[k]
+        for j, row in enumerate(select(rows, _N_BINS_OF[k]), start=start):
+            index.append(j)
+            heights.append(row[3] - row[2])
+    out = np.zeros(n_cams * N_BINS, np.float32)
+    out[index] = heights
+    return out
 
 
 def perceive(images: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> np.ndarray:
