@@ -28,7 +28,7 @@ whose defaults are the tool's ``defaultParams``.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -133,17 +133,6 @@ class PathfinderRules:
     use_scanning: bool = True
     use_thigmotaxis: bool = True
     use_random: bool = True
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "PathfinderRules":
-        known = {f.name for f in fields(cls)}
-        for key in data:
-            if key not in known:
-                raise InputError(f"unknown pathfinder rule {key!r}; choose from {', '.join(sorted(known))}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 def _angle_between(v1: np.ndarray, v2: np.ndarray) -> float:
