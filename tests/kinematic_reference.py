@@ -10,52 +10,14 @@ import math
 
 import numpy as np
 
-from watermaze_mj.config import Config
+from watermaze_mj.robot.kinematic import KinematicMoves
 from watermaze_mj.robot.walls import WALL_SEGMENT_RESIDUAL, Wall, avoidance_heading
-from watermaze_mj.world import panel_layout
-
-KINEMATIC_STEP = 0.05  # m: the range finder is read this often along a drive
 
 
-class NumpyKinematicMoves:
-    """Vectorised kinematic moves and an analytic range finder for the room of ``cfg``."""
-
-    def __init__(self, cfg: Config):
-        self.cfg = cfg
-        mc = cfg.motion
-        self.turns = np.radians(np.array(mc.turns))
-        self.step = mc.step
-        self.limit = mc.avoid_distance
-        self.beyond = math.radians(mc.avoid_beyond)
-        self.ray_angles = np.array(cfg.rangefinder.angles())
-        self.forward = np.abs(self.ray_angles) <= math.pi / 2 + 1e-9
-        self.platform = (cfg.platform.x, cfg.platform.y, cfg.platform.radius)
-        W, D = cfg.room.width, cfg.room.depth
-        # planes: (axis 0 = x / 1 = y, position, spans along the other axis or None for the whole wall)
-        t = cfg.panels.thickness
-        z = cfg.rangefinder.height
-        planes = [(0, 0.0, None), (0, W, None), (1, 0.0, None), (1, D, None)]
-        at = {"west": (0, 0.0, t), "east": (0, W, -t), "south": (1, 0.0, t), "north": (1, D, -t)}
-        for p in panel_layout(cfg):
-            if not p.bottom <= z <= p.top:
-                continue  # the rays pass above or below this panel
-            axis, wall, depth = at[p.wall]
-            along = p.centre[1 - axis]
-            lo, hi = along - p.width / 2, along + p.width / 2
-            planes.append((axis, wall + depth, (lo, hi)))  # the front face
-            span = (min(wall, wall + depth), max(wall, wall + depth))
-            planes += [(1 - axis, lo, span), (1 - axis, hi, span)]  # the two 2 mm end faces
-        self._axis = np.array([a for a, _, _ in planes])
-        self._pos = np.array([q for _, q, _ in planes])
-        self._lo = np.array([-np.inf if s is None else s[0] for _, _, s in planes])
-        self._hi = np.array([np.inf if s is None else s[1] for _, _, s in planes])
-        # the cheap version used along drives: four walls, then the panel front face of the hit wall
-        self._front_of_wall = []
-        for wall_axis, wall_pos, depth in ((0, 0.0, t), (0, W, -t), (1, 0.0, t), (1, D, -t)):
-            spans = [sp for a, q, sp in planes if sp is not None and a == wall_axis and abs(q - (wall_pos + depth)) < 1e-12]
-            self._front_of_wall.append((np.array([a for a, _ in spans]), np.array([b for _, b in spans]), depth))
-        n = max(1, int(math.ceil(self.step / KINEMATIC_STEP)))
-        self._samples = np.linspace(0.0, self.step, n + 1)
+class NumpyKinematicMoves(KinematicMoves):
+    """Vectorised kinematic moves and an analytic range finder for the room of ``cfg``: the room's
+    geometry (the range finder's planes, the drive's samples) is KinematicMoves' own, the moves and
+    range finders the numpy code they replaced."""
 
     # ------------------------------------------------------------------ range finder
     def ranges_fast(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> np.ndarray:

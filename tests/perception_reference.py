@@ -1,10 +1,10 @@
 """The perception of the three images as it was before the one-pass rewrite, kept as a reference.
 
-A frozen copy of perception/blobs.py's ``_perceive_pose`` and of
-perception/colours.py's ``class_flags`` at the commit before the one-pass
-``perceive`` (one ``cv2.cvtColor`` for the three images, then per image and
-per colour present a ``cv2.boundingRect`` + ``cv2.connectedComponentsWithStats``,
-rows as Python tuples, bins filled by the overflow rules of perception/blobs.py).
+A frozen copy of perception/blobs.py's ``_perceive_pose`` at the commit before
+the one-pass ``perceive`` (per image, ``cv2.cvtColor``, then per colour present a
+``cv2.boundingRect`` + ``cv2.connectedComponentsWithStats``, rows as Python
+tuples). What the rewrite left as it was is used, not copied: perception/colours.py's
+``class_flags`` and the overflow rules of perception/blobs.py (``OVERFLOW_RULES``).
 tests/test_perception.py and tests/test_images.py check that today's
 ``perceive`` and ``segment`` give exactly what this gives: same vectors, same
 blobs, same centroids.
@@ -15,32 +15,10 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from perception.colours import BIN_OFFSETS, COLOUR_TABLE, COLOURS, N_BINS, S_MIN, V_MIN
+from perception.blobs import OVERFLOW_RULES
+from perception.colours import BIN_OFFSETS, COLOUR_TABLE, COLOURS, N_BINS, class_flags
 
 Row = tuple[int, float, int, int, int, int]  # (x0, cx, y0, y1, area, x1)
-
-
-def _hue_lut() -> np.ndarray:
-    lut = np.zeros(256, np.uint8)
-    for k, colour in enumerate(COLOUR_TABLE):
-        for lo, hi in colour.hue_ranges:
-            lut[lo : hi + 1] = 1 << k
-    return lut
-
-
-_HUE_LUT = _hue_lut()
-
-
-def class_flags(hsv: np.ndarray) -> np.ndarray:
-    """(H, W) uint8 class bits of an HSV image: split + threshold + hue table."""
-    h, s, v = (np.empty(hsv.shape[:2], np.uint8) for _ in range(3))
-    cv2.split(hsv, [h, s, v])
-    cv2.threshold(s, S_MIN - 1, 255, cv2.THRESH_BINARY, dst=s)
-    cv2.threshold(v, V_MIN - 1, 255, cv2.THRESH_BINARY, dst=v)
-    cv2.min(s, v, dst=s)
-    flags = cv2.LUT(h, _HUE_LUT)
-    cv2.bitwise_and(flags, s, dst=flags)
-    return flags
 
 
 def _label_type(n_pixels: int) -> int:
@@ -79,25 +57,12 @@ def image_rows(rgb: np.ndarray, params) -> dict[str, list[Row]]:
     }
 
 
-def _keep_largest(rows: list[Row], n: int) -> list[Row]:
-    if len(rows) > n:
-        rows = sorted(rows, key=lambda r: (-r[4], r))[:n]
-    return sorted(rows)
-
-
-def _keep_leftmost(rows: list[Row], n: int) -> list[Row]:
-    return sorted(rows)[:n]
-
-
-RULES = {"largest": _keep_largest, "leftmost": _keep_leftmost}
-
-
 def fill(rows: dict[str, list[Row]], overflow: str) -> np.ndarray:
     """(18,) float32 bins from rows per colour."""
     out = np.zeros(N_BINS, np.float32)
     for colour in COLOUR_TABLE:
         if group := rows.get(colour.name):
-            chosen = RULES[overflow](group, colour.n_bins)
+            chosen = OVERFLOW_RULES[overflow](group, colour.n_bins)
             start = BIN_OFFSETS[colour.name]
             out[start : start + len(chosen)] = [r[3] - r[2] for r in chosen]
     return out
