@@ -45,8 +45,8 @@ def test_avoidance_at_incidences_10_to_80_degrees(maze, wall):
             robot = maze.batch.locomotion.controllers[0]  # the physics controller of the maze's robot
             step = robot._step
 
-            def watched(out, step=step):
-                step(out)
+            def watched(out, periods=1, step=step):
+                step(out, periods)
                 closest.append(dist(*maze.pose[:2]))
 
             robot._step = watched

@@ -99,17 +99,13 @@ def test_event_driven_moves_follow_the_per_step_ones(maze, robot):
     """Same start, same action: the event-driven move ends where the per-step one does (within 2 mm and
     0.3 deg), with the same outcome, in about the same simulated time, in far fewer loops."""
     calls = {"loops": 0}
-    step, block = robot._step, robot._step_block
+    step = robot._step
 
-    def counted_step(out):
+    def counted_step(out, periods=1):
         calls["loops"] += 1
-        step(out)
+        step(out, periods)
 
-    def counted_block(out, periods):
-        calls["loops"] += 1
-        block(out, periods)
-
-    robot._step, robot._step_block = counted_step, counted_block
+    robot._step = counted_step
     loops = {True: 0, False: 0}
     sim = {True: 0.0, False: 0.0}
     try:
@@ -128,7 +124,7 @@ def test_event_driven_moves_follow_the_per_step_ones(maze, robot):
                 assert math.hypot(a.pose[0] - b.pose[0], a.pose[1] - b.pose[1]) < 0.002
                 assert abs(math.degrees(wrap(a.pose[2] - b.pose[2]))) < 0.3
     finally:
-        del robot._step, robot._step_block
+        del robot._step
     print(f"loops per move: event-driven {loops[True] / 200:.1f}, per-step {loops[False] / 200:.1f}; "
           f"simulated time {sim[True] / 200:.3f} s vs {sim[False] / 200:.3f} s")
     assert loops[True] < 0.5 * loops[False]

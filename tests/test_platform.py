@@ -39,21 +39,14 @@ def _detections(maze, starts, actions, event_driven):
     """Where each move's controller first found the robot on the platform ((x, y) or None)."""
     robot = maze.batch.locomotion.controllers[0]
     robot.event_driven = event_driven
-    step, block, found = robot._step, robot._step_block, []
+    step, found = robot._step, []
 
-    def check():
+    def watched_step(out, periods=1):
+        step(out, periods)
         if found[-1] is None and robot.on_platform():
             found[-1] = robot.pose[:2]
 
-    def watched_step(out):
-        step(out)
-        check()
-
-    def watched_block(out, periods):
-        block(out, periods)
-        check()
-
-    robot._step, robot._step_block = watched_step, watched_block
+    robot._step = watched_step
     try:
         for start, action in zip(starts, actions):
             maze.reset(pose=start, observe=False)
@@ -61,7 +54,7 @@ def _detections(maze, starts, actions, event_driven):
             res = maze.move(action)
             assert res.on_platform == (found[-1] is not None)
     finally:
-        del robot._step, robot._step_block
+        del robot._step
         robot.event_driven = True
     return found
 

@@ -182,15 +182,10 @@ class WheelRobot:
         r, b = self.wheel_radius, self.half_track
         self.set_wheels((v - omega * b) / r, (v + omega * b) / r)
 
-    def _step(self, out: MoveOutcome) -> None:
-        k = self.cfg.motion.control_every
-        mujoco.mj_step(self.model, self.data, nstep=k)
-        out.steps += k
-
-    def _step_block(self, out: MoveOutcome, periods: int) -> None:
-        """``periods`` control periods with the command held: one ``mj_step`` call (the same physics as
-        ``periods`` calls of :meth:`_step`)."""
-        k = self.cfg.motion.control_every * periods
+    def _step(self, out: MoveOutcome, periods: int = 1) -> None:
+        """``periods`` control periods (at least one) with the command held: one ``mj_step`` call (the same
+        physics as ``periods`` calls of one period)."""
+        k = self.cfg.motion.control_every * max(periods, 1)
         mujoco.mj_step(self.model, self.data, nstep=k)
         out.steps += k
 
@@ -297,10 +292,7 @@ class WheelRobot:
                 rate = min(max_rate, sqrt(alpha2 * mid), 25.0 * mid)
             wr = (rate if err > 0 else -rate) * b / r  # _command(0, +-rate), the same floats
             ctrl[il], ctrl[ir] = -wr, wr
-            if n > 1:
-                self._step_block(out, n)
-            else:
-                self._step(out)
+            self._step(out, n)
         self._command(0.0, 0.0)
 
     def _drive_events(self, distance: float, out: MoveOutcome) -> None:
@@ -370,10 +362,7 @@ class WheelRobot:
                 across += (-vx * uy + vy * ux) * half
             omega = 8.0 * ((h0 - heading + pi) % tau - pi) - 20.0 * across
             ctrl[il], ctrl[ir] = (v - omega * b) / r, (v + omega * b) / r
-            if n > 1:
-                self._step_block(out, n)
-            else:
-                self._step(out)
+            self._step(out, n)
 
     def _brake(self, out: MoveOutcome) -> None:
         """Stop the wheels and wait until the chassis is still."""
@@ -402,10 +391,7 @@ class WheelRobot:
             reach = (now + SPEED_MARGIN) * period
             n = min(max_block, int(BLOCK_SHARE * now / decel / period),
                     int((math.hypot(q[0] - px, q[1] - py) - radius) / reach), (self._max_steps - out.steps) // every)
-            if n > 1:
-                self._step_block(out, n)
-            else:
-                self._step(out)
+            self._step(out, n)
             if self.on_platform():
                 out.on_platform = True
 
