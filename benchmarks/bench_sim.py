@@ -7,14 +7,18 @@ The move: ``N`` moves of a random walk under the random policy (a reset on reach
 ``N`` start states and actions. In each of ``R`` rounds every sample is timed, interleaved, from its start
 state (restored with ``mj_copyData``, outside the timings):
 
-- the event-driven controller, ``WheelRobot.move`` (watermaze_mj/robot/physics.py, the default);
+- the event-driven controller, ``WheelRobot.move`` (watermaze_mj/robot/physics.py, the default: lazy
+  sensors, computed only where the drive loop reads them);
+- the same with ``lazy_sensors = False`` (the sensors in every physics step, as before);
 - the per-step controller, the same with ``event_driven = False`` (the reference: one loop per control
   period, as before);
 - ``PhysicsLocomotion.move`` with the event-driven controller: the move plus its ``mj_forward``, the
   stability check and the platform sensor;
 - the limit: the move's physics steps in one ``mujoco.mj_step(model, data, nstep=steps)`` call from the
   same state (the physics alone, no Python per step); and, for comparison, the median of single
-  ``mj_step`` calls times the steps.
+  ``mj_step`` calls times the steps;
+- the stricter limit: the same call with the model's sensors disabled (``mjDSBL_SENSOR``): the physics
+  without the range finder's 19 rays, which a move needs at its drive loops only.
 
 A stage's time is the mean over the samples (the median over rounds); its ratio is ours / limit in the
 same run, so machine load cancels out. "plain" moves are those without avoidance or the platform (the
@@ -31,6 +35,7 @@ import mujoco
 import numpy as np
 
 from watermaze_mj import WaterMaze
+from watermaze_mj.robot.physics import SENSORS_OFF
 
 CLOCKS = ("wall", "cpu")
 """The two clocks of the move timings: ``time.perf_counter`` and ``time.thread_time``."""
@@ -73,19 +78,21 @@ def measure_moves(moves: int = 300, rounds: int = 7, seed: int = 0) -> dict:
         if res.on_platform:
             maze.reset(observe=False)
     robots = np.array([0])
+    flags = model.opt.disableflags
 
     def restore(j):
         mujoco.mj_copyData(data, model, starts[j])
 
     steps = np.zeros(moves, int)
     ref_steps = np.zeros(moves, int)
-    names = ("events", "per_step", "locomotion", "limit", "limit_per_step")
+    names = ("events", "eager", "per_step", "locomotion", "limit", "limit_bare", "limit_per_step")
     per_round = {(k, clock): np.zeros((rounds, moves)) for k in names for clock in CLOCKS}
     outs = {}
 
-    def controller(a, event_driven):
-        robot.event_driven = event_driven
-        outs[event_driven] = robot.move(a)
+    def controller(a, event_driven, lazy=True):
+        robot.event_driven, robot.lazy_sensors = event_driven, lazy
+        outs[event_driven, lazy] = robot.move(a)
+        robot.lazy_sensors = True
 
     def locomotion(acts):
         robot.event_driven = True
@@ -94,17 +101,21 @@ def measure_moves(moves: int = 300, rounds: int = 7, seed: int = 0) -> dict:
     for r in range(rounds):
         for j in range(moves):
             a, acts = actions[j], np.array([actions[j]])
-            runs = (("events", lambda: controller(a, True)), ("per_step", lambda: controller(a, False)),
-                    ("locomotion", lambda: locomotion(acts)))
+            runs = (("events", lambda: controller(a, True)), ("eager", lambda: controller(a, True, False)),
+                    ("per_step", lambda: controller(a, False)), ("locomotion", lambda: locomotion(acts)))
             for name, fn in (runs if (r + j) % 2 == 0 else runs[::-1]):
                 restore(j)
                 for clock, t in zip(CLOCKS, _timed(fn)):
                     per_round[name, clock][r, j] = t
-            steps[j], ref_steps[j] = outs[True].steps, outs[False].steps
-            restore(j)
+            steps[j], ref_steps[j] = outs[True, True].steps, outs[False, True].steps
+            assert outs[True, False].steps == steps[j]  # lazy sensors: the same move
             n = int(steps[j])
-            for clock, t in zip(CLOCKS, _timed(lambda: mujoco.mj_step(model, data, nstep=n))):
-                per_round["limit", clock][r, j] = t
+            for name in (("limit", "limit_bare") if (r + j) % 2 == 0 else ("limit_bare", "limit")):
+                restore(j)
+                model.opt.disableflags = flags | (SENSORS_OFF if name == "limit_bare" else 0)
+                for clock, t in zip(CLOCKS, _timed(lambda: mujoco.mj_step(model, data, nstep=n))):
+                    per_round[name, clock][r, j] = t
+                model.opt.disableflags = flags
         restore(0)
         singles = np.array([_timed(lambda: mujoco.mj_step(model, data)) for _ in range(500)])
         for i, clock in enumerate(CLOCKS):
@@ -158,9 +169,16 @@ def table_rows(moves: int = 300, rounds: int = 7, frames: int = 200, clock: str 
     mv, ob = _measured if _measured is not None else (measure_moves(moves, rounds), measure_observe(frames))
     steps = float(np.mean(mv["steps"][mv["kinds"] == "plain"]))
     limit = "its physics steps in one mj_step(nstep) call"
+    bare = "its physics steps in one mj_step(nstep) call, the model's sensors disabled"
     return [
         {"stage": f"one physics move, plain (turn + 0.5 m, {steps:.0f} steps): WheelRobot.move",
          "ours_s": mv["events_plain", clock], "limit_s": mv["limit_plain", clock], "limit": limit, "target": 1.2},
+        {"stage": "one physics move, plain: WheelRobot.move against the physics without sensors",
+         "ours_s": mv["events_plain", clock], "limit_s": mv["limit_bare_plain", clock], "limit": bare,
+         "target": None},  # for comparison: the issue's limit is mj_step as the model defines it
+        {"stage": "one physics move, plain: the same, sensors in every step (before)",
+         "ours_s": mv["eager_plain", clock], "limit_s": mv["limit_plain", clock], "limit": limit,
+         "target": None},
         {"stage": "one physics move, random-walk mix: WheelRobot.move",
          "ours_s": mv["events", clock], "limit_s": mv["limit", clock], "limit": limit, "target": 1.2},
         {"stage": "one physics move, random-walk mix: PhysicsLocomotion.move (+ mj_forward, checks)",
@@ -190,7 +208,10 @@ def main() -> None:
             lim, lim1 = mv["limit" + sfx, clock], mv["limit_per_step" + sfx, clock]
             print(f"    {clock} clock: the limit, one mj_step(nstep) call: {lim * 1e3:.3f} ms "
                   f"({lim / steps * 1e6:.1f} us a step; single mj_step calls x steps: {lim1 * 1e3:.3f} ms)")
+            bare = mv["limit_bare" + sfx, clock]
+            print(f"    {clock} clock: the same call with the sensors disabled: {bare * 1e3:.3f} ms")
             for name, key in (("event-driven WheelRobot.move", "events"),
+                              ("  the same, sensors in every step", "eager"),
                               ("per-step WheelRobot.move (before)", "per_step"),
                               ("event-driven PhysicsLocomotion.move", "locomotion")):
                 t = mv[key + sfx, clock]
@@ -205,8 +226,11 @@ def main() -> None:
         print(f"table rows, moves by the {clock} clock (ours / limit, same run):")
         for row in table_rows(clock=clock, _measured=(mv, ob)):
             ratio = row["ours_s"] / row["limit_s"]
+            target = row["target"]
+            verdict = "(for comparison)" if target is None else (
+                f"(target <= {target}) {'ok' if ratio <= target else 'OVER'}")
             print(f"  {row['stage']}: {row['ours_s'] * 1e3:.3f} ms vs {row['limit']} {row['limit_s'] * 1e3:.3f} "
-                  f"ms = {ratio:.2f} x (target <= {row['target']}) {'ok' if ratio <= row['target'] else 'OVER'}")
+                  f"ms = {ratio:.2f} x {verdict}")
 
 
 if __name__ == "__main__":

@@ -55,10 +55,11 @@ def markdown(rows: list[dict]) -> str:
         "| stage | ours | limit (same run) | ratio | target | the limit | measured by |",
         "|---|---|---|---|---|---|---|",
     ]
-    for r in rows:
-        ok = "" if r["ratio"] <= r["target"] else " (over)"
+    for r in rows:  # a row without a target is there for comparison
+        target = r.get("target")
+        ok = "" if target is None or r["ratio"] <= target else " (over)"
         lines.append(f"| {r['stage']} | {_fmt(r['ours_s'])} | {_fmt(r['limit_s'])} | {r['ratio']:.2f}{ok} | "
-                     f"<= {r['target']:g} | {r['limit']} | `{r['source']}` |")
+                     f"{'-' if target is None else f'<= {target:g}'} | {r['limit']} | `{r['source']}` |")
     return "\n".join(lines) + "\n"
 
 

@@ -176,3 +176,40 @@ def test_the_random_policy_reaches_the_platform_as_under_the_per_step_controller
           f"{new['success_rate']:.1%}")
     assert ref["ci_low"] <= new["mean_moves"] <= ref["ci_high"]
     assert abs(new["success_rate"] - ref["success_rate"]) <= half
+
+
+def test_lazy_sensors_leave_every_move_the_same_bit_for_bit(maze, robot):
+    """The event-driven controller with the sensors computed only where the drive loop reads them
+    (``mj_sensorPos`` on the last step's kinematics; the default) and with the sensors in every physics
+    step: 400 random-walk moves from the same start, with walls (avoidance) and the platform on the way,
+    give the same state, sensor readings, outcome and step count after every move; the model's flags are
+    as before after each move."""
+    rng = np.random.default_rng(5)
+    actions = rng.integers(0, 5, 400)
+    flags = maze.model.opt.disableflags
+    runs = {}
+    try:
+        for lazy in (True, False):
+            robot.lazy_sensors = lazy
+            maze.reset(pose=(6.5, 5.0, 0.4), observe=False)
+            rows = []
+            for a in actions.tolist():
+                res = maze.move(a)
+                assert maze.model.opt.disableflags == flags
+                rows.append((maze.data.qpos.copy(), maze.data.qvel.copy(), maze.data.sensordata.copy(),
+                             res.avoided, res.on_platform, res.sim_time))
+                if res.on_platform:
+                    maze.reset(pose=tuple(rng.uniform((1, 1, -3), (9, 7, 3))), observe=False)
+            runs[lazy] = rows
+            rng = np.random.default_rng(5)
+            rng.integers(0, 5, 400)
+    finally:
+        robot.lazy_sensors = True
+    events = {"avoided": 0, "platform": 0}
+    for a, b in zip(runs[True], runs[False]):
+        for x, y in zip(a[:3], b[:3]):
+            np.testing.assert_array_equal(x, y)
+        assert a[3:] == b[3:]
+        events["avoided"] += a[3]
+        events["platform"] += a[4]
+    assert events["avoided"] >= 10 and events["platform"] >= 1, events

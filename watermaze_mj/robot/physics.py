@@ -34,6 +34,19 @@ such that:
   the widest gap between rays + 3 degrees)). So the platform and the walls are
   detected by the loop stepping one period at a time, as by the per-step one.
 
+Lazy sensors (the default with the event-driven controller;
+``WheelRobot.lazy_sensors = False`` computes them in every physics step, as
+MuJoCo does by default). The range finder's 19 rays cost about half of a
+physics step, and the event-driven loops read them only at a drive loop's
+start. So during a move the model's sensors are disabled
+(``mjDSBL_SENSOR``; they are outputs only, the physics is the same) and the
+drive loop computes them with ``mj_sensorPos`` from the kinematics the last
+physics step left in ``data``: those of the state before its integration,
+which is what that step's own sensor stage computed. The readings, and so
+every move, are the same bit for bit (``tests/test_motion.py``); the flag is
+restored when the move ends, so ``mj_forward`` and the cameras see the model
+as it was.
+
 The command held is the law at the block's middle, the state there predicted
 from the present speeds (the mean of what the per-step loop would command over
 the block); where the law is saturated (top speed, top turn rate) the block is
@@ -68,6 +81,7 @@ MAX_BLOCK = 0.1  # s: the longest block of held command
 BLOCK_SHARE = 0.5  # a block lasts at most this share of the time the primitive still needs
 SPEED_MARGIN = 0.05  # m/s (and rad/s) added to the speed bound of a block
 WALL_MARGIN = 0.06  # m: the last stretch before the avoidance distance is driven one period at a time
+SENSORS_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)  # lazy sensors (the module docstring)
 
 
 @dataclass
@@ -88,9 +102,11 @@ class WheelRobot:
     read the state through numpy views of ``data`` (no copies in the loop).
     """
 
-    def __init__(self, cfg: Config, model: mujoco.MjModel, data: mujoco.MjData, event_driven: bool = True):
+    def __init__(self, cfg: Config, model: mujoco.MjModel, data: mujoco.MjData, event_driven: bool = True,
+                 lazy_sensors: bool = True):
         self.cfg, self.model, self.data = cfg, model, data
         self.event_driven = event_driven  # False: the per-step controller (one control period per loop)
+        self.lazy_sensors = lazy_sensors  # False: the sensors in every physics step (the module docstring)
         mc = cfg.motion
         self.turns = np.radians(mc.turns)
         self.step_length = mc.step
@@ -196,6 +212,28 @@ class WheelRobot:
     # ------------------------------------------------------------------ primitives
     def move(self, action: int) -> MoveOutcome:
         """Turn by the action's angle, then drive ``step`` metres (see the module docstring)."""
+        opt = self.model.opt
+        flags = opt.disableflags
+        if not (self.event_driven and self.lazy_sensors) or flags & SENSORS_OFF:
+            return self._move(action)
+        opt.disableflags = flags | SENSORS_OFF
+        try:
+            return self._move(action)
+        finally:
+            opt.disableflags = flags
+
+    def _sense(self) -> None:
+        """Fresh sensor readings under lazy sensors: ``mj_sensorPos`` on the kinematics the last physics step
+        left (the state before its integration, as that step's own sensor stage would have seen it); a no-op
+        when the sensors run in every step."""
+        opt = self.model.opt
+        flags = opt.disableflags
+        if flags & SENSORS_OFF:
+            opt.disableflags = flags & ~SENSORS_OFF
+            mujoco.mj_sensorPos(self.model, self.data)
+            opt.disableflags = flags
+
+    def _move(self, action: int) -> MoveOutcome:
         out = MoveOutcome()
         self.turn_to(wrap(self._heading() + float(self.turns[action])), out)
         if not out.timed_out:
@@ -321,6 +359,7 @@ class WheelRobot:
             if d2 <= r2:
                 out.on_platform = True
                 break
+            self._sense()
             rl = fwd.tolist()
             wall = min(rl)
             if wall < 0:  # some ray hit nothing
@@ -397,7 +436,11 @@ class WheelRobot:
 
     def _avoid(self, out: MoveOutcome) -> None:
         """Turn away from the wall the range finder sees, from the readings alone."""
+        opt = self.model.opt
+        flags = opt.disableflags
+        opt.disableflags = flags & ~SENSORS_OFF  # the readings, under lazy sensors too
         mujoco.mj_forward(self.model, self.data)  # fresh readings at the stopped pose
+        opt.disableflags = flags
         turn = self._avoidance_turn()
         if turn is not None:
             self.turn_to(wrap(self._heading() + turn), out)
