@@ -19,6 +19,9 @@ each beside the per-image, per-colour labelling that ``perceive`` replaced
 ratios to cvtColor x3.
 Beside the wall-clock median: its 5th percentile and the median thread CPU
 time, the better estimates of the unloaded cost on a shared machine.
+``perceive`` is the compiled run-length labelling (perception/runs.py);
+``perceive_opencv``, the OpenCV one-pass pipeline it replaced, is timed beside
+it on every image set.
 ``table_rows()`` gives the row of the common benchmark table: ``perceive`` vs
 ``cv2.cvtColor`` x3 on the same images in the same run, target ratio 2.5
 (docs/perception.md, Speed). Takes about 15 seconds.
@@ -40,6 +43,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from perception import DEFAULT_PARAMS, fill_bins, perceive, perceive_batch, segment  # noqa: E402
+from perception.blobs import perceive_opencv  # noqa: E402
 
 FIXTURES = ROOT / "tests" / "fixtures"
 RENDERED = ("centre_north_east", "south_west_corner_looking_north", "near_east_wall")
@@ -107,14 +111,17 @@ def measure() -> tuple[dict[str, float], dict[str, float], dict[str, tuple[np.nd
         "perceive": lambda: perceive(images),
         "cvtColor x3": lambda: [cv2.cvtColor(image, cv2.COLOR_RGB2HSV) for image in images],
         "perceive before": lambda: before(images),
+        "perceive_opencv": lambda: perceive_opencv(images),
         "segment+fill_bins x3": lambda: [fill_bins(segment(image)) for image in images],
         "perceive noisy": lambda: perceive(noisy),
         "before noisy": lambda: before(noisy),
+        "opencv noisy": lambda: perceive_opencv(noisy),
         "perceive_batch": lambda: perceive_batch(batch),
     }
     for pose, frames in rendered.items():
         fns[f"perceive {pose}"] = lambda frames=frames: perceive(frames)
         fns[f"before {pose}"] = lambda frames=frames: before(frames)
+        fns[f"opencv {pose}"] = lambda frames=frames: perceive_opencv(frames)
     times = per_call_times(fns)
     wall, cpu = times["perceive_batch"]
     times["perceive_batch"] = (wall / len(batch), cpu / len(batch))
@@ -132,7 +139,14 @@ def rows_from(median: dict[str, float]) -> list[dict]:
             "limit_s": median["cvtColor x3"] * 1e-6,
             "limit": "cv2.cvtColor RGB2HSV of the three images alone (3 calls), same images, same run",
             "target": TARGET,
-        }
+        },
+        {
+            "stage": "perceive_opencv (the OpenCV one-pass pipeline perceive replaced), same 3 images",
+            "ours_s": median["perceive_opencv"] * 1e-6,
+            "limit_s": median["cvtColor x3"] * 1e-6,
+            "limit": "cv2.cvtColor RGB2HSV of the three images alone (3 calls), same images, same run",
+            "target": None,  # for comparison
+        },
     ]
 
 
@@ -154,15 +168,14 @@ def main() -> None:
         print(f"  {name:40s} {median[name]:8.1f} {p5:8.1f} {median_cpu[name]:8.1f}")
     print("  (perceive_batch: per pose, 4 poses per call, half of them noisy;")
     print("   before: the per-image, per-colour labelling of tests/perception_reference.py)")
-    pairs = [("fixtures", "perceive", "perceive before"), ("noisy", "perceive noisy", "before noisy")]
-    pairs += [(pose, f"perceive {pose}", f"before {pose}") for pose in RENDERED]
-    print("  ratio to cvtColor x3 (wall, cpu): perceive | before")
-    for label, ours, old in pairs:
-        now = (median[ours] / median["cvtColor x3"], median_cpu[ours] / median_cpu["cvtColor x3"])
-        then = (median[old] / median["cvtColor x3"], median_cpu[old] / median_cpu["cvtColor x3"])
-        verdict = "yes" if now[0] <= TARGET else "NO"
-        print(f"    {label:32s} {now[0]:5.2f} {now[1]:5.2f} | {then[0]:5.2f} {then[1]:5.2f}  "
-              f"within {TARGET}: {verdict}")
+    pairs = [("fixtures", "perceive", "perceive_opencv", "perceive before"),
+             ("noisy", "perceive noisy", "opencv noisy", "before noisy")]
+    pairs += [(pose, f"perceive {pose}", f"opencv {pose}", f"before {pose}") for pose in RENDERED]
+    print("  ratio to cvtColor x3 (wall, cpu): perceive (compiled runs) | perceive_opencv (one pass) | before")
+    for label, *names in pairs:
+        ratios = [(median[n] / median["cvtColor x3"], median_cpu[n] / median_cpu["cvtColor x3"]) for n in names]
+        verdict = "yes" if ratios[0][0] <= TARGET else "NO"
+        print(f"    {label:32s} " + " | ".join(f"{w:5.2f} {c:5.2f}" for w, c in ratios) + f"  within {TARGET}: {verdict}")
     print("table rows:")
     for row in rows_from(median):
         print(f"  {row}")

@@ -83,6 +83,7 @@ from perception.colours import (
     class_flags,
 )
 from perception.errors import PerceptionError
+from perception.runs import label_pose
 
 N_CAMERAS = 3
 """Cameras per pose: left, forward, right."""
@@ -592,6 +593,24 @@ def _components(images: np.ndarray, n_images: int, height: int,
     return groups
 
 
+def _run_components(images: np.ndarray, n_images: int, height: int,
+                    params: SegmentParams) -> dict[tuple[int, int], list[Row]]:
+    """What ``_components`` returns, by the compiled run-length labelling (perception/runs.py): the same
+    blobs, the same rows, bit for bit."""
+    found = label_pose(images, n_images, height, params.connectivity).tolist()
+    crop_left: dict[tuple[int, int], int] = {}  # left edge of each colour's mask in each image
+    for i, bit, x0, *_ in found:
+        if crop_left.get((i, bit), x0 + 1) > x0:
+            crop_left[(i, bit)] = x0
+    min_w, min_h, min_a = params.min_width, params.min_height, params.min_area
+    groups: dict[tuple[int, int], list[Row]] = {}
+    for i, bit, x0, x1, y0, y1, a, s in found:
+        if x1 - x0 >= min_w and y1 - y0 >= min_h and a >= min_a:
+            c = crop_left[(i, bit)]  # the centroid as the per-colour crop's labelling gives it
+            groups.setdefault((i, _COLOUR_OF_BIT[bit]), []).append((x0, c + (s - a * c) / a, y0, y1, a, x1))
+    return groups
+
+
 def segment(image: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> list[Blob]:
     """The panel blobs in one camera image.
 
@@ -652,7 +671,7 @@ def fill_bins(blobs: Iterable[Blob], *, overflow: str = "largest") -> np.ndarray
     return _fill(groups, select)
 
 
-def _perceive_pose(images: np.ndarray, params: SegmentParams) -> np.ndarray:
+def _perceive_pose(images: np.ndarray, params: SegmentParams, components=_run_components) -> np.ndarray:
     """The perception vector of one validated pose, in one pass over its three images.
 
     One ``cv2.cvtColor`` and one class-bit step for the three images stacked
@@ -669,7 +688,7 @@ def _perceive_pose(images: np.ndarray, params: SegmentParams) -> np.ndarray:
         (54,) float32.
     """
     n_cams, height = images.shape[:2]
-    groups = _components(images, n_cams, height, params)
+    groups = components(images, n_cams, height, params)
     select = OVERFLOW_RULES[params.overflow]
     index, heights = [], []
     for (i, k), rows in groups.items():
@@ -699,6 +718,15 @@ def perceive(images: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> np.n
     """
     images = _as_uint8_images(images, "(3, H, W, 3)", ndim=4)
     return _perceive_pose(images, params)
+
+
+def perceive_opencv(images: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> np.ndarray:
+    """``perceive`` by the OpenCV one-pass pipeline (one ``cv2.cvtColor`` of the rows that differ, one
+    ``cv2.connectedComponentsWithStats`` for the three images; the module docstring), which the compiled
+    run-length labelling replaced in ``perceive`` (perception/runs.py): the same vector, bit for bit
+    (tests/test_perception.py); kept for the comparison and the benchmark."""
+    images = _as_uint8_images(images, "(3, H, W, 3)", ndim=4)
+    return _perceive_pose(images, params, _components)
 
 
 def perceive_batch(images: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> np.ndarray:

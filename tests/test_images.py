@@ -52,11 +52,13 @@ def test_observe_renders_the_current_state(maze):
 
 
 def test_one_pass_perceive_equals_the_per_colour_reference_on_500_rendered_poses(maze):
-    """perceive (one colour conversion, one labelling for the three images) gives bit for bit the
-    vectors of the per-image, per-colour labelling it replaced (tests/perception_reference.py), on
-    rendered poses: 300 random starts, 200 within 0.5 m of a wall (corners included); and
-    perceive_batch equals perceive pose by pose."""
+    """perceive (the compiled run-length labelling, perception/runs.py) and perceive_opencv (one colour
+    conversion, one labelling for the three images) give bit for bit the vectors of the per-image,
+    per-colour labelling they replaced (tests/perception_reference.py), on rendered poses: 300 random
+    starts, 200 within 0.5 m of a wall (corners included); and perceive_batch equals perceive pose by
+    pose."""
     from perception import SegmentParams, perceive, perceive_batch
+    from perception.blobs import perceive_opencv
     from perception_reference import perceive as reference_perceive
     from watermaze_mj.task import random_start
 
@@ -78,4 +80,6 @@ def test_one_pass_perceive_equals_the_per_colour_reference_on_500_rendered_poses
         got = np.stack([perceive(pose_images, params) for pose_images in images])
         np.testing.assert_array_equal(got, want)
         np.testing.assert_array_equal(perceive_batch(images, params), got)
+        np.testing.assert_array_equal(np.stack([perceive_opencv(pose_images, params) for pose_images in images]),
+                                      want)
     assert np.count_nonzero(want.any(axis=1)) > 450  # the poses see panels

@@ -35,6 +35,7 @@ from perception import (
     perceive_batch,
     segment,
 )
+from perception.blobs import perceive_opencv
 from perception.colours import BIN_OFFSETS, COLOUR_TABLE, class_flags, class_map
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -545,6 +546,7 @@ def assert_same_as_reference(images: np.ndarray, params: SegmentParams = DEFAULT
     got = perceive(images, params)
     assert got.dtype == np.float32
     np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(perceive_opencv(images, params), want)  # the pipeline the kernel replaced
     for image in images:
         assert blob_tuples(segment(image, params)) == reference.segment(image, params)
 
@@ -588,6 +590,35 @@ param_sets = st.builds(
 @given(adversarial_triples(), param_sets)
 def test_perceive_equals_the_reference_on_any_palette_image(images, params):
     assert_same_as_reference(images, params)
+
+
+def test_a_frame_of_single_pixel_runs_grows_the_kernels_scratch():
+    """Every pixel its own run (alternating colours, 80 runs a row, more than the kernel's first guess of
+    8 a row): perceive still equals the reference, under both connectivities, and again after the
+    scratch grew."""
+    colours = np.array([lit("green"), lit("blue")], np.uint8)
+    yy, xx = np.mgrid[:120, :160]
+    board = colours[(xx + yy // 2) % 2]
+    stripes = colours[xx % 2]
+    for params in (SegmentParams(min_width=1, min_height=1, min_area=1), SegmentParams(connectivity=4)):
+        assert_same_as_reference(np.stack([board, stripes, board[::-1].copy()]), params)
+
+
+def test_the_class_table_is_the_hsv_classification_of_every_colour():
+    """perception/runs.py's 2**24-entry table gives each RGB colour the class bit that cv2.cvtColor and
+    class_flags give it (the same functions built it; checked here on 200,000 colours drawn at random and
+    on every material colour)."""
+    from perception.colours import class_flags
+    from perception.runs import rgb_class_table
+
+    table = rgb_class_table()
+    assert table.shape == (1 << 24,) and table.dtype == np.uint8
+    rgb = np.random.default_rng(3).integers(0, 256, (400, 500, 3), dtype=np.uint8)
+    rgb[0, : len(COLOURS)] = [lit(c) for c in COLOURS]
+    want = class_flags(cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV))
+    codes = (rgb[..., 0].astype(np.int64) << 16) | (rgb[..., 1].astype(np.int64) << 8) | rgb[..., 2]
+    np.testing.assert_array_equal(table[codes], want)
+    assert set(np.unique(table).tolist()) == {0, 1, 2, 4, 8}
 
 
 def test_the_same_colour_across_the_boundary_of_two_frames_stays_two_blobs():
