@@ -74,25 +74,3 @@ def test_a_failed_task_ends_the_running_ones_at_once(tmp_path):
         run_tasks(tasks, executor="local", workers=2, progress=False)
     assert mp.active_children() == [] and time.perf_counter() - t0 < 30
     assert not Path(slow).exists()
-
-
-def test_a_ctrl_c_that_python_dropped_still_stops_the_loop():
-    """A KeyboardInterrupt raised while a finalizer runs is dropped by Python ("Exception ignored");
-    the executor's handler counts it, and the loop stops at its next check all the same; the handler it
-    replaced is back afterwards."""
-    import signal
-
-    from watermaze_mj.experiments.executor import _Interrupts
-
-    outer = signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a plain Python process
-    try:
-        with _Interrupts() as interrupts:
-            assert signal.getsignal(signal.SIGINT) == interrupts._handle
-            interrupts.check()  # nothing yet
-            with pytest.raises(KeyboardInterrupt):  # what a finalizer would have swallowed
-                interrupts._handle(signal.SIGINT, None)
-            with pytest.raises(KeyboardInterrupt):
-                interrupts.check()
-        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    finally:
-        signal.signal(signal.SIGINT, outer)

@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import importlib
 import os
-import signal
-import threading
 from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -127,35 +125,6 @@ def _in_dependency_order(tasks: list[Task]) -> list[Task]:
     return out
 
 
-class _Interrupts:
-    """Ctrl-C while the pool runs, counted as well as raised: Python drops a ``KeyboardInterrupt`` that
-    its handler raises while a finalizer or callback runs ("Exception ignored in ..."), and the run
-    would then go on to its end; the loop checks the count after every task and stops all the same.
-    Installed only over Python's default handler, in the main thread."""
-
-    def __init__(self) -> None:
-        self.count = 0
-        self.previous = None
-
-    def __enter__(self) -> "_Interrupts":
-        if (threading.current_thread() is threading.main_thread()
-                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
-            self.previous = signal.signal(signal.SIGINT, self._handle)
-        return self
-
-    def _handle(self, signum, frame) -> None:
-        self.count += 1
-        raise KeyboardInterrupt
-
-    def check(self) -> None:
-        if self.count:
-            raise KeyboardInterrupt
-
-    def __exit__(self, *exc) -> None:
-        if self.previous is not None:
-            signal.signal(signal.SIGINT, self.previous)
-
-
 def _run_local(todo: list[Task], workers: int, bar) -> None:
     pool = process_pool(workers)
     waiting = list(todo)
@@ -168,18 +137,15 @@ def _run_local(todo: list[Task], workers: int, bar) -> None:
             pending[pool.submit(call, t.fn, t.kwargs)] = t
 
     try:
-        with _Interrupts() as interrupts:
+        submit_ready()
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for f in finished:
+                task = pending.pop(f)
+                f.result()
+                unfinished.discard(task.key)
+                bar.update()
             submit_ready()
-            while pending:
-                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-                interrupts.check()
-                for f in finished:
-                    task = pending.pop(f)
-                    f.result()
-                    unfinished.discard(task.key)
-                    bar.update()
-                submit_ready()
-            interrupts.check()
     except BaseException:
         stop_now(pool)
         raise
