@@ -75,12 +75,18 @@ def test_rerun_skips_what_is_done(clean, tmp_path):
     assert before == after
 
 
+def _sigint_default() -> None:
+    """In the child: SIGINT at its default, so that Python installs its KeyboardInterrupt handler (it keeps
+    an inherited SIG_IGN, and something earlier in the same test worker can leave SIGINT ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_a_run_interrupted_by_sigint_and_then_by_sigkill_resumes_to_the_same_csv(clean, tmp_path):
     out = tmp_path / "run"
     done = 0
     for sig in (signal.SIGINT, signal.SIGKILL):
         proc = subprocess.Popen([sys.executable, "-c", RUN, str(out)], stdout=subprocess.DEVNULL,
-                                stderr=subprocess.PIPE, start_new_session=True)
+                                stderr=subprocess.PIPE, start_new_session=True, preexec_fn=_sigint_default)
         deadline = time.time() + 120
         while time.time() < deadline and len(list((out / "results").glob("*.json"))) < done + 3:
             time.sleep(0.05)
