@@ -580,16 +580,27 @@ def _components(images: np.ndarray, n_images: int, height: int,
         b0, b1 = block[i], block[i + 1]
         found += _tile_components(rows[b0:b1], weight[b0:b1], first[b0:b1], i, bands, composite, params,
                                   n_pixels)
+    return _filtered_groups([(i, k, x0, x0 + w, y0, y1, a, s + a * x) for i, k, x0, y0, y1, a, w, s, x in found],
+                            params)
+
+
+def _filtered_groups(found: list[tuple[int, int, int, int, int, int, int, int]],
+                     params: SegmentParams) -> dict[tuple[int, int], list[Row]]:
+    """The blobs that pass the sliver and noise filters, by (image, colour index), from components
+    (image, colour index, x0, x1, y0, y1, area, sum of the columns of its pixels). The centroid is
+    ``c + (column sum - area * c) / area`` with ``c`` the left edge of that colour's crop of the image
+    (the leftmost of its components, filtered or not): exactly what labelling each colour's crop on its
+    own gives (tests/perception_reference.py)."""
     crop_left: dict[tuple[int, int], int] = {}  # left edge of each colour's crop of each image
     for i, k, x0, *_ in found:
         if crop_left.get((i, k), x0 + 1) > x0:
             crop_left[(i, k)] = x0
     min_w, min_h, min_a = params.min_width, params.min_height, params.min_area
     groups: dict[tuple[int, int], list[Row]] = {}
-    for i, k, x0, y0, y1, a, w, s, x in found:
-        if w >= min_w and y1 - y0 >= min_h and a >= min_a:
-            c = crop_left[(i, k)]  # s sums columns from x; the crop's columns start at c
-            groups.setdefault((i, k), []).append((x0, c + (s + a * (x - c)) / a, y0, y1, a, x0 + w))
+    for i, k, x0, x1, y0, y1, a, s in found:
+        if x1 - x0 >= min_w and y1 - y0 >= min_h and a >= min_a:
+            c = crop_left[(i, k)]
+            groups.setdefault((i, k), []).append((x0, c + (s - a * c) / a, y0, y1, a, x1))
     return groups
 
 
@@ -598,17 +609,7 @@ def _run_components(images: np.ndarray, n_images: int, height: int,
     """What ``_components`` returns, by the compiled run-length labelling (perception/runs.py): the same
     blobs, the same rows, bit for bit."""
     found = label_pose(images, n_images, height, params.connectivity).tolist()
-    crop_left: dict[tuple[int, int], int] = {}  # left edge of each colour's mask in each image
-    for i, bit, x0, *_ in found:
-        if crop_left.get((i, bit), x0 + 1) > x0:
-            crop_left[(i, bit)] = x0
-    min_w, min_h, min_a = params.min_width, params.min_height, params.min_area
-    groups: dict[tuple[int, int], list[Row]] = {}
-    for i, bit, x0, x1, y0, y1, a, s in found:
-        if x1 - x0 >= min_w and y1 - y0 >= min_h and a >= min_a:
-            c = crop_left[(i, bit)]  # the centroid as the per-colour crop's labelling gives it
-            groups.setdefault((i, _COLOUR_OF_BIT[bit]), []).append((x0, c + (s - a * c) / a, y0, y1, a, x1))
-    return groups
+    return _filtered_groups([(i, _COLOUR_OF_BIT[bit], *rest) for i, bit, *rest in found], params)
 
 
 def segment(image: np.ndarray, params: SegmentParams = DEFAULT_PARAMS) -> list[Blob]:
