@@ -21,7 +21,7 @@ See docs/navigation.md.
 import os
 
 from navigation import storage
-from navigation.base import ACTION_NAMES, ACTION_TURNS, GOAL, N_ACTIONS, STEP_M, Navigator
+from navigation.base import ACTION_NAMES, ACTION_TURNS, GOAL, N_ACTIONS, NO_NODE, STEP_M, Navigator
 from navigation.graph import NORMALISATIONS, GraphNavigator, Plan
 from navigation.hybrid import HybridNavigator
 from navigation.mdp import MDPNavigator
@@ -56,6 +56,7 @@ __all__ = [
     "ACTION_TURNS",
     "GOAL",
     "N_ACTIONS",
+    "NO_NODE",
     "NORMALISATIONS",
     "NavigatorError",
     "STEP_M",

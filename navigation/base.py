@@ -24,6 +24,10 @@ GOAL: int = -1
 An ordinary ``int`` (never a valid SOFM node id), so it serialises everywhere.
 """
 
+NO_NODE: int = -1
+"""The node a navigator is given when it runs without a SOFM: one that reads no node (the random
+policy, the oracle) accepts it; it equals ``GOAL``, which is never a state to act in."""
+
 N_ACTIONS: int = 5
 """Actions ``0..4``: hard left, left, forward, right, hard right."""
 

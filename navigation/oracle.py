@@ -20,7 +20,7 @@ import os
 import numpy as np
 
 from navigation import storage
-from navigation.base import ACTION_TURNS, N_ACTIONS, STEP_M, Navigator, check_node, check_rng
+from navigation.base import ACTION_TURNS, N_ACTIONS, NO_NODE, STEP_M, Navigator, check_node, check_rng
 from navigation.errors import NavigatorError
 
 D_STEP = 0.1
@@ -151,7 +151,8 @@ class OracleNavigator(Navigator):
         Ties (within ``TIE_MOVES``) go to the action whose new heading points most nearly
         at the platform centre, then to the smaller action.
         """
-        check_node(node, self.n_nodes)
+        if node != NO_NODE:  # NO_NODE: run without a SOFM (it reads no node)
+            check_node(node, self.n_nodes)
         check_rng(rng)
         if pose is not None:
             self.set_pose(pose)

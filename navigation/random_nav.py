@@ -7,7 +7,7 @@ import os
 import numpy as np
 
 from navigation import storage
-from navigation.base import N_ACTIONS, Navigator, check_node, check_rng
+from navigation.base import N_ACTIONS, NO_NODE, Navigator, check_node, check_rng
 
 
 class RandomNavigator(Navigator):
@@ -23,7 +23,8 @@ class RandomNavigator(Navigator):
 
     def act(self, node: int, rng: np.random.Generator) -> int:
         """A uniform action in ``0..4``."""
-        check_node(node, self.n_nodes)
+        if node != NO_NODE:  # NO_NODE: run without a SOFM (it reads no node)
+            check_node(node, self.n_nodes)
         return int(check_rng(rng).integers(N_ACTIONS))
 
     @classmethod

@@ -13,9 +13,12 @@ import argparse
 import time
 from pathlib import Path
 
-from navigation import GraphNavigator, PolicyNavigator, RandomNavigator, TDNavigator
+from navigation import GraphNavigator, load_navigator
 
 from .. import io
+from .. import methods as registry
+from ..errors import InputError
+from ..experiments.navigators import Sources, navigator
 from ..config import to_dict
 from ..experiments.episodes import summarise, write_episodes_csv
 from ..experiments.maps import check_sofm_file, load_sofm, sofm_provenance, train_sofm
@@ -27,9 +30,6 @@ from ..experiments.training import (check_navigator_file, collect_transitions, e
                                     save_transitions, train_td)
 from . import (UsageError, backend_arguments, backends_of, command, input_file, load_cfg, nonneg_int, out_dir,
                pos_int)
-
-NAVIGATORS = ("graph", "td", *RL_ALGOS, "random", "oracle")
-
 
 def _paths(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the outputs (created)")
@@ -48,8 +48,11 @@ def _start(args) -> Path:
     return out_dir(args.out)
 
 
-def _som(args, cfg, out: Path):
-    """The SOFM of ``--som``, or a new ``[sofm]`` map saved in ``out``."""
+def _som(args, cfg, out: Path, needed: bool = True):
+    """The SOFM of ``--som``, or a new ``[sofm]`` map saved in ``out``; None where it is not ``needed``
+    (a navigator that reads no node) and no ``--som`` is given."""
+    if args.som is None and not needed:
+        return None
     if args.som is not None:
         som = load_sofm(args.som)
         check_sofm_file(str(args.som), som, cfg)
@@ -193,50 +196,73 @@ def cmd_train_rl(args) -> None:
 
 
 def _configure_evaluate(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--navigator", choices=NAVIGATORS, required=True)
+    p.add_argument("--navigator", type=navigator_arg, required=True, metavar="METHOD", help=navigator_help())
     p.add_argument("--episodes", type=pos_int, default=None, metavar="N",
                    help="test episodes (default [evaluation] episodes: 1000)")
     p.add_argument("--transitions", type=Path, default=None, metavar="FILE.npz",
-                   help="graph: the transitions file of `watermaze collect`")
+                   help="graph, mdp, hybrid (a method learning from transitions): the file of `watermaze collect`")
     p.add_argument("--size", type=nonneg_int, default=None, metavar="N",
-                   help="graph: use the first N transitions of the file (default all)")
+                   help="with --transitions: use the first N transitions of the file (default all)")
     p.add_argument("--load", type=Path, default=None, metavar="FILE.npz",
-                   help="td, ppo, dqn, ppo-node (or graph): a saved navigator, e.g. td-100000.npz of "
-                        "`watermaze train-td`, ppo-100000.npz of `watermaze train-rl`")
+                   help="td, hybrid (its TD part), ppo, dqn, ppo-node (or graph): a saved navigator, e.g. "
+                        "td-100000.npz of `watermaze train-td`, ppo-100000.npz of `watermaze train-rl`")
     _paths(p)
 
 
+def navigator_arg(text: str) -> str:
+    """argparse type: a registered method (watermaze_mj/methods.py) or ``module:Class``."""
+    try:
+        return registry.get(text.strip()).name if ":" not in text else registry.get(text.strip()).entry_point
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def navigator_help() -> str:
+    return ("a registered method: " + ", ".join(registry.names(plugins=False)) + registry.plugin_note()
+            + "; or a navigator class of your own as module:Class (docs/extending.md)")
+
+
+_FILES = {"transitions": "--transitions FILE.npz (from `watermaze collect`)",
+          "td": "--load FILE.npz (a TD checkpoint from `watermaze train-td`)",
+          "sb3": "--load FILE.npz (from `watermaze train-rl`)",
+          "own": "--load FILE.npz (a navigator it saved)"}
+
+
 def _navigator(args, cfg, som):
-    """(navigator, training size or None) for ``--navigator``."""
-    kind = args.navigator
-    if kind in ("random", "oracle"):
-        if args.load or args.transitions:
-            raise UsageError(f"--navigator {kind} takes neither --load nor --transitions")
-        return (RandomNavigator(som.n_nodes) if kind == "random" else oracle_navigator(cfg)), None
-    if kind == "graph" and args.transitions is not None:
-        if args.load is not None:
+    """(navigator, training size or None) for ``--navigator``, built from the files its method needs
+    (its record's ``needs``: --transitions for random-walk transitions, --load for a checkpoint)."""
+    m = registry.get(args.navigator)
+    needs = set(m.needs)
+    if m.name == "graph" and args.load is not None:  # a saved graph navigator instead of its transitions
+        if args.transitions is not None:
             raise UsageError("--navigator graph takes --transitions FILE.npz or --load FILE.npz, not both")
-        tr = load_transitions(args.transitions, som, cfg)
-        size = len(tr) if args.size is None else args.size
-        return graph_of(cfg, tr, size), size
-    if args.load is None:
-        need = "--transitions FILE.npz (from `watermaze collect`) or --load FILE.npz" if kind == "graph" \
-            else "--load FILE.npz (from `watermaze train-rl`)" if kind in RL_ALGOS \
-            else "--load FILE.npz (from `watermaze train-td`)"
-        raise UsageError(f"--navigator {kind} needs {need}")
-    if args.size is not None:
-        raise UsageError("--size goes with --navigator graph --transitions FILE.npz")
-    if kind in RL_ALGOS:
-        nav = PolicyNavigator.load(args.load, expect_nodes=som.n_nodes if OBSERVATION[kind] == "node" else None)
-        if nav.kind != kind:
-            raise UsageError(f"--load {str(args.load)!r} holds a {nav.kind} policy (it observes {nav.observation}), "
-                             f"not a {kind} one; use --navigator {nav.kind}")
+        if args.size is not None:
+            raise UsageError("--size goes with --navigator graph --transitions FILE.npz")
+        nav = GraphNavigator.load(args.load, expect_nodes=som.n_nodes)
         check_navigator_file(str(args.load), nav, som, cfg)
-        return nav, (nav.provenance or {}).get("rl", {}).get("steps")
-    cls = GraphNavigator if kind == "graph" else TDNavigator
-    nav = cls.load(args.load, expect_nodes=som.n_nodes)
-    check_navigator_file(str(args.load), nav, som, cfg)
-    return nav, (nav.n_transitions if kind == "graph" else None)
+        return nav, nav.n_transitions
+    given = {"transitions": args.transitions is not None, "load": args.load is not None}
+    wanted = {"transitions": "transitions" in needs, "load": bool(needs & {"td", "sb3", "own"})}
+    for flag in ("transitions", "load"):
+        if given[flag] and not wanted[flag]:
+            takes = " and ".join(_FILES[n] for n in m.needs) or "no files"
+            raise UsageError(f"--navigator {m.name} takes {takes}, not --{flag}")
+    missing = [_FILES[n] for n in m.needs if not given["transitions" if n == "transitions" else "load"]]
+    if missing:
+        raise UsageError(f"--navigator {m.name} needs {' and '.join(missing)}")
+    if args.size is not None and not wanted["transitions"]:
+        raise UsageError(f"--size goes with --transitions FILE.npz (a navigator learning from transitions), "
+                         f"not --navigator {m.name}")
+    sources = Sources(args.transitions, lambda n: args.load, lambda name, n: args.load, cfg)
+    size = None
+    if wanted["transitions"]:
+        size = len(sources.transitions(som)) if args.size is None else args.size
+    nav = navigator(m, cfg, som, args.seed, size, sources)
+    if args.load is not None:
+        check_navigator_file(str(args.load), load_navigator(args.load) if m.name == "hybrid" else nav, som, cfg)
+    if "sb3" in needs:
+        size = (nav.provenance or {}).get("rl", {}).get("steps")
+    return nav, size
 
 
 @command("evaluate", "test a navigator (learning off) from uniformly random starts (CSV, JSON)", _configure_evaluate)
@@ -244,18 +270,19 @@ def cmd_evaluate(args) -> None:
     if args.episodes is not None:
         check_memory(f"evaluate --episodes {args.episodes}", args.episodes * BYTES_PER_EPISODE)
     cfg, out = load_cfg(args), _start(args)
-    som = _som(args, cfg, out)
+    som = _som(args, cfg, out, needed=registry.get(args.navigator).reads_node)
     nav, size = _navigator(args, cfg, som)
     n = args.episodes or cfg.evaluation.episodes
     t0 = time.perf_counter()
     eps = evaluate(cfg, som, nav, n, args.seed, backends_of(args), _workers(args), progress=True)
     seconds = time.perf_counter() - t0
-    kind = args.navigator
+    kind = registry.get(args.navigator).name
     write_episodes_csv(out / f"episodes-{kind}.csv", eps)
     print(f"wrote {out / f'episodes-{kind}.csv'}")
     s = summarise(eps)
     _write_json(out / f"evaluate-{kind}.json", {"navigator": kind, "training_size": size,
-                                               **s, **_run_info(args, cfg, seconds)})
+                                               **s, **_run_info(args, cfg, seconds),
+                                               "som": str(args.som) if args.som else ("som.npz" if som else None)})
     ci = "" if s["ci_low"] is None else f" (95% CI {s['ci_low']:.2f}..{s['ci_high']:.2f})"
     print(f"{kind}: {n} episodes, mean moves {s['mean_moves']:.2f}{ci}, "
           f"{s['success_rate']:.1%} reached the platform; {seconds:.1f} s")

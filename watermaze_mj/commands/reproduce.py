@@ -6,22 +6,23 @@ import argparse
 import time
 from pathlib import Path
 
-from ..pipelines.reproduce import DEFAULT_METHODS, METHODS, reproduce
+from .. import methods as registry
+from ..errors import InputError
+from ..pipelines.reproduce import method_refs, reproduce
 from ..pipelines.video import record_trials
 from ..resources import BYTES_PER_EPISODE, check_memory
 from . import (UsageError, backend_arguments, backends_of, command, input_file, load_cfg, nonneg_int, out_dir,
                pos_int, positive)
-from .navigation import NAVIGATORS, _navigator, _paths, _som
+from .navigation import _navigator, _paths, _som, navigator_arg, navigator_help
 
 
 def methods_arg(text: str) -> tuple[str, ...]:
-    """argparse type: ``graph,td,...`` -> a tuple of known methods, each once."""
+    """argparse type: ``graph,td,mypkg.nav:MyNavigator`` -> the methods (watermaze_mj/methods.py), each once."""
     names = tuple(n.strip() for n in text.split(",") if n.strip())
-    unknown = [n for n in names if n not in METHODS]
-    if unknown or not names or len(set(names)) != len(names):
-        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(METHODS)} (each once), "
-                                         f"got {text!r}")
-    return names
+    try:
+        return method_refs(names)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(f"{exc} (got {text!r})") from None
 
 
 def _configure_reproduce(p: argparse.ArgumentParser) -> None:
@@ -37,10 +38,11 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
     p.add_argument("--no-video", action="store_true", help="skip trial.mp4")
     p.add_argument("--no-table1", action="store_true", help="skip Table I and Figs. 3, 4, 7")
-    p.add_argument("--methods", type=methods_arg, default=",".join(DEFAULT_METHODS), metavar="LIST",
-                   help=f"the learners of Fig. 6, comma-separated, from {', '.join(METHODS)} (default "
-                        f"{','.join(DEFAULT_METHODS)}; the deep-RL ones need the [rl] extra; the random policy and the "
-                        "oracle always run)")
+    p.add_argument("--methods", type=methods_arg, default=None, metavar="LIST",
+                   help="the learners of Fig. 6, comma-separated: " + ", ".join(registry.names(learners=True, plugins=False))
+                        + registry.plugin_note() + ", or a navigator class as module:Class (docs/extending.md); default "
+                        f"{','.join(registry.default_methods(plugins=False))}; the deep-RL ones need the [rl] "
+                        "extra; the random policy and the oracle always run")
     p.add_argument("--restart", action="store_true",
                    help="clear the results of --out (made with other settings) and start again; cache/ is kept")
 
@@ -62,7 +64,7 @@ def cmd_reproduce(args) -> None:
 
 
 def _configure_video(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--navigator", choices=NAVIGATORS, required=True)
+    p.add_argument("--navigator", type=navigator_arg, required=True, metavar="METHOD", help=navigator_help())
     p.add_argument("--episodes", type=pos_int, default=3, metavar="N", help="episodes to film (default 3)")
     p.add_argument("--transitions", type=Path, default=None, metavar="FILE.npz",
                    help="graph: the transitions file of `watermaze collect`")
@@ -88,9 +90,10 @@ def cmd_video(args) -> None:
         if isinstance(path, Path):
             input_file(flag, path)
     cfg = load_cfg(args)
-    som = _som(args, cfg, folder)
+    method = registry.get(args.navigator)
+    som = _som(args, cfg, folder, needed=method.reads_node)
     nav, size = _navigator(args, cfg, som)
-    label = args.navigator + (f", {size:,} transitions" if size else "")
+    label = method.name + (f", {size:,} {'steps' if 'sb3' in method.needs else 'transitions'}" if size else "")
     t0 = time.perf_counter()
     frames = record_trials(cfg, som, nav, args.episodes, args.seed, backends_of(args), args.out, label, args.fps)
     print(f"wrote {args.out}: {args.episodes} episodes, {frames} frames; {time.perf_counter() - t0:.1f} s")

@@ -18,9 +18,8 @@ import numpy as np
 from .. import io
 from ..errors import InputError
 
-NO_NODE = -1
-"""The node recorded when no state function is used; also the node after the move onto
-the platform (``navigation.GOAL`` is -1 too)."""
+from navigation.base import NO_NODE  # noqa: E402  the node recorded when no SOFM is used (navigation/base.py);
+# also the node after the move onto the platform (``navigation.GOAL`` is -1 too)
 
 
 @dataclass

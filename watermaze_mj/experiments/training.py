@@ -78,10 +78,10 @@ def check_count(name: str, value, minimum: int = 1) -> int:
     return int(value)
 
 
-def check_nodes(navigator, som: SOFM) -> None:
-    """The navigator was made for the SOFM's number of nodes (or for any)."""
+def check_nodes(navigator, som: SOFM | None) -> None:
+    """The navigator was made for the SOFM's number of nodes (or for any; or it runs without a SOFM)."""
     n = getattr(navigator, "n_nodes", None)
-    if n is not None and n != som.n_nodes:
+    if n is not None and som is not None and n != som.n_nodes:
         raise InputError(f"the {navigator.kind} navigator was made for {n} SOFM nodes, "
                          f"but the SOFM has {som.n_nodes} ({som.rows}x{som.cols}); train it again for this SOFM")
 

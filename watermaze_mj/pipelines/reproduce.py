@@ -31,12 +31,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from navigation import HybridNavigator, RandomNavigator, load_navigator
 from navigation.storage import FORMAT_VERSION as NAVIGATOR_VERSION
 from perception.sofm import FORMAT_VERSION as SOFM_VERSION
 from perception.sofm import SOFM
 
-from .. import io
+from .. import io, methods as registry
 from ..config import Config, check_choice, from_dict, to_dict
 from ..maze import Backends
 from ..seeds import TABLE1_OFFSET
@@ -50,11 +49,11 @@ from ..experiments.runfolder import claim
 from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
 from ..experiments.maps import load_sofm, sofm_provenance
 from ..experiments.metrics import STRATEGIES, episode_metrics
-from ..experiments.rl import RL_ALGOS, policy_provenance, require_sb3, train_rl
+from ..experiments.navigators import Sources, fresh, navigator
+from ..experiments.rl import policy_provenance, require_sb3, train_rl
 from ..experiments.training import FORMAT_VERSION as TRANSITIONS_VERSION
-from ..experiments.training import (collect_transitions, evaluate, graph_of, load_transitions, mdp_of,
-                                    navigator_provenance, oracle_navigator, save_transitions, td_navigator, train_td,
-                                    train_td_seeds)
+from ..experiments.training import (collect_transitions, evaluate, load_transitions, navigator_provenance,
+                                    save_transitions, train_td, train_td_seeds)
 from ..fingerprint import digest, of_file, recorded
 from ..reports.fig6 import aggregate, claims, mdp_check, plot_fig6, write_fig6_csv, write_strategies_csv
 from ..reports.report import git_commit, versions, write_report
@@ -74,10 +73,6 @@ class Scale:
 
 RESULT_VERSION = 2
 """The format of ``results/*.json`` (one Fig. 6 point each; 2: with its diagnostics)."""
-METHODS = ("graph", "td", "hybrid", "mdp", *RL_ALGOS)
-"""The learners of Fig. 6 (``--methods``); the random policy and the oracle are always run."""
-DEFAULT_METHODS = ("graph", "td", "hybrid", "mdp")
-"""The methods run unless ``--methods`` says otherwise (the deep-RL ones are opt-in: the [rl] extra)."""
 DERIVED = ("results", "seed-*", "fig6.csv", "fig6.png", "strategies.csv", "table1.csv", "table1.md", "fig3.png",
            "fig4.png", "fig7.png", "umatrix.png", "trial.mp4", "report.md", "run.json")
 """What a reproduction writes into its folder (``--restart`` removes these; ``cache/`` is kept: its files are
@@ -149,18 +144,37 @@ def task_train_rl(cfg: dict, seed: int, algo: str, steps: int, checkpoints: list
                         "seconds": time.perf_counter() - t0, "fingerprint": of_file(fingerprint, out)})
 
 
+def task_train_own(cfg: dict, seed: int, method: str, moves: int, checkpoints: list[int], backends: Backends,
+                   som: str, folder: str, out: str, fingerprint: str) -> None:
+    """One seed's training run of a method that learns from its own episodes (``learns = "episodes"``,
+    watermaze_mj/methods.py): the TD run's episodes and streams with this method's navigator,
+    ``folder/NAME-N.npz`` per checkpoint (saved by the navigator's own ``save``)."""
+    t0 = time.perf_counter()
+    config, sofm, m = from_dict(cfg), load_sofm(som), registry.get(method)
+    snaps = train_td(config, sofm, moves, seed, backends, checkpoints=checkpoints, navigator=fresh(m, sofm, seed))
+    Path(folder).mkdir(parents=True, exist_ok=True)
+    for n, nav in snaps.items():
+        path = Path(folder) / f"{m.name}-{n}.npz"
+        nav.save(str(path), provenance=navigator_provenance(config, sofm, backends, of_file(fingerprint, path)))
+    io.write_json(out, {"seed": seed, "method": m.name, "moves": moves, "checkpoints": sorted(snaps),
+                        "self_transitions": _self_shares(snaps), "seconds": time.perf_counter() - t0,
+                        "fingerprint": of_file(fingerprint, out)})
+
+
 RESULT_FIELDS = ("method", "training_size", "seed", "mean_moves", "success_rate", "episodes", "ci_low", "ci_high")
 
 
 def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, backends: Backends,
                   seed_dir: str, out: str, fingerprint: str, td_dir: str | None = None, label: str | None = None) -> None:
-    """One Fig. 6 point: ``method`` after ``size`` samples, ``episodes`` test episodes; ``td_dir``: the
-    TD checkpoints' folder (default ``seed_dir/td``); ``label``: the method's name in the row."""
-    config = from_dict(cfg)
+    """One Fig. 6 point: ``method`` (a registered name or ``module:Class``) after ``size`` samples,
+    ``episodes`` test episodes; ``td_dir``: the TD checkpoints' folder (default ``seed_dir/td``);
+    ``label``: the method's name in the row (default its registered name)."""
+    config, m = from_dict(cfg), registry.get(method)
     td_folder = Path(td_dir) if td_dir is not None else Path(seed_dir) / "td"
-    som, nav = _navigator(config, method, size, Path(seed_dir), seed, td_folder)
+    som, nav = _navigator(config, m, size, Path(seed_dir), seed, td_folder)
     t0 = time.perf_counter()
     eps = evaluate(config, som, nav, episodes, seed, backends, workers=1)
+    method = m.name
     row = {"method": label or method, "training_size": size, "seed": seed, **summarise(eps),
            "sim": backends.sim, "camera": backends.camera,
            **strategy_summary(config, eps[: config.evaluation.strategy_episodes]),
@@ -170,12 +184,14 @@ def task_evaluate(cfg: dict, seed: int, method: str, size: int, episodes: int, b
 
 
 def _training_self_share(method: str, size: int, seed_dir: Path, td_dir: Path) -> float | None:
-    """The self-transition share of the training data a point's navigator learned from."""
-    if size == 0 or method in ("random", "oracle", *RL_ALGOS):
+    """The self-transition share of the training data a point's navigator learned from: its
+    first source's (the transitions before the TD run, for the hybrid)."""
+    needs = registry.get(method).needs
+    if size == 0 or not needs or needs[0] == "sb3":
         return None
-    if method == "td":
-        shares = json.loads((td_dir / "done.json").read_text()).get("self_transitions", {})
-        return shares.get(str(size))
+    if needs[0] in ("td", "own"):
+        done = td_dir / "done.json" if needs[0] == "td" else seed_dir / method / "done.json"
+        return json.loads(done.read_text()).get("self_transitions", {}).get(str(size))
     tr = load_transitions(seed_dir / "transitions.npz").head(size)
     return float((tr.nodes == tr.next_nodes).mean())
 
@@ -192,35 +208,11 @@ def strategy_summary(cfg: Config, episodes) -> dict:
             "strategy_episodes": len(ms), "measures": mean}
 
 
-def _td_checkpoint(cfg: Config, td_dir: Path, size: int, som: SOFM):
-    """TD after ``size`` training moves, acting in tests by ``cfg``'s test policy (a test setting)."""
-    nav = load_navigator(td_dir / f"td-{size}.npz", expect_nodes=som.n_nodes)
-    nav.test_policy, nav.test_temperature, nav.test_epsilon = \
-        cfg.td.test_policy, cfg.td.test_temperature, cfg.td.test_epsilon
-    return nav
-
-
-def _navigator(cfg: Config, method: str, size: int, seed_dir: Path, seed: int, td_dir: Path | None = None):
+def _navigator(cfg: Config, method: "registry.Method", size: int, seed_dir: Path, seed: int,
+               td_dir: Path | None = None):
+    """The seed's SOFM and ``method``'s navigator after ``size`` samples (experiments/navigators.py)."""
     som = load_sofm(seed_dir / "som.npz")
-    td_dir = td_dir if td_dir is not None else seed_dir / "td"
-    if method == "graph":
-        tr = load_transitions(seed_dir / "transitions.npz", som)
-        return som, graph_of(cfg, tr, size)
-    if method == "td":
-        return som, _td_checkpoint(cfg, td_dir, size, som)
-    if method == "hybrid":
-        graph = graph_of(cfg, load_transitions(seed_dir / "transitions.npz", som), size)
-        td = _td_checkpoint(cfg, td_dir, size, som)
-        initial = td_navigator(cfg, som.n_nodes, seed).q  # TD's initial values, rebuilt from its seed
-        return som, HybridNavigator.from_parts(graph, td, initial, cfg.graph.hybrid_min_count)
-    if method == "mdp":
-        return som, mdp_of(cfg, load_transitions(seed_dir / "transitions.npz", som), size)
-    if method in RL_ALGOS:
-        return som, load_navigator(seed_dir / method / f"{method}-{size}.npz",
-                                   expect_nodes=som.n_nodes if method == "ppo-node" else None)
-    if method == "random":
-        return som, RandomNavigator(som.n_nodes)
-    return som, oracle_navigator(cfg)
+    return som, navigator(method, cfg, som, seed, size, Sources.of_seed(seed_dir, td_dir))
 
 
 # --------------------------------------------------------------------------- the run
@@ -232,23 +224,46 @@ def run_settings(cfg: Config, sc: Scale, seeds: list[int], backends: Backends, m
         "command": "reproduce", "scale": dataclasses.asdict(sc), "seeds": seeds, "methods": list(methods),
         "backends": {"sim": backends.sim, "camera": backends.camera}, "config": to_dict(cfg),
         "formats": {"results": RESULT_VERSION, "transitions": TRANSITIONS_VERSION, "samples": SAMPLES_VERSION,
-                    "navigator": NAVIGATOR_VERSION, "sofm": SOFM_VERSION}}))
+                    "navigator": NAVIGATOR_VERSION, "sofm": SOFM_VERSION}, **_sources(methods)}))
+
+
+def _sources(methods: tuple[str, ...]) -> dict:
+    """The navigator classes of the methods that are not built in (their code decides the results too)."""
+    outside = {registry.get(m).name: registry.get(m).entry_point for m in methods
+               if registry.get(m).origin != "built-in"}
+    return {"method_classes": outside} if outside else {}
+
+
+def method_refs(methods) -> tuple[str, ...]:
+    """``methods`` checked against the registry (watermaze_mj/methods.py), each once, as the workers will
+    name them: a registered name, or ``module:Class`` for a class named on the command line; the
+    [rl] extra checked where a method needs it. One line naming the method otherwise."""
+    records = [registry.get(m) for m in methods]
+    if not records:
+        raise InputError("methods must name at least one of " + ", ".join(registry.names(learners=True)))
+    seen = [m.name for m in records]
+    twice = sorted({n for n in seen if seen.count(n) > 1})
+    if twice:
+        raise InputError(f"method {twice[0]!r} is named twice")
+    baseline = [m.name for m in records if not m.learner]
+    if baseline:
+        raise InputError(f"method {baseline[0]!r} is a baseline, run beside every reproduction; name learners only")
+    if any(m.extra == "rl" for m in records):
+        require_sb3()
+    return tuple(m.entry_point if m.origin == "named on the command line" else m.name for m in records)
 
 
 def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed: int = 0,
               backends: Backends = Backends(), executor: str = "local", ray_address: str | None = None,
               workers: int | None = None, video: bool = True, table1: bool = True, progress: bool = True,
-              restart: bool = False, methods: tuple[str, ...] = DEFAULT_METHODS) -> dict:
+              restart: bool = False, methods: tuple[str, ...] | None = None) -> dict:
     """Run (or resume) a reproduction into ``out``; returns the run summary written to run.json.
 
     ``scale``: "quick", "paper" or a :class:`Scale` (tests use tiny ones). ``methods``: the learners
-    of Fig. 6 (:data:`METHODS`). A folder that holds a run of other settings is refused unless
-    ``restart`` (``experiments/runfolder.py``)."""
-    methods = tuple(check_choice("method", m, METHODS) for m in methods)
-    if not methods:
-        raise InputError(f"methods must name at least one of {', '.join(METHODS)}")
-    if any(m in RL_ALGOS for m in methods):
-        require_sb3()
+    of Fig. 6, registered names or ``module:Class`` (watermaze_mj/methods.py; default: the registry's
+    defaults); the baselines (random, oracle) always run. A folder that holds a run of other settings is
+    refused unless ``restart`` (``experiments/runfolder.py``)."""
+    methods = method_refs(registry.default_methods() if methods is None else methods)
     sc = scale if isinstance(scale, Scale) else SCALES[check_choice("scale", scale, SCALES)]
     scale = scale if isinstance(scale, str) else "custom"
     out = Path(out)
@@ -313,7 +328,8 @@ def _task_seconds(out: Path, seeds: list[int], rows: list[dict]) -> dict[str, fl
                          if (p := _seed_dir(out, s) / name / "done.json").exists()))
 
     out_s = {"td_training": training("td"), "evaluation": float(sum(r.get("seconds", 0.0) for r in rows))}
-    out_s.update({f"{algo}_training": t for algo in RL_ALGOS if (t := training(algo)) > 0})
+    trained = [m.name for m in registry.methods().values() if {"sb3", "own"} & set(m.needs)]
+    out_s.update({f"{name}_training": t for name in trained if (t := training(name)) > 0})
     for method in sorted({r["method"] for r in rows}):
         out_s[f"evaluation_{method}"] = float(sum(r.get("seconds", 0.0) for r in rows if r["method"] == method))
     return out_s
@@ -366,29 +382,36 @@ def _checkpoint_files(seed_dir: Path, sizes) -> tuple[str, ...]:
 
 
 def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backends: Backends,
-                    run_fp: str, methods: tuple[str, ...] = DEFAULT_METHODS) -> list[Task]:
+                    run_fp: str, methods: tuple[str, ...] = ()) -> list[Task]:
+    """The training tasks the ``methods`` (registered names or ``module:Class``) need (their records' ``needs``):
+    per seed, one collection of random-walk transitions, TD's run, and each Stable-Baselines3 or own-episodes run."""
     top = max(sc.sizes)
     tasks = []
     if top == 0:
         return tasks
-    with_td = "td" in methods or "hybrid" in methods
+    records = [registry.get(m) for m in methods]
+    needs = {n for m in records for n in m.needs}
     for s in seeds:
         d = _seed_dir(out, s)
         common = {"cfg": to_dict(cfg), "seed": s, "backends": backends, "som": str(d / "som.npz")}
-        tasks.append(_task(run_fp, f"collect-{s}", "task_collect", str(d / "transitions.npz"), {**common, "n": top}))
-        for algo in (m for m in methods if m in RL_ALGOS):
-            folder = d / algo
-            tasks.append(_task(run_fp, f"{algo}-train-{s}", "task_train_rl", str(folder / "done.json"),
-                               {**common, "algo": algo, "steps": top, "checkpoints": list(sc.sizes),
-                                "folder": str(folder)},
-                               files=tuple(str(folder / f"{algo}-{n}.npz") for n in sorted(set(sc.sizes)))))
-        if not with_td:
-            continue
-        if _td_key(s, seeds, backends) != TD_LOCKSTEP:
+        if "transitions" in needs:
+            tasks.append(_task(run_fp, f"collect-{s}", "task_collect", str(d / "transitions.npz"), {**common, "n": top}))
+        for ref, m in zip(methods, records):
+            folder = d / m.name
+            files = tuple(str(folder / f"{m.name}-{n}.npz") for n in sorted(set(sc.sizes)))
+            if "sb3" in m.needs:
+                tasks.append(_task(run_fp, f"{m.name}-train-{s}", "task_train_rl", str(folder / "done.json"),
+                                   {**common, "algo": m.name, "steps": top, "checkpoints": list(sc.sizes),
+                                    "folder": str(folder)}, files=files))
+            if "own" in m.needs:
+                tasks.append(_task(run_fp, f"{m.name}-train-{s}", "task_train_own", str(folder / "done.json"),
+                                   {**common, "method": ref, "moves": top, "checkpoints": list(sc.sizes),
+                                    "folder": str(folder)}, files=files))
+        if "td" in needs and _td_key(s, seeds, backends) != TD_LOCKSTEP:
             tasks.append(_task(run_fp, f"td-{s}", "task_train_td", str(d / "td" / "done.json"),
                                {**common, "moves": top, "checkpoints": list(sc.sizes), "folder": str(d / "td")},
                                files=_checkpoint_files(d, sc.sizes)))
-    if with_td and _td_key(seeds[0], seeds, backends) == TD_LOCKSTEP:
+    if "td" in needs and _td_key(seeds[0], seeds, backends) == TD_LOCKSTEP:
         dirs = [_seed_dir(out, s) for s in seeds]
         outs = [str(d / "td" / "done.json") for d in dirs]
         fp = task_fingerprint(run_fp, TD_LOCKSTEP)
@@ -402,23 +425,29 @@ def _training_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backend
     return sorted(tasks, key=lambda t: not (t.key.startswith("td-") or "-train-" in t.key))
 
 
+def _needs(m: "registry.Method", seed: int, td_key: str) -> tuple[str, ...]:
+    """The keys of the training tasks ``m``'s navigator of ``seed`` is built from."""
+    keys = {"transitions": f"collect-{seed}", "td": td_key, "sb3": f"{m.name}-train-{seed}",
+            "own": f"{m.name}-train-{seed}"}
+    return tuple(keys[n] for n in m.needs)
+
+
 def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backends: Backends,
-                      run_fp: str, methods: tuple[str, ...] = DEFAULT_METHODS) -> list[Task]:
+                      run_fp: str, methods: tuple[str, ...] = ()) -> list[Task]:
     tasks = []
-    points = [(m, n) for m in methods for n in sc.sizes] + [("random", 0), ("oracle", 0)]
+    points = [(m, n) for m in methods for n in sc.sizes] + [(b, 0) for b in registry.BASELINES]
     # the costliest first (untrained navigators walk the full 50 moves), so the pool ends evenly
     points.sort(key=lambda p: (p[0] == "oracle", p[1]))
     for s in seeds:
-        for method, n in points:
-            if method in ("td", "hybrid", *RL_ALGOS) and n == 0 and max(sc.sizes) == 0:
+        for ref, n in points:
+            m = registry.get(ref)
+            trained = set(m.needs) & {"td", "sb3", "own"}
+            if trained and n == 0 and max(sc.sizes) == 0:
                 continue
-            path = out / "results" / f"{method}-{n}-seed{s}.json"
-            td_key = _td_key(s, seeds, backends)
-            needs = {"graph": (f"collect-{s}",), "mdp": (f"collect-{s}",), "td": (td_key,),
-                     "hybrid": (f"collect-{s}", td_key),
-                     **{a: (f"{a}-train-{s}",) for a in RL_ALGOS}}.get(method, ()) if max(sc.sizes) > 0 else ()
-            tasks.append(_task(run_fp, f"{method}-{n}-{s}", "task_evaluate", str(path),
-                               {"cfg": to_dict(cfg), "seed": s, "method": method, "size": n,
+            path = out / "results" / f"{m.name}-{n}-seed{s}.json"
+            needs = _needs(m, s, _td_key(s, seeds, backends)) if max(sc.sizes) > 0 else ()
+            tasks.append(_task(run_fp, f"{m.name}-{n}-{s}", "task_evaluate", str(path),
+                               {"cfg": to_dict(cfg), "seed": s, "method": ref, "size": n,
                                 "episodes": sc.episodes, "backends": backends, "seed_dir": str(_seed_dir(out, s))},
                                after=needs))
     return tasks
@@ -440,5 +469,5 @@ def _table1(cfg: Config, out: Path, seed: int, sc: Scale, camera: str, workers: 
 
 
 def _video(cfg: Config, out: Path, seed: int, size: int, backends: Backends, episodes: int) -> None:
-    som, nav = _navigator(cfg, "graph", size, _seed_dir(out, seed), seed)
+    som, nav = _navigator(cfg, registry.get("graph"), size, _seed_dir(out, seed), seed)
     record_trials(cfg, som, nav, episodes, seed, backends, out / "trial.mp4", label=f"graph, {size:,} transitions")

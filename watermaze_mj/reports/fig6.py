@@ -15,14 +15,15 @@ from pathlib import Path
 import numpy as np
 
 from .. import io
+from .. import methods as registry
 from .intervals import t_half_width
 
 PAPER_UNTRAINED = {"graph": 36.2, "td": 36.4}
 PAPER_RANDOM_LIKE = 36.3
 """The paper's untrained navigators, about the level of a random policy in its room."""
 COLUMNS = ("method", "training_size", "seed", "mean_moves", "success_rate", "episodes", "ci_low", "ci_high")
-COLOURS = {"graph": "#1f77b4", "td": "#d62728", "hybrid": "#2ca02c", "mdp": "#9467bd", "ppo": "#ff7f0e",
-           "dqn": "#8c564b", "ppo-node": "#e377c2"}
+COLOURS = registry.colours
+"""Each registered method's colour (watermaze_mj/methods.py)."""
 
 
 @dataclass(frozen=True)
@@ -170,9 +171,7 @@ def _logx(size: int) -> float:
 
 
 def _label(method: str) -> str:
-    return {"graph": "graph search", "td": "TD learning", "hybrid": "hybrid (graph + TD)",
-            "mdp": "mdp (learned model, value iteration)", "ppo": "PPO (SB3, 54-vector)",
-            "dqn": "DQN (SB3, 54-vector)", "ppo-node": "PPO (SB3, SOFM node)"}.get(method, method)
+    return registry.label(method)
 
 
 # --------------------------------------------------------------------------- the paper's claims

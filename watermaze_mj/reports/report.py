@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from .. import io
+from .. import methods as registry
 from ..experiments.metrics import STRATEGIES
 from .fig6 import CLAIM_RULES, MDP_TARGETS, PAPER_RANDOM_LIKE, Claim, Point, hybrid_check, mdp_check, paired, strategy_shares
 
@@ -40,22 +41,20 @@ def git_commit(root: Path | None = None) -> str | None:
         return None
 
 
-LEARNERS = ("graph", "td", "hybrid", "mdp", "ppo", "dqn", "ppo-node")
-"""Every learner a run may hold, in the report's order."""
-OBSERVES = {"graph": "the SOFM node (random-walk transitions counted per node and action)",
-            "td": "the SOFM node (its own training episodes)",
-            "hybrid": "the SOFM node (the graph's counts and TD's values)",
-            "mdp": "the SOFM node (the graph's counts, read as a model)",
-            "ppo": "the 54 panel heights / image height, in [0, 1] (its own training episodes)",
-            "dqn": "the 54 panel heights / image height, in [0, 1] (its own training episodes)",
-            "ppo-node": "the SOFM node, one-hot (its own training episodes)",
-            "random": "nothing", "oracle": "the true pose (privileged)"}
-"""What each method acts on, in words (the report's "What each method observes")."""
+def _learners() -> tuple[str, ...]:
+    """Every registered learner, in the registry's order (watermaze_mj/methods.py)."""
+    return registry.names(learners=True)
+
+
+def _in_order(points) -> list[str]:
+    """The methods of ``points`` that are registered, learners first, then the baselines, in the registry's order."""
+    return sorted({m for m, _ in points if m in registry.methods()}, key=registry.order_key)
 
 
 def fig6_table(points: dict[tuple[str, int], Point]) -> str:
-    sizes = sorted({s for (m, s) in points if m in LEARNERS})
-    methods = [m for m in LEARNERS if any(k[0] == m for k in points)]
+    learners = _learners()
+    sizes = sorted({s for (m, s) in points if m in learners})
+    methods = [m for m in _in_order(points) if m in learners]
     lines = ["| training size | " + " | ".join(f"{m}: mean moves [95 % CI]" for m in methods) + " |",
              "|---|" + "---|" * len(methods)]
     for s in sizes:
@@ -118,7 +117,7 @@ def write_report(out: Path, *, scale: str, seeds: list[int], sim: str, camera: s
 def _baseline_lines(rows: list[dict]) -> list[str]:
     """The learners against the random policy, paired, at 1000 samples (how far above chance they are)."""
     lines = []
-    for m in LEARNERS:
+    for m in _learners():
         d = paired(rows, (m, 1000), ("random", 0))
         if d is not None:
             lines.append(f"- {m} at 1000 samples minus the random policy: {d.text()} moves")
@@ -148,8 +147,7 @@ def _diagnostics_section(rows: list[dict]) -> list[str]:
                                                                             for i, (_, text) in enumerate(DIAGNOSTICS)) + ".",
              "", "| method | training size | " + " | ".join(str(i + 1) for i in range(len(DIAGNOSTICS))) + " |",
              "|---|---|" + "---|" * len(DIAGNOSTICS)]
-    order = {m: k for k, m in enumerate((*LEARNERS, "random", "oracle"))}
-    for (m, n), ds in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 99), kv[0][1])):
+    for (m, n), ds in sorted(groups.items(), key=lambda kv: (registry.order_key(kv[0][0]), kv[0][1])):
         lines.append(f"| {m} | {n:,} | " + " | ".join(cell([d.get(k) for d in ds]) for k, _ in DIAGNOSTICS) + " |")
     return lines
 
@@ -189,15 +187,9 @@ def _hybrid_section(points) -> list[str]:
 
 
 def _observes_section(points) -> list[str]:
-    run = [m for m in (*LEARNERS, "random", "oracle") if any(k[0] == m for k in points)]
+    table = registry.methods()
     lines = ["", "## What each method observes", "", "| method | acts on | training size N is |", "|---|---|---|"]
-    budget = {"graph": "N random-walk transitions", "hybrid": "N transitions and the N-move TD checkpoint",
-              "mdp": "N random-walk transitions", "td": "N moves of its own training episodes",
-              "ppo": "N environment steps of its own (Stable-Baselines3, docs/rl.md)",
-              "dqn": "N environment steps of its own (Stable-Baselines3, docs/rl.md)",
-              "ppo-node": "N environment steps of its own (Stable-Baselines3, docs/rl.md)",
-              "random": "-", "oracle": "-"}
-    lines += [f"| {m} | {OBSERVES.get(m, '')} | {budget.get(m, '')} |" for m in run]
+    lines += [f"| {m} | {table[m].observes} | {table[m].budget} |" for m in _in_order(points)]
     return lines
 
 
