@@ -228,21 +228,19 @@ _FILES = {"transitions": "--transitions FILE.npz (from `watermaze collect`)",
           "own": "--load FILE.npz (a navigator it saved)"}
 
 
-def _navigator(args, cfg, som):
-    """(navigator, training size or None) for ``--navigator``, built from the files its method needs
-    (its record's ``needs``: --transitions for random-walk transitions, --load for a checkpoint)."""
+def check_files(args) -> registry.Method:
+    """``--navigator``'s method, once its files are known to be the ones it is built from (its record's
+    ``needs``: --transitions for random-walk transitions, --load for a checkpoint): checked before any
+    map is trained."""
     m = registry.get(args.navigator)
-    needs = set(m.needs)
     if m.name == "graph" and args.load is not None:  # a saved graph navigator instead of its transitions
         if args.transitions is not None:
             raise UsageError("--navigator graph takes --transitions FILE.npz or --load FILE.npz, not both")
         if args.size is not None:
             raise UsageError("--size goes with --navigator graph --transitions FILE.npz")
-        nav = GraphNavigator.load(args.load, expect_nodes=som.n_nodes)
-        check_navigator_file(str(args.load), nav, som, cfg)
-        return nav, nav.n_transitions
+        return m
     given = {"transitions": args.transitions is not None, "load": args.load is not None}
-    wanted = {"transitions": "transitions" in needs, "load": bool(needs & {"td", "sb3", "own"})}
+    wanted = {"transitions": "transitions" in m.needs, "load": bool(set(m.needs) & {"td", "sb3", "own"})}
     for flag in ("transitions", "load"):
         if given[flag] and not wanted[flag]:
             takes = " and ".join(_FILES[n] for n in m.needs) or "no files"
@@ -253,14 +251,24 @@ def _navigator(args, cfg, som):
     if args.size is not None and not wanted["transitions"]:
         raise UsageError(f"--size goes with --transitions FILE.npz (a navigator learning from transitions), "
                          f"not --navigator {m.name}")
+    return m
+
+
+def _navigator(args, cfg, som):
+    """(navigator, training size or None) for ``--navigator`` (files checked by :func:`check_files`)."""
+    m = check_files(args)
+    if m.name == "graph" and args.load is not None:
+        nav = GraphNavigator.load(args.load, expect_nodes=som.n_nodes)
+        check_navigator_file(str(args.load), nav, som, cfg)
+        return nav, nav.n_transitions
     sources = Sources(args.transitions, lambda n: args.load, lambda name, n: args.load, cfg)
     size = None
-    if wanted["transitions"]:
+    if "transitions" in m.needs:
         size = len(sources.transitions(som)) if args.size is None else args.size
     nav = navigator(m, cfg, som, args.seed, size, sources)
     if args.load is not None:
         check_navigator_file(str(args.load), load_navigator(args.load) if m.name == "hybrid" else nav, som, cfg)
-    if "sb3" in needs:
+    if "sb3" in m.needs:
         size = (nav.provenance or {}).get("rl", {}).get("steps")
     return nav, size
 
@@ -270,7 +278,7 @@ def cmd_evaluate(args) -> None:
     if args.episodes is not None:
         check_memory(f"evaluate --episodes {args.episodes}", args.episodes * BYTES_PER_EPISODE)
     cfg, out = load_cfg(args), _start(args)
-    som = _som(args, cfg, out, needed=registry.get(args.navigator).reads_node)
+    som = _som(args, cfg, out, needed=check_files(args).reads_node)
     nav, size = _navigator(args, cfg, som)
     n = args.episodes or cfg.evaluation.episodes
     t0 = time.perf_counter()

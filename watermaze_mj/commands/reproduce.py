@@ -13,7 +13,7 @@ from ..pipelines.video import record_trials
 from ..resources import BYTES_PER_EPISODE, check_memory
 from . import (UsageError, backend_arguments, backends_of, command, input_file, load_cfg, nonneg_int, out_dir,
                pos_int, positive)
-from .navigation import _navigator, _paths, _som, navigator_arg, navigator_help
+from .navigation import _navigator, _paths, _som, check_files, navigator_arg, navigator_help
 
 
 def methods_arg(text: str) -> tuple[str, ...]:
@@ -90,7 +90,7 @@ def cmd_video(args) -> None:
         if isinstance(path, Path):
             input_file(flag, path)
     cfg = load_cfg(args)
-    method = registry.get(args.navigator)
+    method = check_files(args)
     som = _som(args, cfg, folder, needed=method.reads_node)
     nav, size = _navigator(args, cfg, som)
     label = method.name + (f", {size:,} {'steps' if 'sb3' in method.needs else 'transitions'}" if size else "")

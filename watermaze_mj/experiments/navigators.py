@@ -11,6 +11,7 @@ the method's own checkpoint files. Built-in methods name their builder in their 
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -134,9 +135,10 @@ def fresh(method: Method, som, seed: int):
     constructor takes a seed."""
     cls = method.navigator_class()
     try:
-        return cls(_nodes(som), seed=seed)
-    except TypeError:
-        return cls(_nodes(som))
+        takes_seed = "seed" in inspect.signature(cls).parameters
+    except (TypeError, ValueError):  # a class whose signature cannot be read: called with the node count alone
+        takes_seed = False
+    return cls(_nodes(som), seed=seed) if takes_seed else cls(_nodes(som))
 
 
 def generic(method: Method, cfg: Config, som, seed: int, size: int | None, sources: Sources):
