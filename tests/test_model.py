@@ -16,7 +16,8 @@ def model():
 
 
 def test_xml_scene_compiles_as_is():
-    m = mujoco.MjModel.from_xml_path(str(world.SCENE_PATH))
+    with world.scene_path() as path:
+        m = mujoco.MjModel.from_xml_path(str(path))
     assert m.ncam == 4 and m.nu == 2
 
 
@@ -116,7 +117,8 @@ def test_rangefinder_fan_covers_minus_90_to_plus_90(model):
 
 def test_xml_defaults_equal_the_default_config():
     """room.xml's panels and platform are what default.toml builds: the two cannot drift apart."""
-    xml = mujoco.MjModel.from_xml_path(str(world.SCENE_PATH))
+    with world.scene_path() as path:
+        xml = mujoco.MjModel.from_xml_path(str(path))
     built = world.build_model(Config.default())
     for i in range(xml.ngeom):
         g = xml.geom(i)

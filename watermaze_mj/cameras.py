@@ -1,7 +1,7 @@
 """The one place that owns OpenGL: offscreen renderers for the robot's three cameras and the map.
 
 Rendering uses fast settings (docs/ARCHITECTURE.md, "Rendering"): no shadows,
-no multisampling, set in ``models/scene.xml`` (about 70 times faster on
+no multisampling, set in ``watermaze_mj/models/scene.xml`` (about 70 times faster on
 llvmpipe); it never draws the range finder's rays (they put phantom yellow
 blobs in the images) and never draws the platform (site group 4) in the
 robot's view.

@@ -1,15 +1,25 @@
 """Load the one MJCF model and vary it from the config with ``mujoco.MjSpec``.
 
-``models/scene.xml`` holds the default room and robot. :func:`build_spec`
-rebuilds what the config controls (room size, panels, platform, cameras,
-range finder fan, timestep) in code, so that variants never copy XML.
+``watermaze_mj/models/scene.xml`` holds the default room and robot; it
+includes ``materials.xml``, ``room.xml`` and ``robot.xml`` beside it. The
+folder is package data (pyproject.toml), so a wheel or a non-editable
+``pip install .`` carries it, and it is found with ``importlib.resources``
+(:func:`scene_path`), never from the source tree's layout. MuJoCo resolves
+``<include file=...>`` relative to the file it parses, so the folder must lie
+on disk: :func:`scene_path` hands out a real path (``importlib.resources.as_file``).
+:func:`build_spec` rebuilds what the config controls (room size, panels,
+platform, cameras, range finder fan, timestep) in code, so that variants never
+copy XML.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
+from typing import Iterator
 
 from . import _gl  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 import mujoco
@@ -17,8 +27,8 @@ import numpy as np
 
 from .config import Config, WALLS
 
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
-SCENE_PATH = MODELS_DIR / "scene.xml"
+MODELS = "models"  # the MJCF folder inside the package (package data)
+SCENE = "scene.xml"  # the file to parse; it includes the others of the folder
 CAMERAS = ("cam_left", "cam_forward", "cam_right")
 WALL_THICKNESS = 0.1  # m
 OVERHEAD_GROUP = 4  # geoms and sites drawn only in the top-down view (panel strips, the platform)
@@ -62,9 +72,23 @@ def panel_layout(cfg: Config) -> list[Panel]:
     return panels
 
 
+@contextlib.contextmanager
+def scene_path() -> Iterator[Path]:
+    """The path of ``scene.xml`` on disk, inside the installed package, for the block's duration.
+
+    An installed package (a wheel, ``pip install .``, an editable install)
+    lies on disk and the path is the package's own file; a package imported
+    from a zip archive is extracted to a temporary folder that lives as long
+    as the block (on Python 3.12 and later: 3.11's ``as_file`` takes files only).
+    """
+    with resources.as_file(resources.files(__package__).joinpath(MODELS)) as models:
+        yield Path(models) / SCENE
+
+
 def build_spec(cfg: Config) -> mujoco.MjSpec:
     """The scene as an editable spec, varied to match ``cfg``."""
-    spec = mujoco.MjSpec.from_file(str(SCENE_PATH))
+    with scene_path() as path:  # the includes are read here; the spec needs no file afterwards
+        spec = mujoco.MjSpec.from_file(str(path))
     spec.option.timestep = cfg.motion.timestep
     _set_room(spec, cfg)
     _set_panels(spec, cfg)

@@ -47,8 +47,9 @@ NODE_SIZE = (12.0, 5.6)  # inches: 1200 x 560 pixels
 UMATRIX_SIZE = (6.4, 5.2)  # inches: 640 x 520 pixels
 CAMERA_NAMES = ("left", "forward", "right")
 TERCILE_COLOURS = ((0.0, 0.0, 0.0), (0.45, 0.45, 0.45), (0.72, 0.72, 0.72))
-"""RGB in [0, 1] of the closest, middle and farthest third of a node's vectors (Figs. 4, 7): greys, which
-no panel colour (:data:`BIN_RGB`, ``models/materials.xml``) comes near; the closer, the darker."""
+"""RGB in [0, 1] of the closest, middle and farthest third of a node's vectors (Figs. 4, 7): greys,
+which no panel colour (:data:`BIN_RGB`, ``watermaze_mj/models/materials.xml``) comes near; the closer,
+the darker."""
 TERCILE_NAMES = ("closest third", "middle third", "farthest third")
 ARROW_M = 0.3  # arrow length in the room, m
 
