@@ -44,9 +44,24 @@ def _load_commands() -> None:
         importlib.import_module(f"{commands.__name__}.{info.name}")
 
 
+class _Version(argparse.Action):
+    """``--version``: the installed distribution's version (pyproject.toml takes it from
+    ``watermaze_mj.__version__``), read only when asked: importing importlib.metadata costs tens of ms."""
+
+    def __init__(self, option_strings, dest, **_):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS,
+                         help="print the version (watermaze-mj X.Y.Z) and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from importlib import metadata  # here, not at the top: only --version pays for it
+        print(f"watermaze-mj {metadata.version('watermaze-mj')}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     _load_commands()
     parser = _Parser(prog="watermaze", description="watermaze-mj: the robot Morris water maze of Busch et al. (ICRA 2007) in MuJoCo")
+    parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, (help_, fn) in COMMANDS.items():
         p = sub.add_parser(name, help=help_, description=help_)
