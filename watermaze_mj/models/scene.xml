@@ -1,5 +1,6 @@
 <!-- The water maze: the room and the robot, with render settings fast on
-     software OpenGL (no shadows, no multisampling: NOTES-mujoco.md). -->
+     software OpenGL (no shadows, no multisampling: docs/ARCHITECTURE.md,
+     "Rendering facts the code relies on"). -->
 <mujoco model="watermaze">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.01" integrator="implicitfast" cone="elliptic"/>
