@@ -15,61 +15,36 @@ its episode: ``act(node, rng, moves_left=k)``; one whose ``uses_vector`` is true
 policy observing the panel heights) is given the episode's current 54-vector:
 ``act(node, rng, vector=v)``.
 
+The names below are imported from their modules when first used (PEP 562), so that
+``import navigation`` (or ``from navigation.errors import NavigatorError``) costs nothing until
+a navigator is: ``navigation.GraphNavigator`` imports ``navigation.graph`` (and networkx).
+
 See docs/navigation.md.
 """
 
-import os
+import importlib
 
-from navigation import storage
-from navigation.base import ACTION_NAMES, ACTION_TURNS, GOAL, N_ACTIONS, NO_NODE, STEP_M, Navigator
-from navigation.graph import NORMALISATIONS, GraphNavigator, Plan
-from navigation.hybrid import HybridNavigator
-from navigation.mdp import MDPNavigator
-from navigation.oracle import OracleNavigator
-from navigation.policy import POLICY_KINDS, PolicyNavigator
-from navigation.random_nav import RandomNavigator
-from navigation.td import TDNavigator
-from navigation.errors import NavigatorError
-
-REGISTRY: dict[str, type[Navigator]] = {c.kind: c for c in (GraphNavigator, TDNavigator, RandomNavigator,
-                                                            OracleNavigator, MDPNavigator)}
-REGISTRY.update({kind: PolicyNavigator for kind in POLICY_KINDS})  # one class, its kind per file
-"""The navigators that can be saved, by the ``kind`` in their files."""
-
-
-def load_navigator(path: str | os.PathLike, expect_nodes: int | None = None) -> Navigator:
-    """Load any saved navigator, dispatching on the ``kind`` in its header (:data:`REGISTRY`).
-
-    ``expect_nodes``: when given, a file made for another number of SOFM nodes is a
-    one-line ValueError.
-    """
-    header, _ = storage.read_navigator(path)
-    kind = header.get("kind")
-    if kind not in REGISTRY:
-        listed = ", ".join(f"'{k}'" for k in sorted(REGISTRY))
-        raise NavigatorError(f"{os.fspath(path)!r}: unknown navigator kind {kind!r}; choose from {listed}")
-    return REGISTRY[kind].load(path, expect_nodes=expect_nodes)
+_WHERE = {
+    "ACTION_NAMES": "base", "ACTION_TURNS": "base", "GOAL": "base", "N_ACTIONS": "base", "NO_NODE": "base",
+    "STEP_M": "base", "Navigator": "base",
+    "NORMALISATIONS": "graph", "GraphNavigator": "graph", "Plan": "graph",
+    "HybridNavigator": "hybrid",
+    "MDPNavigator": "mdp",
+    "OracleNavigator": "oracle",
+    "POLICY_KINDS": "policy", "PolicyNavigator": "policy",
+    "RandomNavigator": "random_nav",
+    "TDNavigator": "td",
+    "NavigatorError": "errors",
+    "REGISTRY": "loading", "load_navigator": "loading",
+}
+"""Each public name and the module of this package that defines it."""
 
 
-__all__ = [
-    "ACTION_NAMES",
-    "ACTION_TURNS",
-    "GOAL",
-    "N_ACTIONS",
-    "NO_NODE",
-    "NORMALISATIONS",
-    "NavigatorError",
-    "STEP_M",
-    "GraphNavigator",
-    "HybridNavigator",
-    "MDPNavigator",
-    "POLICY_KINDS",
-    "PolicyNavigator",
-    "Navigator",
-    "OracleNavigator",
-    "Plan",
-    "REGISTRY",
-    "RandomNavigator",
-    "TDNavigator",
-    "load_navigator",
-]
+def __getattr__(name: str):
+    """A public name, imported from its module (:data:`_WHERE`) when first used."""
+    if name in _WHERE:
+        return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = sorted(_WHERE)

@@ -20,7 +20,7 @@ MAX_FUNCTION_LEVEL = 10
 LAYERS = [
     ("perception", "navigation"),
     ("watermaze_mj._gl", "watermaze_mj.errors", "watermaze_mj.config", "watermaze_mj.io", "watermaze_mj.seeds",
-     "watermaze_mj.fingerprint", "watermaze_mj.resources", "watermaze_mj.methods"),
+     "watermaze_mj.fingerprint", "watermaze_mj.resources", "watermaze_mj.methods", "watermaze_mj.registration"),
     ("watermaze_mj.world",),
     ("watermaze_mj.robot", "watermaze_mj.analytic", "watermaze_mj.cameras"),
     ("watermaze_mj.task", "watermaze_mj.maze"),

@@ -11,37 +11,56 @@ Every command takes ``--config FILE.toml`` and ``--seed N``. Exit codes:
   or a bug: any other exception, with its traceback;
 - 130: interrupted (Ctrl-C); what was written so far is kept and a rerun resumes.
 
-The commands themselves live in :mod:`watermaze_mj.commands`, one module per group.
+The commands themselves live in :mod:`watermaze_mj.commands`, one module per group, listed
+in its registry (``COMMANDS``) by name: a command's module, and what it imports (the simulator,
+torch), is imported when that command is parsed, so ``watermaze --help`` and ``--version``
+import neither (``tests/test_imports.py``). The errors caught below come from leaf modules.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import pkgutil
 import sys
-from typing import Sequence
+from typing import Callable, Sequence
 
-from navigation import NavigatorError
-from perception import PerceptionError
+from navigation.errors import NavigatorError
+from perception.errors import PerceptionError
 
-from . import commands
 from ._gl import GLError
 from .commands import COMMANDS, UsageError, common_arguments
-from .errors import InputError
-from .robot import SimulationError
+from .errors import InputError, SimulationError
 
 EXIT_USAGE = 2
 
 
 class _Parser(argparse.ArgumentParser):
+    """One line on bad input; a command's parser gets its arguments (``configure``) when it is
+    first used, to parse or to print its help."""
+
+    def __init__(self, *args, configure: Callable[[argparse.ArgumentParser], None] | None = None, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._configure = configure
+
+    def _configured(self) -> None:
+        if self._configure is not None:
+            configure, self._configure = self._configure, None
+            common_arguments(self)
+            configure(self)
+
+    def parse_known_args(self, args=None, namespace=None):
+        self._configured()
+        return super().parse_known_args(args, namespace)
+
+    def format_usage(self) -> str:
+        self._configured()
+        return super().format_usage()
+
+    def format_help(self) -> str:
+        self._configured()
+        return super().format_help()
+
     def error(self, message: str) -> None:  # one line, not usage + error
         raise UsageError(f"{self.prog}: {message}")
-
-
-def _load_commands() -> None:
-    for info in pkgutil.iter_modules(commands.__path__):
-        importlib.import_module(f"{commands.__name__}.{info.name}")
 
 
 class _Version(argparse.Action):
@@ -59,14 +78,12 @@ class _Version(argparse.Action):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    _load_commands()
+    """The ``watermaze`` parser: every command of ``COMMANDS``, each given its arguments when parsed."""
     parser = _Parser(prog="watermaze", description="watermaze-mj: the robot Morris water maze of Busch et al. (ICRA 2007) in MuJoCo")
     parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, (help_, fn) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_, description=help_)
-        common_arguments(p)
-        fn.configure(p)
+        sub.add_parser(name, help=help_, description=help_, configure=fn.configure)
     return parser
 
 

@@ -4,7 +4,9 @@ Each is one line that names what is wrong and what is allowed. The command line
 prints it and exits with code 2 (``watermaze_mj/cli.py``); any other exception
 is a bug, and keeps its traceback. ``perception`` and ``navigation`` have their
 own (``PerceptionError``, ``NavigatorError``), since they import nothing of this
-package; the command line treats them alike.
+package; the command line treats them alike. :class:`SimulationError` (exit code 1) is
+not bad input: it lives here so that the command line catches it without importing the
+simulator.
 """
 
 import sys
@@ -17,6 +19,10 @@ class InputError(ValueError):
 class OutputError(InputError):
     """A file that cannot be written (a full or read-only disk, a folder in the way, no permission,
     a closed pipe): one line naming the file. Nothing is left half-written."""
+
+
+class SimulationError(RuntimeError):
+    """MuJoCo reported an instability (a warning counter went up); raised by ``watermaze_mj.robot``."""
 
 
 def warn(message: str) -> None:

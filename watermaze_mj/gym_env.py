@@ -59,10 +59,9 @@ from .frames import Caption, FrameMaker
 from .maze import Backends, BatchedMaze
 from .task import Task, random_start
 from .errors import InputError
+from .registration import ENV_ID, FAST_ENV_ID, register  # noqa: F401  (the ids, registered by watermaze_mj)
 
 OBSERVATIONS = ("vector", "normalised", "images", "both", "node")
-ENV_ID = "WaterMaze-v0"
-FAST_ENV_ID = "WaterMazeFast-v0"
 VECTOR_KINDS = ("vector", "normalised", "node")  # what the analytic camera can give
 
 
@@ -304,14 +303,3 @@ class WaterMazeVectorEnv(VectorEnv):
         if self._observe.nodes is not None:
             info["node"] = self._observe.nodes.copy()
         return info
-
-
-def register() -> None:
-    """Register ``WaterMaze-v0`` and ``WaterMazeFast-v0`` (the fast path) with Gymnasium."""
-    if ENV_ID not in gym.registry:
-        gym.register(id=ENV_ID, entry_point="watermaze_mj.gym_env:WaterMazeEnv",
-                     vector_entry_point="watermaze_mj.gym_env:WaterMazeVectorEnv", max_episode_steps=None)
-    if FAST_ENV_ID not in gym.registry:
-        gym.register(id=FAST_ENV_ID, entry_point="watermaze_mj.gym_env:WaterMazeEnv",
-                     vector_entry_point="watermaze_mj.gym_env:WaterMazeVectorEnv", max_episode_steps=None,
-                     kwargs={"sim": "kinematic", "camera": "analytic"})

@@ -6,11 +6,10 @@ import argparse
 import time
 from pathlib import Path
 
-from ..maze import FAST, Backends
+from ..maze import CAMERAS, FAST, SIMS, Backends
 from ..pipelines.protocols import PROTOCOLS, ProtocolSettings, run_protocol
 from ..pipelines.sensitivity import Grid, run_sensitivity
-from . import (CAMERA_HELP, CAMERAS, SIM_HELP, SIMS, UsageError, command, finite, load_cfg, nonneg_int, out_dir,
-               pos_int)
+from . import CAMERA_HELP, SIM_HELP, UsageError, finite, load_cfg, nonneg_int, out_dir, pos_int
 
 STUDIES = (*PROTOCOLS, "sensitivity")
 
@@ -63,8 +62,6 @@ def _backends(args, default: Backends) -> Backends:
     return Backends(args.sim or default.sim, args.camera or default.camera)
 
 
-@command("experiment", "studies beyond the paper: reversal, probe trials, delayed matching-to-place, and the "
-                       "sensitivity of graph vs TD to the paper's readings", _configure)
 def cmd_experiment(args) -> None:
     if args.name == "sensitivity":
         return _sensitivity(args)

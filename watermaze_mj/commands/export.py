@@ -9,10 +9,11 @@ from ..errors import InputError, OutputError
 from ..experiments.episodes import EPISODE_COLUMNS, episodes_from_csv
 from ..experiments.export import FORMATS, export
 from ..experiments.pathfinder import FRAME_RATE
-from . import UsageError, command, input_file, load_cfg, out_dir
+from . import UsageError, input_file, load_cfg, out_dir
 
 
 def _configure(p: argparse.ArgumentParser) -> None:
+    p.description += f" ({FRAME_RATE:g} Hz)"  # here: `watermaze --help`'s line is written without this module
     p.add_argument("--format", choices=FORMATS, required=True,
                    help="pathfinder (jsl-pathfinder 1.5.0, ezTrack layout) or rtrack (Rtrack's raw.csv)")
     p.add_argument("--episodes", type=Path, required=True, metavar="FILE.csv",
@@ -21,8 +22,6 @@ def _configure(p: argparse.ArgumentParser) -> None:
                    help="folder for the tracks and the sidecar (created)")
 
 
-@command("export", "a trajectory CSV as per-episode tracks for Pathfinder or Rtrack, with a sidecar of the pool "
-                   f"and goal in the tool's units ({FRAME_RATE:g} Hz)", _configure)
 def cmd_export(args) -> None:
     cfg = load_cfg(args)
     path = input_file("episodes", args.episodes)

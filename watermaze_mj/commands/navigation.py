@@ -28,7 +28,7 @@ from ..resources import BYTES_PER_EPISODE, BYTES_PER_TRANSITION, check_memory
 from ..experiments.training import (check_navigator_file, collect_transitions, evaluate, graph_of, load_transitions,
                                     navigator_provenance, oracle_navigator,
                                     save_transitions, train_td)
-from . import (UsageError, backend_arguments, backends_of, command, input_file, load_cfg, nonneg_int, out_dir,
+from . import (UsageError, backend_arguments, backends_of, input_file, load_cfg, nonneg_int, out_dir,
                pos_int)
 
 def _paths(p: argparse.ArgumentParser) -> None:
@@ -86,8 +86,6 @@ def _configure_collect(p: argparse.ArgumentParser) -> None:
     _paths(p)
 
 
-@command("collect", "record transitions of random-action walks for the graph navigator (npz, CSV)",
-         _configure_collect)
 def cmd_collect(args) -> None:
     check_memory(f"collect --transitions {args.transitions}", args.transitions * BYTES_PER_TRANSITION)
     cfg, out = load_cfg(args), _start(args)
@@ -128,7 +126,6 @@ def _configure_train_td(p: argparse.ArgumentParser) -> None:
     _paths(p)
 
 
-@command("train-td", "train the TD navigator on its own episodes (npz per checkpoint, CSV)", _configure_train_td)
 def cmd_train_td(args) -> None:
     check_memory(f"train-td --moves {args.moves}", args.moves * BYTES_PER_TRANSITION)
     cfg, out = load_cfg(args), _start(args)
@@ -163,8 +160,6 @@ def _configure_train_rl(p: argparse.ArgumentParser) -> None:
     _paths(p)
 
 
-@command("train-rl", "train a deep-RL agent (Stable-Baselines3: ppo, dqn, ppo-node; the [rl] extra); a numpy "
-                     "policy per checkpoint", _configure_train_rl)
 def cmd_train_rl(args) -> None:
     require_sb3()
     cfg, out = load_cfg(args), _start(args)
@@ -273,7 +268,6 @@ def _navigator(args, cfg, som):
     return nav, size
 
 
-@command("evaluate", "test a navigator (learning off) from uniformly random starts (CSV, JSON)", _configure_evaluate)
 def cmd_evaluate(args) -> None:
     if args.episodes is not None:
         check_memory(f"evaluate --episodes {args.episodes}", args.episodes * BYTES_PER_EPISODE)

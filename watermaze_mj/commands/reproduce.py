@@ -11,7 +11,7 @@ from ..errors import InputError
 from ..pipelines.reproduce import method_refs, reproduce
 from ..pipelines.video import record_trials
 from ..resources import BYTES_PER_EPISODE, check_memory
-from . import (UsageError, backend_arguments, backends_of, command, input_file, load_cfg, nonneg_int, out_dir,
+from . import (UsageError, backend_arguments, backends_of, input_file, load_cfg, nonneg_int, out_dir,
                pos_int, positive)
 from .navigation import _navigator, _paths, _som, check_files, navigator_arg, navigator_help
 
@@ -47,8 +47,6 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
                    help="clear the results of --out (made with other settings) and start again; cache/ is kept")
 
 
-@command("reproduce", "the main job: Fig. 6, Table I, the figures, a trial video and report.md (resumable)",
-         _configure_reproduce)
 def cmd_reproduce(args) -> None:
     cfg, out = load_cfg(args), out_dir(args.out)
     t0 = time.perf_counter()
@@ -78,8 +76,6 @@ def _configure_video(p: argparse.ArgumentParser) -> None:
             action.metavar, action.help = "FILE.mp4|FILE.gif", "the video file (.mp4 or .gif)"
 
 
-@command("video", "a video of test episodes: top-down map, trajectory, the three cameras, one frame per move",
-         _configure_video)
 def cmd_video(args) -> None:
     check_memory(f"video --episodes {args.episodes}", args.episodes * BYTES_PER_EPISODE)
     if args.out.suffix not in (".mp4", ".gif"):

@@ -11,7 +11,7 @@ from ..pipelines.demo import pose_images, run_demo
 from ..experiments.sampling import sample
 from ..reports.images import write_pose_images
 from ..resources import BYTES_PER_EPISODE, BYTES_PER_POSE, check_memory
-from . import backend_arguments, command, finite, load_cfg, out_dir, out_file, pos_int
+from . import backend_arguments, finite, load_cfg, out_dir, out_file, pos_int
 
 
 def _configure_render(p: argparse.ArgumentParser) -> None:
@@ -20,7 +20,6 @@ def _configure_render(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, metavar="DIR")
 
 
-@command("render", "render the three camera images and a top-down view at a pose (PNG)", _configure_render)
 def cmd_render(args) -> None:
     cfg = load_cfg(args)
     x, y, heading = args.pose
@@ -42,8 +41,6 @@ def _configure_demo(p: argparse.ArgumentParser) -> None:
     p.add_argument("--episodes", type=pos_int, default=5, metavar="N", help="random-policy episodes (default 5)")
 
 
-@command("demo", "render the cameras at a pose and run a few random-policy episodes (images and a CSV)",
-         _configure_demo)
 def cmd_demo(args) -> None:
     check_memory(f"demo --episodes {args.episodes}", args.episodes * BYTES_PER_EPISODE)
     run_demo(load_cfg(args), out_dir(args.out), episodes=args.episodes, seed=args.seed)
@@ -57,7 +54,6 @@ def _configure_sample(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
 
 
-@command("sample", "random poses and their 54-vectors, in parallel over all cores (npz)", _configure_sample)
 def cmd_sample(args) -> None:
     cfg = load_cfg(args)
     out = out_file(args.out, ".npz")

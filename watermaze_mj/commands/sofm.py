@@ -18,7 +18,7 @@ from ..fingerprint import first_difference
 from ..maze import CAMERAS as CAMERA_CHOICES
 from ..reports.sofm_figures import table1_figures
 from ..resources import BYTES_PER_POSE, check_memory
-from . import CAMERA_HELP, UsageError, command, input_file, load_cfg, nonneg_int, out_dir, out_file, pos_int
+from . import CAMERA_HELP, UsageError, input_file, load_cfg, nonneg_int, out_dir, out_file, pos_int
 
 PAPER_SIZES_TEXT = "4x4,8x8,12x12,14x14,16x16,20x20"
 
@@ -64,7 +64,6 @@ def _configure_train(p: argparse.ArgumentParser) -> None:
                    help="rendering processes (default: all cores)")
 
 
-@command("train-sofm", "train a SOFM on random-pose vectors (or a samples file) and save it (npz)", _configure_train)
 def cmd_train_sofm(args) -> None:
     if args.samples is not None:
         check_memory(f"train-sofm --samples {args.samples}", args.samples * BYTES_PER_POSE)
@@ -132,8 +131,6 @@ def _configure_table1(p: argparse.ArgumentParser) -> None:
                    help="at most this many arrows in Figs. 4 and 7 (a seeded subset; default 2000)")
 
 
-@command("table1", "the paper's Table I (node coverage vs SOFM size) and Figs. 3, 4, 7 and the U-matrix",
-         _configure_table1)
 def cmd_table1(args) -> None:
     check_memory(f"table1 --vectors {args.vectors}", args.vectors * BYTES_PER_POSE)
     _check_table1_args(args)

@@ -21,14 +21,18 @@ no others; ``N = 0`` is the initial policy. A checkpoint is a
 same test starts as every method (``training.evaluate``).
 
 Stable-Baselines3 and torch come with the ``[rl]`` extra (``pip install 'watermaze-mj[rl]'``);
-without them, training is a one-line error and everything else works. Each training process
-uses one torch thread.
+without them, training is a one-line error and everything else works. They are imported by
+:func:`require_sb3` alone, when an agent is trained or built, never when this module is: a
+command, or a pool worker, that trains no deep-RL agent imports no torch. Each training
+process uses one torch thread.
 """
 
 from __future__ import annotations
 
+import functools
 import time
-from typing import Callable, Sequence
+import types
+from typing import Callable, NamedTuple, Sequence
 
 import numpy as np
 from gymnasium import spaces
@@ -47,15 +51,6 @@ from ..maze import Backends, BatchedMaze
 from ..task import Task, random_start
 from .training import sofm_id
 
-try:  # the [rl] extra
-    import torch
-    from stable_baselines3 import DQN, PPO
-    from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import VecEnv
-except ImportError:  # pragma: no cover - exercised where the extra is absent
-    torch = DQN = PPO = None
-    BaseCallback = VecEnv = object
-
 RL_ALGOS = ("ppo", "dqn", "ppo-node")
 """The deep-RL methods (``reproduce --methods``, ``train-rl --algo``)."""
 OBSERVATION = {"ppo": "normalised", "dqn": "normalised", "ppo-node": "node"}
@@ -64,10 +59,31 @@ FORMAT_VERSION = 1
 """The version of the policies' provenance (``rl`` in their headers)."""
 
 
-def require_sb3() -> None:
-    """A one-line error where the ``[rl]`` extra is not installed."""
-    if PPO is None:
-        raise InputError("the deep-RL methods need Stable-Baselines3 and torch: pip install 'watermaze-mj[rl]'")
+class SB3(NamedTuple):
+    """The ``[rl]`` extra's modules and classes, as :func:`require_sb3` hands them out."""
+
+    torch: types.ModuleType
+    PPO: type
+    DQN: type
+    BaseCallback: type
+    VecEnv: type
+
+
+@functools.cache
+def require_sb3() -> SB3:
+    """torch and Stable-Baselines3, imported here, on first use, and nowhere else in the project:
+    importing them costs about 1.6 s and 250 MB a process, which no command, and no pool worker,
+    that trains no deep-RL agent pays (``tests/test_imports.py``). A one-line error where the
+    ``[rl]`` extra is not installed."""
+    try:
+        import torch  # the [rl] extra, here only (module docstring)
+        from stable_baselines3 import DQN, PPO
+        from stable_baselines3.common.callbacks import BaseCallback
+        from stable_baselines3.common.vec_env import VecEnv
+    except ImportError:
+        raise InputError("the deep-RL methods need Stable-Baselines3 and torch: pip install 'watermaze-mj[rl]'") \
+            from None
+    return SB3(torch, PPO, DQN, BaseCallback, VecEnv)
 
 
 def check_algo(algo: str) -> str:
@@ -76,7 +92,7 @@ def check_algo(algo: str) -> str:
     return algo
 
 
-class MazeVecEnv(VecEnv):
+class _MazeVecEnv:
     """SB3's ``VecEnv`` over one batched maze: ``n`` robots, one vectorised move per step.
 
     As SB3's ``DummyVecEnv``: rewards float32, ``dones`` = terminated or truncated, a done
@@ -86,7 +102,6 @@ class MazeVecEnv(VecEnv):
     """
 
     def __init__(self, cfg: Config, n: int, backends: Backends, observation: str, som: SOFM | None = None):
-        require_sb3()
         if observation == "node" and som is None:
             raise InputError("observation 'node' needs a SOFM")
         self.cfg, self.maze, self.task = cfg, BatchedMaze(cfg, n, backends), Task(cfg)
@@ -148,30 +163,54 @@ class MazeVecEnv(VecEnv):
         return [False for _ in self._get_indices(indices)]
 
 
+@functools.cache
+def _sb3_classes() -> tuple[type, type]:
+    """(MazeVecEnv, the checkpoint callback): the classes above on SB3's ``VecEnv`` and
+    ``BaseCallback``, made when first used, so that importing this module imports no torch."""
+    sb3 = require_sb3()
+
+    class MazeVecEnv(_MazeVecEnv, sb3.VecEnv):
+        __doc__ = _MazeVecEnv.__doc__
+
+    class Checkpoints(_Checkpoints, sb3.BaseCallback):
+        __doc__ = _Checkpoints.__doc__
+
+    MazeVecEnv.__module__ = Checkpoints.__module__ = __name__
+    MazeVecEnv.__qualname__ = "MazeVecEnv"
+    return MazeVecEnv, Checkpoints
+
+
+def __getattr__(name: str):
+    """``MazeVecEnv``, the SB3 class, made on first use (:func:`_sb3_classes`; PEP 562)."""
+    if name == "MazeVecEnv":
+        return _sb3_classes()[0]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 def sb3_seed(seed: int, algo: str) -> int:
     """The integer seed SB3 gets for ``algo`` at run seed ``seed`` (``seeds.RL``)."""
     return int(seeds.generator(seed, seeds.RL, RL_ALGOS.index(algo)).integers(2**31 - 1))
 
 
-def make_model(cfg: Config, algo: str, env: MazeVecEnv, seed: int):
+def make_model(cfg: Config, algo: str, env: "MazeVecEnv", seed: int):
     """The SB3 model of ``algo`` with the ``[rl]`` hyperparameters, on ``env``."""
-    require_sb3()
+    sb3 = require_sb3()
     arch = list(cfg.rl.net_arch)
     if algo in ("ppo", "ppo-node"):
         p = cfg.rl.ppo
-        return PPO("MlpPolicy", env, learning_rate=p.learning_rate, n_steps=p.n_steps, batch_size=p.batch_size,
-                   n_epochs=p.epochs, gamma=p.gamma, gae_lambda=p.gae_lambda, clip_range=p.clip_range,
-                   ent_coef=p.ent_coef, vf_coef=p.vf_coef, max_grad_norm=p.max_grad_norm,
-                   policy_kwargs={"net_arch": {"pi": arch, "vf": arch}}, seed=sb3_seed(seed, algo), device="cpu",
-                   verbose=0)
+        return sb3.PPO("MlpPolicy", env, learning_rate=p.learning_rate, n_steps=p.n_steps, batch_size=p.batch_size,
+                       n_epochs=p.epochs, gamma=p.gamma, gae_lambda=p.gae_lambda, clip_range=p.clip_range,
+                       ent_coef=p.ent_coef, vf_coef=p.vf_coef, max_grad_norm=p.max_grad_norm,
+                       policy_kwargs={"net_arch": {"pi": arch, "vf": arch}}, seed=sb3_seed(seed, algo), device="cpu",
+                       verbose=0)
     d = cfg.rl.dqn
-    return DQN("MlpPolicy", env, learning_rate=d.learning_rate, buffer_size=d.buffer_size,
-               learning_starts=d.learning_starts, batch_size=d.batch_size, tau=d.tau, gamma=d.gamma,
-               train_freq=d.train_freq, gradient_steps=d.gradient_steps,
-               target_update_interval=d.target_update_interval, exploration_fraction=d.exploration_fraction,
-               exploration_initial_eps=d.exploration_initial_eps, exploration_final_eps=d.exploration_final_eps,
-               max_grad_norm=d.max_grad_norm, policy_kwargs={"net_arch": arch}, seed=sb3_seed(seed, algo),
-               device="cpu", verbose=0)
+    return sb3.DQN("MlpPolicy", env, learning_rate=d.learning_rate, buffer_size=d.buffer_size,
+                   learning_starts=d.learning_starts, batch_size=d.batch_size, tau=d.tau, gamma=d.gamma,
+                   train_freq=d.train_freq, gradient_steps=d.gradient_steps,
+                   target_update_interval=d.target_update_interval, exploration_fraction=d.exploration_fraction,
+                   exploration_initial_eps=d.exploration_initial_eps, exploration_final_eps=d.exploration_final_eps,
+                   max_grad_norm=d.max_grad_norm, policy_kwargs={"net_arch": arch}, seed=sb3_seed(seed, algo),
+                   device="cpu", verbose=0)
 
 
 def _speed_settings(model) -> None:
@@ -182,11 +221,12 @@ def _speed_settings(model) -> None:
     categorical distribution for every minibatch; the checks only validate the logits' shape)."""
     for group in model.policy.optimizer.param_groups:
         group["foreach"] = True
-    torch.distributions.Distribution.set_default_validate_args(False)
+    require_sb3().torch.distributions.Distribution.set_default_validate_args(False)
 
 
 def _linears(module) -> tuple[list[np.ndarray], list[np.ndarray], set[str]]:
     """The Linear layers' weights and biases of a torch module, in order, and its activations."""
+    torch = require_sb3().torch
     weights, biases, acts = [], [], set()
     for m in module.modules():
         if isinstance(m, torch.nn.Linear):
@@ -224,7 +264,7 @@ def policy_provenance(cfg: Config, algo: str, som: SOFM | None, backends: Backen
     return out if fingerprint is None else {**out, "fingerprint": fingerprint}
 
 
-class _Checkpoints(BaseCallback):
+class _Checkpoints:
     """Snapshots the policy that takes the N-th environment step, for each mark N; stops at the last."""
 
     def __init__(self, marks: Sequence[int], take: Callable[[int], None], bar):
@@ -261,14 +301,15 @@ def train_rl(cfg: Config, som: SOFM | None, algo: str, steps: int, seed: int, ba
              checkpoints: Sequence[int] = (), progress: bool = False) -> dict[int, PolicyNavigator]:
     """Train ``algo`` for ``steps`` environment steps: ``{checkpoint: greedy policy}`` (module
     docstring); each policy's ``training`` attribute holds its steps, episodes and seconds."""
-    require_sb3()
+    torch = require_sb3().torch
+    vec_env, callback = _sb3_classes()
     check_algo(algo)
     marks = check_rl_checkpoints(steps, checkpoints)
     torch.set_num_threads(1)
     node_som = som if OBSERVATION[algo] == "node" else None
     if OBSERVATION[algo] == "node" and som is None:
         raise InputError(f"{algo} observes the SOFM node: give a SOFM")
-    env = MazeVecEnv(cfg, envs_of(cfg, algo), backends, OBSERVATION[algo], node_som)
+    env = vec_env(cfg, envs_of(cfg, algo), backends, OBSERVATION[algo], node_som)
     snaps: dict[int, PolicyNavigator] = {}
     t0 = time.perf_counter()
     validate = torch.distributions.Distribution._validate_args
@@ -285,7 +326,7 @@ def train_rl(cfg: Config, som: SOFM | None, algo: str, steps: int, seed: int, ba
         if 0 in marks:
             take(0)
         with tqdm(total=steps, desc=f"{algo} training", unit="step", disable=not progress) as bar:
-            model.learn(total_timesteps=steps, callback=_Checkpoints([m for m in marks if m > 0], take, bar))
+            model.learn(total_timesteps=steps, callback=callback([m for m in marks if m > 0], take, bar))
     finally:
         torch.distributions.Distribution.set_default_validate_args(validate)
         env.close()

@@ -6,9 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-class SimulationError(RuntimeError):
-    """MuJoCo reported an instability (a warning counter went up)."""
+from ..errors import SimulationError  # noqa: F401  (defined in the leaf, for the command line)
 
 
 @dataclass(frozen=True)
