@@ -70,6 +70,21 @@ def test_a_command_imports_its_own_module_only():
     assert tops(modules) & set(DEEP) == set()
 
 
+def test_every_command_of_the_registry_names_functions_that_exist():
+    """The registry's ``module:function`` names are resolved only when a command runs: each, checked here."""
+    import pkgutil
+
+    from watermaze_mj import commands
+    from watermaze_mj.commands import COMMANDS, resolve
+
+    for name, (help_, fn) in COMMANDS.items():
+        assert help_ and "\n" not in help_, name
+        for ref in (fn.run, fn.arguments):
+            assert callable(resolve(ref)), (name, ref)
+    named = {ref.partition(":")[0].lstrip(".") for _, fn in COMMANDS.values() for ref in (fn.run, fn.arguments)}
+    assert named == {m.name for m in pkgutil.iter_modules(commands.__path__)}  # no command module left out
+
+
 def deep_modules_after_importing(names: list[str]) -> tuple[int, list[str]]:
     """In this process (a pool worker): import ``names``; (the process id, the deep-RL modules imported)."""
     import importlib
