@@ -65,7 +65,7 @@ def test_help_takes_under_half_a_second_of_cpu():
 
 def test_a_command_imports_its_own_module_only():
     rc, out, modules = run_cli("export", "--help")
-    assert rc == 0 and "--format" in out and "(10 Hz)" in out
+    assert rc == 0 and "--format" in out and " Hz)" in out  # the frame rate, from the module
     assert {m for m in modules if m.startswith("watermaze_mj.commands.")} == {"watermaze_mj.commands.export"}
     assert tops(modules) & set(DEEP) == set()
 
@@ -134,6 +134,7 @@ def test_evaluating_the_random_navigator_imports_no_deep_rl_library(tmp_path):
     assert (tmp_path / "episodes-random.csv").exists()
 
 
+@pytest.mark.slow
 def test_the_lazy_packages_give_their_public_names():
     code = ("import sys, gymnasium as gym, watermaze_mj as wm, navigation, perception\n"
             "assert not {'watermaze_mj.maze', 'watermaze_mj.config', 'navigation.graph', 'perception.blobs'} & set(sys.modules)\n"
@@ -149,3 +150,18 @@ def test_the_lazy_packages_give_their_public_names():
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
     assert res.stdout.strip() == "module 'navigation' has no attribute 'NoSuchName'"
+
+
+@pytest.mark.slow
+def test_without_the_rl_extra_training_an_agent_is_a_one_line_error_before_anything_is_made(tmp_path):
+    """torch and SB3 made unimportable (``sys.modules[name] = None``): ``train-rl`` says what to
+    install, exit code 2, and creates no folder."""
+    out = tmp_path / "rl"
+    code = ("import sys\nsys.modules['torch'] = sys.modules['stable_baselines3'] = None\n"
+            "from watermaze_mj.cli import main\n"
+            f"print(main(['train-rl', '--algo', 'ppo', '--steps', '10', '--out', {str(out)!r}]))\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert res.returncode == 0 and res.stdout.split() == ["2"], res.stderr[-2000:]
+    [line] = res.stderr.strip().splitlines()
+    assert "need Stable-Baselines3 and torch: pip install 'watermaze-mj[rl]'" in line
+    assert not out.exists()
