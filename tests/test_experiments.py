@@ -336,7 +336,7 @@ def made(tmp_path_factory, tiny_toml):
     (["collect", "--transitions", "0", "--out", "OUT"], "argument --transitions: expected a positive integer, got 0"),
     (["train-td", "--moves", "-4", "--out", "OUT"], "argument --moves: expected a positive integer, got -4"),
     (["train-td", "--moves", "10", "--checkpoints", "5,20", "--out", "OUT"], "--checkpoints must be <= --moves (10)"),
-    (["evaluate", "--navigator", "astar", "--out", "OUT"], "argument --navigator: invalid choice: 'astar'"),
+    (["evaluate", "--navigator", "astar", "--out", "OUT"], "argument --navigator: unknown method 'astar'; choose from 'graph'"),
     (["evaluate", "--navigator", "graph", "--som", "MADE/nope.npz", "--transitions", "MADE/transitions.npz",
       "--out", "OUT"], "--som 'MADE/nope.npz' does not exist"),
     (["evaluate", "--navigator", "td", "--load", "MADE/missing.npz", "--out", "OUT"],

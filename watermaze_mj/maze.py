@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import mujoco
 import numpy as np
@@ -42,12 +43,79 @@ from .world import build_model
 from .errors import InputError
 
 ACTION_NAMES = ("hard left", "left", "forward", "right", "hard right")
-SIMS = tuple(LOCOMOTION)
-"""The locomotion backends (``sim``), the default first."""
-CAMERAS = ("rendered", "analytic")
-"""The camera backends (``camera``), the default first."""
 
-__all__ = ["ACTION_NAMES", "CAMERAS", "SIMS", "Backends", "BatchedMaze", "MoveResult", "Observation",
+
+@dataclass(frozen=True)
+class CameraBackend:
+    """One way of seeing: how a maze computes the 54 panel heights of its robots' poses.
+
+    ``make(config, rendered)`` returns the maze's camera, an object with ``vectors_at(locomotion,
+    robots) -> (m, 54) float32`` (``rendered`` is the maze's :class:`~watermaze_mj.cameras.RenderedCamera`,
+    or None where no maze holds one); a ``batched`` camera also has ``vectors(poses)`` and computes many
+    poses in one call for little more than one (lock step and in-process sampling pay)."""
+
+    name: str
+    make: Callable[[Config, "RenderedCamera | None"], object]
+    batched: bool
+    from_images: bool  # its vectors are segmented from the rendered images (so images cost nothing more)
+    help: str = ""
+
+
+def _rendered_camera(config: Config, rendered: "RenderedCamera | None") -> RenderedCamera:
+    cam = config.cameras
+    return rendered if rendered is not None else RenderedCamera(build_model(config), cam.width, cam.height_px)
+
+
+CAMERA_BACKENDS: dict[str, CameraBackend] = {
+    "rendered": CameraBackend("rendered", _rendered_camera, batched=False, from_images=True,
+                              help="MuJoCo renders the three images, OpenCV segments them"),
+    "analytic": CameraBackend("analytic", lambda config, rendered: AnalyticCamera(config), batched=True, from_images=False,
+                              help="the panels projected from the pose (fast; chosen explicitly)"),
+}
+"""The camera backends by ``camera`` name, the default first; another package adds one by an entry point
+of the group ``watermaze_mj.cameras`` naming a :class:`CameraBackend` (:func:`camera_backends`)."""
+
+SIMS = tuple(LOCOMOTION)
+"""The built-in locomotion backends (``sim``), the default first."""
+CAMERAS = tuple(CAMERA_BACKENDS)
+"""The built-in camera backends (``camera``), the default first."""
+_PLUGINS_LOADED = False
+
+
+def _load_backend_plugins() -> None:
+    global _PLUGINS_LOADED
+    if _PLUGINS_LOADED:
+        return
+    _PLUGINS_LOADED = True
+    from importlib import metadata
+
+    for group, table in (("watermaze_mj.cameras", CAMERA_BACKENDS), ("watermaze_mj.locomotion", LOCOMOTION)):
+        for ep in metadata.entry_points(group=group):
+            try:
+                table.setdefault(ep.name, ep.load())
+            except Exception as exc:  # a broken plug-in is named in one line
+                raise InputError(f"entry point {ep.name!r} of {group}: cannot load {ep.value!r} "
+                                 f"({type(exc).__name__}: {exc})") from None
+
+
+def camera_backends() -> dict[str, CameraBackend]:
+    """Every camera backend, those of installed packages included."""
+    _load_backend_plugins()
+    return CAMERA_BACKENDS
+
+
+def locomotion_backends() -> dict[str, type]:
+    """Every locomotion backend (``robot.LOCOMOTION``), those of installed packages included."""
+    _load_backend_plugins()
+    return LOCOMOTION
+
+
+def camera_backend(name: str) -> CameraBackend:
+    """The camera backend ``name``, or a one-line error listing them."""
+    return camera_backends()[check_choice("camera", name, tuple(camera_backends()))]
+
+__all__ = ["ACTION_NAMES", "CAMERAS", "CAMERA_BACKENDS", "CameraBackend", "SIMS", "Backends", "camera_backend",
+           "camera_backends", "locomotion_backends", "BatchedMaze", "MoveResult", "Observation",
            "SimulationError", "WaterMaze"]
 
 
@@ -60,13 +128,13 @@ class Backends:
     camera: str = "rendered"
 
     def __post_init__(self):
-        check_choice("sim", self.sim, SIMS)
-        check_choice("camera", self.camera, CAMERAS)
+        check_choice("sim", self.sim, tuple(locomotion_backends()))
+        check_choice("camera", self.camera, tuple(camera_backends()))
 
     @property
     def fast(self) -> bool:
-        """Both fast paths (kinematic + analytic): no physics, no rendering."""
-        return self.sim == "kinematic" and self.camera == "analytic"
+        """Both backends batched (the fast path, kinematic + analytic): no physics, no rendering."""
+        return bool(LOCOMOTION[self.sim].batched and CAMERA_BACKENDS[self.camera].batched)
 
     @property
     def lockstep(self) -> bool:
@@ -126,7 +194,7 @@ class BatchedMaze:
         self.locomotion = LOCOMOTION[backends.sim](self.config, self.model, self.n)
         cam = self.config.cameras
         self._rendered = RenderedCamera(self.model, cam.width, cam.height_px)
-        self._camera = self._rendered if backends.camera == "rendered" else AnalyticCamera(self.config)
+        self._camera = CAMERA_BACKENDS[backends.camera].make(self.config, self._rendered)
         self._all = np.arange(self.n)
         self._radius = float(self.model.geom("chassis").size[0])
         self._closed = False

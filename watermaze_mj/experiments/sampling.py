@@ -22,9 +22,8 @@ import numpy as np
 from tqdm import tqdm
 
 from .. import io, seeds
-from ..analytic import AnalyticCamera
-from ..config import Config, check_choice, from_dict, to_dict
-from ..maze import CAMERAS, Backends, BatchedMaze
+from ..config import Config, from_dict, to_dict
+from ..maze import Backends, BatchedMaze, camera_backend
 from ..task import random_poses
 from .pool import default_workers, run_ordered
 
@@ -39,8 +38,9 @@ SamplesFileError = io.ArtifactError
 
 
 def check_camera(camera: str) -> str:
-    """``camera`` if it is one of :data:`~watermaze_mj.maze.CAMERAS`, else a one-line ValueError listing them."""
-    return check_choice("camera", camera, CAMERAS)
+    """``camera`` if it is a camera backend (:func:`~watermaze_mj.maze.camera_backends`), else a one-line
+    error listing them."""
+    return camera_backend(camera).name
 
 
 def draw_poses(cfg: Config, n: int, seed: int) -> np.ndarray:
@@ -51,16 +51,17 @@ def draw_poses(cfg: Config, n: int, seed: int) -> np.ndarray:
 def vectors_of(cfg: Config, poses: np.ndarray, camera: str = "rendered", workers: int | None = None,
                parts: Path | None = None, progress: bool = True) -> np.ndarray:
     """(n, 54) float32 vectors of ``poses`` by the chosen camera path."""
-    if check_camera(camera) == "analytic":
-        return _analytic(cfg, poses, progress)
+    backend = camera_backend(camera)
+    if backend.batched:  # many poses a call: in this process
+        return _batched(cfg, poses, backend, progress)
     return _rendered(cfg, poses, workers or default_workers(), parts, progress)
 
 
-def _analytic(cfg: Config, poses: np.ndarray, progress: bool) -> np.ndarray:
-    cam = AnalyticCamera(cfg)
+def _batched(cfg: Config, poses: np.ndarray, backend, progress: bool) -> np.ndarray:
+    cam = backend.make(cfg, None)
     out = np.empty((len(poses), 54), np.float32)
     step = 20_000
-    for lo in tqdm(range(0, len(poses), step), desc="analytic vectors", unit="chunk", disable=not progress):
+    for lo in tqdm(range(0, len(poses), step), desc=f"{backend.name} vectors", unit="chunk", disable=not progress):
         out[lo : lo + step] = cam.vectors(poses[lo : lo + step])
     return out
 
@@ -129,7 +130,8 @@ def sample(cfg: Config, n: int, out: Path, seed: int = 0, camera: str = "rendere
            progress: bool = True) -> Path:
     """Draw ``n`` poses, compute their vectors, write ``out`` (.npz). Resumable (rendered path)."""
     poses = draw_poses(cfg, n, seed)
-    parts = out.with_name(out.name + f".parts-{run_key(cfg, n, seed, camera)}") if camera == "rendered" else None
+    slow = not camera_backend(camera).batched  # resumable by chunks where they cost
+    parts = out.with_name(out.name + f".parts-{run_key(cfg, n, seed, camera)}") if slow else None
     vectors = vectors_of(cfg, poses, camera, workers, parts, progress)
     save_samples(out, poses, vectors, cfg, {"camera": camera, "seed": seed})
     if parts is not None:

@@ -17,7 +17,9 @@ from .physics import PhysicsLocomotion, WheelRobot
 from .walls import Wall, avoidance_heading, estimate_walls, estimate_walls_many, wrap
 
 LOCOMOTION = {"physics": PhysicsLocomotion, "kinematic": KinematicLocomotion}
-"""The locomotion backends by ``sim`` name, the default first."""
+"""The locomotion backends by ``sim`` name, the default first. A backend is a class with the interface
+above and a ``batched`` flag (one call serves many robots cheaply); another package adds one by an entry
+point of the group ``watermaze_mj.locomotion`` naming its class (``watermaze_mj.maze.locomotion_backends``)."""
 
 __all__ = ["LOCOMOTION", "KinematicLocomotion", "KinematicMoves", "Moves", "PhysicsLocomotion", "SimulationError",
            "Wall", "WheelRobot", "avoidance_heading", "estimate_walls", "estimate_walls_many", "wrap"]

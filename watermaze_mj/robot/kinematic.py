@@ -301,6 +301,9 @@ class KinematicLocomotion:
     reader asks about (cameras, the range finder sensors); nothing else reads it.
     """
 
+    batched = True
+    """One call moves many robots for little more than one (lock step pays; watermaze_mj/maze.py)."""
+
     def __init__(self, cfg: Config, model: mujoco.MjModel, n: int):
         self.cfg, self.model = cfg, model
         self.kinematics = KinematicMoves(cfg)

@@ -462,6 +462,9 @@ class PhysicsLocomotion:
     """``n`` robots under MuJoCo physics, each with its own ``MjData`` (``datas[i]``), which always
     holds robot ``i``'s true state. Poses are read from the free joint."""
 
+    batched = False
+    """Each robot is stepped on its own (its own MjData): processes, not lock step, spread the work."""
+
     def __init__(self, cfg: Config, model: mujoco.MjModel, n: int, event_driven: bool = True):
         self.cfg, self.model = cfg, model
         height = rest_height(cfg, model)
