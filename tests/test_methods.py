@@ -182,3 +182,39 @@ def test_a_navigator_named_as_module_class_is_registered_from_its_class(tmp_path
     finally:
         sys.path.remove(str(EXAMPLE))
         registry._REGISTRY.pop("least-tried", None)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("protocol", ["reversal", "probe", "dmp"])
+def test_every_registered_learner_runs_beside_each_protocols_own_navigators(protocol, tmp_path):
+    from watermaze_mj.pipelines.protocols import ProtocolSettings, run_protocol
+
+    learners = registry.names(learners=True)
+    st = ProtocolSettings(train=60, baseline=2, after=3, window=2, probe_moves=4, days=2, trials=2, methods=learners)
+    plain = ProtocolSettings(**{**st.__dict__, "methods": ()})
+    a = run_protocol(CFG, protocol, tmp_path / "a", seeds=1, settings=st, backends=FAST, workers=1, progress=False)
+    b = run_protocol(CFG, protocol, tmp_path / "b", seeds=1, settings=plain, backends=FAST, workers=1, progress=False)
+    ra = __import__("json").loads((tmp_path / "a" / "seed-0" / f"{protocol}.json").read_text())
+    rb = __import__("json").loads((tmp_path / "b" / "seed-0" / f"{protocol}.json").read_text())
+    own = {r["navigator"] for r in rb["records"]}
+    added = {r["navigator"] for r in ra["records"]} - own
+    assert added == {f"{m} (added)" if m in own else m for m in learners}
+    # the protocol's own navigators are untouched by the added ones (their own streams)
+    assert [r for r in ra["records"] if r["navigator"] in own] == rb["records"]
+    assert a["summary"] is not None and b["summary"] is not None
+
+
+@pytest.mark.slow
+def test_every_registered_learner_runs_beside_the_sensitivity_readings(tmp_path):
+    from watermaze_mj.pipelines.sensitivity import Grid, run_sensitivity
+
+    grid = Grid(sizes=(0, 40), episodes=3, graph=("state",), lambdas=(0.9,), policies=("softmax",))
+    learners = registry.names(learners=True)
+    run_sensitivity(CFG, tmp_path / "a", seeds=1, backends=FAST, grid=Grid(**{**grid.__dict__, "methods": learners}),
+                    workers=1, progress=False)
+    run_sensitivity(CFG, tmp_path / "b", seeds=1, backends=FAST, grid=grid, workers=1, progress=False)
+    a, b = read_fig6_csv(tmp_path / "a" / "fig6.csv"), read_fig6_csv(tmp_path / "b" / "fig6.csv")
+    assert {(r["method"], r["training_size"]) for r in a} - {(r["method"], r["training_size"]) for r in b} == \
+        {(m, n) for m in learners for n in grid.sizes}
+    assert [r for r in a if r["method"] not in learners] == b  # the readings' rows are unchanged by the added ones
+    assert "methods" not in __import__("json").loads((tmp_path / "b" / "settings.json").read_text())["settings"]["grid"]

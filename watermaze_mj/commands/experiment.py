@@ -9,6 +9,7 @@ from pathlib import Path
 from ..maze import FAST, Backends
 from ..pipelines.protocols import PROTOCOLS, ProtocolSettings, run_protocol
 from ..pipelines.sensitivity import Grid, run_sensitivity
+from .reproduce import methods_arg
 from . import (CAMERA_HELP, CAMERAS, SIM_HELP, SIMS, UsageError, command, finite, load_cfg, nonneg_int, out_dir,
                pos_int)
 
@@ -49,6 +50,9 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--probe-moves", type=pos_int, default=d.probe_moves, metavar="M", help="probe: moves per trial")
     p.add_argument("--days", type=pos_int, default=d.days, metavar="D", help="dmp: days (a new platform each)")
     p.add_argument("--trials", type=pos_int, default=d.trials, metavar="T", help="dmp: trials per day (>= 2)")
+    p.add_argument("--methods", type=methods_arg, default=None, metavar="LIST",
+                   help="registered methods (or module:Class, docs/extending.md) to run beside the protocol's own "
+                        "navigators, each after --train samples; sensitivity: beside the readings, at every size")
     g = Grid()
     p.add_argument("--sizes", type=sizes_arg, default=None, metavar="LIST",
                    help="sensitivity: training sizes (default the paper's: " + ",".join(map(str, g.sizes)) + ")")
@@ -74,7 +78,7 @@ def cmd_experiment(args) -> None:
     try:
         st = ProtocolSettings(train=args.train, baseline=args.baseline, after=args.after, window=args.window,
                               criterion=args.criterion, probe_moves=args.probe_moves, days=args.days,
-                              trials=args.trials)
+                              trials=args.trials, methods=args.methods or ())
     except ValueError as exc:
         raise UsageError(f"--{str(exc).split()[0].replace('_', '-')}: {exc}") from None
     cfg, out = load_cfg(args), out_dir(args.out)
@@ -95,7 +99,7 @@ def _sensitivity(args) -> None:
             raise UsageError(f"--{flag.replace('_', '-')} is a setting of the protocols (reversal, probe, dmp), "
                              "not of sensitivity")
     g = Grid()
-    grid = Grid(sizes=args.sizes or g.sizes, episodes=args.episodes or g.episodes)
+    grid = Grid(sizes=args.sizes or g.sizes, episodes=args.episodes or g.episodes, methods=args.methods or ())
     cfg, out = load_cfg(args), out_dir(args.out)
     t0 = time.perf_counter()
     summary = run_sensitivity(cfg, out, seeds=args.seeds or 10, seed=args.seed, backends=_backends(args, FAST),

@@ -11,6 +11,7 @@ the method's own checkpoint files. Built-in methods name their builder in their 
 
 from __future__ import annotations
 
+import copy
 import inspect
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,6 +42,13 @@ class Sources:
     checkpoint: Callable[[str, int], Path] | None = None
     cfg: Config | None = None  # checked against the transitions' file when given
     _transitions: Transitions | None = field(default=None, repr=False)
+    trained: dict = field(default_factory=dict)  # (name, size) -> a navigator trained in this process
+
+    @classmethod
+    def in_memory(cls, transitions: Transitions | None, trained: dict) -> "Sources":
+        """Products made in this process: the transitions, and trained navigators by (method name, size),
+        ``("td", N)`` for TD's (the protocols, which train before they run)."""
+        return cls(_transitions=transitions, trained=dict(trained))
 
     @classmethod
     def of_seed(cls, seed_dir: Path, td_dir: Path | None = None) -> "Sources":
@@ -57,6 +65,12 @@ class Sources:
                                  "(`watermaze collect`, --transitions FILE.npz)")
             self._transitions = load_transitions(self.transitions_file, som, self.cfg)
         return self._transitions
+
+    def loaded(self, name: str, size: int, path: Callable[[], Path], expect_nodes: int | None):
+        """A copy of the navigator trained in this process, or the one saved in the file ``path()``."""
+        if (name, size) in self.trained:
+            return copy.deepcopy(self.trained[(name, size)])
+        return load_navigator(path(), expect_nodes=expect_nodes)
 
     def td_file(self, size: int) -> Path:
         if self.td is None:
@@ -95,7 +109,7 @@ def build_mdp(method: Method, cfg: Config, som, seed: int, size: int | None, sou
 
 def build_td(method: Method, cfg: Config, som, seed: int, size: int | None, sources: Sources):
     """TD after ``size`` training moves, acting in tests by ``cfg``'s test policy (a test setting)."""
-    nav = load_navigator(sources.td_file(size), expect_nodes=_nodes(som))
+    nav = sources.loaded("td", size, lambda: sources.td_file(size), _nodes(som))
     if nav.kind != "td":
         raise InputError(f"{str(sources.td_file(size))!r} holds a {nav.kind} navigator, not a td one")
     nav.test_policy, nav.test_temperature, nav.test_epsilon = \
@@ -111,10 +125,10 @@ def build_hybrid(method: Method, cfg: Config, som, seed: int, size: int | None, 
 
 
 def build_policy(method: Method, cfg: Config, som, seed: int, size: int | None, sources: Sources):
-    path = sources.own_file(method.name, size)
-    nav = load_navigator(path, expect_nodes=_nodes(som) if method.reads_node else None)
+    nav = sources.loaded(method.name, size, lambda: sources.own_file(method.name, size),
+                         _nodes(som) if method.reads_node else None)
     if nav.kind != method.name:
-        raise InputError(f"{str(path)!r} holds a {nav.kind} policy (it observes {nav.observation}), not a "
+        raise InputError(f"{str(sources.own_file(method.name, size))!r} holds a {nav.kind} policy (it observes {nav.observation}), not a "
                          f"{method.name} one; use --navigator {nav.kind}")
     return nav
 
@@ -150,6 +164,8 @@ def generic(method: Method, cfg: Config, som, seed: int, size: int | None, sourc
         tell_transitions(nav, sources.transitions(som), size, Task(cfg))
         return nav
     if method.learns == "episodes":
+        if (method.name, size) in sources.trained:
+            return copy.deepcopy(sources.trained[(method.name, size)])
         return method.navigator_class().load(sources.own_file(method.name, size), expect_nodes=_nodes(som))
     raise InputError(f"method {method.name!r} learns {method.learns!r} and has no builder")
 

@@ -49,6 +49,7 @@ import numpy as np
 from navigation import GraphNavigator, RandomNavigator
 
 from .. import io, seeds
+from .. import methods as registry
 from ..config import Config, check_choice, from_dict, to_dict
 from ..maze import Backends, BatchedMaze
 from ..task import Task, random_start
@@ -59,6 +60,8 @@ from ..fingerprint import digest, of_file
 from ..experiments.maps import train_sofm
 from ..experiments.metrics import episode_metrics
 from ..experiments.runner import EpisodeSpec, Job, run
+from ..experiments.navigators import Sources, fresh, navigator
+from ..experiments.rl import train_rl
 from ..experiments.training import collect_transitions, graph_of, robots_for, td_navigator, train_td
 from ..reports.protocols import write_protocol_outputs
 from ..reports.report import git_commit, versions
@@ -79,9 +82,18 @@ class ProtocolSettings:
     probe_moves: int = 50  # probe: moves per trial
     days: int = 8  # dmp
     trials: int = 4  # dmp: trials per day
+    methods: tuple[str, ...] = ()  # registered methods run beside the protocol's own navigators (methods.py)
 
     def __post_init__(self):
+        object.__setattr__(self, "methods", tuple(self.methods))
+        for ref in self.methods:
+            registry.get(ref)  # a one-line error naming an unknown method
+        if self.methods and self.train < 1:
+            raise InputError(f"train must be >= 1 where methods are added (they are built after train samples), "
+                             f"got {self.train}")
         for f in fields(self):
+            if f.name == "methods":
+                continue
             v = getattr(self, f.name)
             low = 0 if f.name == "train" else 1
             if f.name == "criterion":
@@ -101,14 +113,29 @@ def check_protocol(name: str) -> str:
 
 
 def _prepare(cfg: Config, seed: int, backends: Backends, train: int):
-    """The seed's SOFM, graph (first ``train`` transitions) and TD (``train`` training moves)."""
+    """The seed's SOFM, graph (first ``train`` transitions), TD (``train`` training moves) and the transitions."""
     som = train_sofm(cfg, seed, backends.camera)
     if train == 0:
         return som, GraphNavigator(som.n_nodes, cfg.graph.normalisation, alpha=cfg.graph.alpha), \
-            td_navigator(cfg, som.n_nodes, seed)
-    graph = graph_of(cfg, collect_transitions(cfg, som, train, seed, backends))
+            td_navigator(cfg, som.n_nodes, seed), None
+    tr = collect_transitions(cfg, som, train, seed, backends)
     td = train_td(cfg, som, train, seed, backends)[train]
-    return som, graph, td
+    return som, graph_of(cfg, tr), td, tr
+
+
+def _added(cfg: Config, st: ProtocolSettings, seed: int, backends: Backends, som, tr, td) -> dict:
+    """The navigators of ``st.methods`` after ``st.train`` samples, built as Fig. 6 builds them
+    (experiments/navigators.py): from the seed's transitions and TD run, or trained here on their own."""
+    trained, out = {("td", st.train): td}, {}
+    for ref in st.methods:
+        m = registry.get(ref)
+        if "sb3" in m.needs:
+            trained[(m.name, st.train)] = train_rl(cfg, som, m.name, st.train, seed, backends)[st.train]
+        if "own" in m.needs:
+            trained[(m.name, st.train)] = train_td(cfg, som, st.train, seed, backends,
+                                                   navigator=fresh(m, som, seed))[st.train]
+        out[m.name] = navigator(m, cfg, som, seed, st.train, Sources.in_memory(tr, trained))
+    return out
 
 
 class _Runner:
@@ -153,11 +180,13 @@ def run_seed(name: str, cfg: dict, seed: int, backends: Backends, settings: dict
              fingerprint: str) -> None:
     """One seed of protocol ``name`` (a task): writes ``folder/trajectories-NAV.csv`` and ``out`` (JSON)."""
     config, st = from_dict(cfg), ProtocolSettings(**settings)
-    som, graph, td = _prepare(config, seed, backends, st.train)
+    som, graph, td, tr = _prepare(config, seed, backends, st.train)
+    added = _added(config, st, seed, backends, som, tr, td)
     graph.update = "episode"  # a learning graph plans on a fixed map during a trial
     runner = _Runner(config, som, backends, seed, PROTOCOLS.index(name))
     try:
-        result, episodes = {"reversal": _reversal, "probe": _probe, "dmp": _dmp}[name](config, st, runner, graph, td)
+        result, episodes = {"reversal": _reversal, "probe": _probe, "dmp": _dmp}[name](config, st, runner, graph, td,
+                                                                                     added)
     finally:
         runner.close()
     Path(folder).mkdir(parents=True, exist_ok=True)
@@ -167,10 +196,11 @@ def run_seed(name: str, cfg: dict, seed: int, backends: Backends, settings: dict
                         "fingerprint": of_file(fingerprint, out)})
 
 
-def _reversal(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
+def _reversal(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td, added: dict):
     pl, room = cfg.platform, cfg.room
     moved = cfg.replace(platform={"x": room.width - pl.x, "y": room.depth - pl.y})
-    navs = {"td": td, "graph (old + new)": graph}
+    extra = _new(added, ("td", "graph (old + new)", "graph (new only)"))
+    navs = {"td": td, "graph (old + new)": graph, **extra}
     records, episodes, pre = [], {}, {}
     for nav in navs.values():
         nav.learning = True
@@ -179,11 +209,11 @@ def _reversal(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
         pre[name] = float(np.mean([e.moves for e in eps]))
         records += [_rec(name, "before", i, e) for i, e in enumerate(eps)]
         episodes[_slug(name) + "-before"] = eps
-    fresh = GraphNavigator(graph.n_nodes, cfg.graph.normalisation, alpha=cfg.graph.alpha)
-    fresh.update = "episode"
-    navs["graph (new only)"] = fresh
+    rebuilt = GraphNavigator(graph.n_nodes, cfg.graph.normalisation, alpha=cfg.graph.alpha)
+    rebuilt.update = "episode"
+    navs = {"td": td, "graph (old + new)": graph, "graph (new only)": rebuilt, **extra}  # streams 10, 11, 12, ...
     pre["graph (new only)"] = pre["graph (old + new)"]
-    after = run.phase(moved, navs, range(st.baseline, st.baseline + st.after), streams=[10 + k for k in range(3)])
+    after = run.phase(moved, navs, range(st.baseline, st.baseline + st.after), streams=[10 + k for k in range(len(navs))])
     reacquired = {}
     for name, eps in after.items():
         records += [_rec(name, "after", i, e) for i, e in enumerate(eps)]
@@ -211,11 +241,11 @@ def probe_starts(cfg: Config) -> dict[str, tuple[float, float, float]]:
     return {k: (x, y, math.atan2(D / 2 - y, W / 2 - x)) for k, (x, y) in points.items()}
 
 
-def _probe(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
+def _probe(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td, added: dict):
     pl = cfg.platform
     goal = (pl.x, pl.y, pl.radius)
     removed = cfg.replace(platform={"radius": 1e-6})
-    navs = {"graph": graph, "td": td, "random": RandomNavigator(graph.n_nodes)}
+    navs = {"graph": graph, "td": td, "random": RandomNavigator(graph.n_nodes), **_new(added, ("graph", "td", "random"))}
     for nav in navs.values():
         nav.learning = False
     where = probe_starts(cfg)
@@ -232,7 +262,7 @@ def _probe(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
     return {"records": records, "former_platform": list(goal)}, trials
 
 
-def _dmp(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
+def _dmp(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td, added: dict):
     rng = seeds.generator(run.seed, seeds.PROTOCOL, run.protocol, seeds.PLACES)
     W, D = cfg.room.width, cfg.room.depth
     places, prev = [], (cfg.platform.x, cfg.platform.y)
@@ -241,7 +271,7 @@ def _dmp(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
         if math.hypot(x - prev[0], y - prev[1]) >= 2.0:
             places.append((float(x), float(y)))
             prev = (x, y)
-    navs = {"td": td, "graph": graph, "random": RandomNavigator(graph.n_nodes)}
+    navs = {"td": td, "graph": graph, "random": RandomNavigator(graph.n_nodes), **_new(added, ("td", "graph", "random"))}
     for nav in navs.values():
         nav.learning = True
     episodes: dict[str, list] = {name: [] for name in navs}
@@ -258,6 +288,11 @@ def _dmp(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td):
     return {"records": records, "places": places}, episodes
 
 
+def _new(added: dict, own: tuple[str, ...]) -> dict:
+    """The added navigators, named ``NAME (added)`` where the protocol runs one of that name itself."""
+    return {(f"{k} (added)" if k in own else k): v for k, v in added.items()}
+
+
 def _rec(name: str, phase: str, i: int, e) -> dict:
     return {"navigator": name, "phase": phase, "episode": i + 1, "moves": e.moves, "success": e.success}
 
@@ -267,6 +302,17 @@ def _slug(name: str) -> str:
 
 
 # --------------------------------------------------------------------------- the run
+
+
+def _settings(settings: ProtocolSettings) -> dict:
+    """The settings as recorded (``methods`` only where some are added, so that a run without them keeps the
+    fingerprint it had before the field existed)."""
+    d = asdict(settings)
+    if not d["methods"]:
+        del d["methods"]
+    else:
+        d["methods"] = list(d["methods"])
+    return d
 
 
 def derived(name: str) -> tuple[str, ...]:
@@ -283,7 +329,7 @@ def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = [seed + k for k in range(seeds)]
-    run_fp = claim(out, {"command": f"experiment {name}", "seeds": seed_list, "settings": asdict(settings),
+    run_fp = claim(out, {"command": f"experiment {name}", "seeds": seed_list, "settings": _settings(settings),
                          "backends": {"sim": backends.sim, "camera": backends.camera}, "config": to_dict(cfg),
                          "formats": {"protocol": PROTOCOL_VERSION}}, derived(name), restart)
     t0 = time.perf_counter()
@@ -293,7 +339,7 @@ def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 
         fp = digest([run_fp, f"{name}-{s}"])
         tasks.append(PipelineTask(f"{name}-{s}", f"{__name__}:run_seed", path,
                                   {"name": name, "cfg": to_dict(cfg), "seed": s, "backends": backends,
-                                   "settings": asdict(settings), "folder": str(out / f"seed-{s}"), "out": path,
+                                   "settings": _settings(settings), "folder": str(out / f"seed-{s}"), "out": path,
                                    "fingerprint": fp}, fingerprint=fp))
     run_tasks(tasks, executor=executor, workers=workers, desc=f"{name}: seeds", progress=progress)
     results = [json.loads(Path(t.out).read_text()) for t in tasks]

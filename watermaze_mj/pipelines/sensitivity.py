@@ -18,6 +18,7 @@ one collection per seed, plus its evaluations. Resumable and fingerprinted like 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import dataclass
@@ -32,7 +33,9 @@ from ..maze import FAST, Backends
 from ..reports.fig6 import CLAIM_RULES, aggregate, claims, write_fig6_csv
 from ..reports.report import git_commit, versions
 from ..reports.sensitivity import plot_small_multiples, write_sensitivity_report
-from .reproduce import RESULT_VERSION, SCALES, _maps, _seed_dir, _task, task_fingerprint
+from ..methods import BASELINES
+from .reproduce import (RESULT_VERSION, SCALES, Scale, _evaluation_tasks, _maps, _seed_dir, _task, _training_tasks,
+                        method_refs, task_fingerprint)
 
 GRAPH_READINGS = {
     "state": {"normalisation": "state"},
@@ -55,6 +58,15 @@ class Grid:
     graph: tuple[str, ...] = tuple(GRAPH_READINGS)
     lambdas: tuple[float, ...] = tuple(TD_LAMBDAS)
     policies: tuple[str, ...] = TD_POLICIES
+    methods: tuple[str, ...] = ()  # registered methods run beside the readings, at the defaults (methods.py)
+
+    def recorded(self) -> dict:
+        """The grid as ``settings.json`` records it (``methods`` only where some are added, so that a study
+        without them keeps the fingerprint it had before the field existed)."""
+        d = dict(self.__dict__)
+        if not d["methods"]:
+            del d["methods"]
+        return d
 
 
 def graph_name(g: str) -> str:
@@ -124,6 +136,12 @@ def _tasks(cfg: Config, out: Path, seeds: list[int], grid: Grid, backends: Backe
                       "backends": backends, "seed_dir": str(d), "td_dir": td_dir, "label": label}
             evaluations.append(_task(run_fp, f"{label}-{n}-{s}", "task_evaluate", path, kwargs,
                                      after=after if max(grid.sizes) > 0 else ()))
+    if grid.methods:  # as reproduce runs them, from the same seeds' transitions; the baselines are the study's
+        sc = Scale(sizes=grid.sizes, episodes=grid.episodes, table1_vectors=0)
+        keys = {t.key for t in tasks + evaluations}
+        tasks += [t for t in _training_tasks(cfg, out, seeds, sc, backends, run_fp, grid.methods) if t.key not in keys]
+        evaluations += [t for t in _evaluation_tasks(cfg, out, seeds, sc, backends, run_fp, grid.methods)
+                        if t.key not in keys and t.kwargs["method"] not in BASELINES]
     evaluations.sort(key=lambda t: t.kwargs["size"])  # the untrained (the longest episodes) first
     return tasks + evaluations
 
@@ -135,11 +153,13 @@ def run_sensitivity(cfg: Config, out: Path, seeds: int = 10, seed: int = 0, back
                     grid: Grid = Grid(), workers: int | None = None, executor: str = "local", progress: bool = True,
                     restart: bool = False) -> dict:
     """Run (or resume) the sensitivity study into ``out`` (module docstring); returns run.json's summary."""
+    if grid.methods:
+        grid = dataclasses.replace(grid, methods=method_refs(grid.methods))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = [seed + k for k in range(seeds)]
     settings = json.loads(json.dumps({
-        "command": "experiment sensitivity", "seeds": seed_list, "grid": grid.__dict__, "td_lambdas": TD_LAMBDAS,
+        "command": "experiment sensitivity", "seeds": seed_list, "grid": grid.recorded(), "td_lambdas": TD_LAMBDAS,
         "backends": {"sim": backends.sim, "camera": backends.camera}, "config": to_dict(cfg),
         "formats": {"results": RESULT_VERSION}}, default=list))
     run_fp = claim(out, settings, DERIVED, restart)
