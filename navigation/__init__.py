@@ -21,7 +21,7 @@ See docs/navigation.md.
 import os
 
 from navigation import storage
-from navigation.base import ACTION_NAMES, ACTION_TURNS, GOAL, N_ACTIONS, STEP_M, Navigator
+from navigation.base import ACTION_NAMES, ACTION_TURNS, GOAL, N_ACTIONS, STEP_M, Navigator, check_choice
 from navigation.graph import NORMALISATIONS, GraphNavigator, Plan
 from navigation.hybrid import HybridNavigator
 from navigation.mdp import MDPNavigator
@@ -45,9 +45,10 @@ def load_navigator(path: str | os.PathLike, expect_nodes: int | None = None) -> 
     """
     header, _ = storage.read_navigator(path)
     kind = header.get("kind")
-    if kind not in REGISTRY:
-        listed = ", ".join(f"'{k}'" for k in sorted(REGISTRY))
-        raise NavigatorError(f"{os.fspath(path)!r}: unknown navigator kind {kind!r}; choose from {listed}")
+    try:
+        check_choice("navigator kind", kind, tuple(REGISTRY))
+    except NavigatorError as exc:
+        raise NavigatorError(f"{os.fspath(path)!r}: {exc}") from None
     return REGISTRY[kind].load(path, expect_nodes=expect_nodes)
 
 

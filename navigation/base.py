@@ -17,6 +17,7 @@ import numpy as np
 
 from navigation import storage
 from navigation.errors import NavigatorError
+from watermaze_common import checks
 
 GOAL: int = -1
 """The extra GOAL node: ``next_node`` of a move that ended on the platform.
@@ -101,11 +102,9 @@ def check_reward(value: object) -> float:
 
 
 def check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
-    """A named option looked up in ``choices``; the error lists them."""
-    if value not in choices:
-        listed = ", ".join(f"'{c}'" for c in sorted(choices))
-        raise NavigatorError(f"unknown {name} {value!r}; choose from {listed}")
-    return str(value)
+    """A named option looked up in ``choices``; the error (a NavigatorError) lists them
+    (``watermaze_common.checks.check_choice``)."""
+    return checks.check_choice(name, value, choices, NavigatorError)
 
 
 def check_rng(rng: object) -> np.random.Generator:

@@ -47,6 +47,7 @@ from navigation.base import (
     check_rng,
 )
 from navigation.errors import NavigatorError
+from watermaze_common.artifacts import Array
 
 UPDATES: tuple[str, ...] = ("move", "episode")
 """When observed moves are counted: ``"move"`` at once (default); ``"episode"`` when the episode
@@ -476,14 +477,10 @@ class GraphNavigator(Navigator):
     def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "GraphNavigator":
         """A navigator saved by ``save``; ``expect_nodes`` checks the SOFM size."""
         name = os.fspath(path)
-        header, arrays = storage.read_navigator(name)
-        storage.check_kind(name, header, cls.kind)
-        storage.check_nodes(name, header, expect_nodes)
+        header, arrays = storage.read_navigator(name, cls.kind, expect_nodes)
         nav = cls(header["n_nodes"], header.get("normalisation", "state-action"), header.get("update", "move"),
                   header.get("alpha", 1.0))  # (files of version 1 before the normalisations: Fig. 5's reading)
-        counts = storage.check_array(name, arrays, "counts", nav._counts.shape)
-        if not np.issubdtype(counts.dtype, np.integer) or (counts < 0).any():
-            raise NavigatorError(f"{name!r}: 'counts' must be non-negative integers")
+        counts = storage.check_array(name, arrays, "counts", Array(nav._counts.shape, np.integer, nonnegative=True))
         nav._counts[...] = counts
         nav.provenance = header.get("provenance")
         return nav

@@ -28,6 +28,7 @@ import numpy as np
 from navigation import storage
 from navigation.base import GOAL, N_ACTIONS, Navigator, check_action, check_next_node, check_node, check_rng
 from navigation.errors import NavigatorError
+from watermaze_common.artifacts import Array
 
 TIE = 1e-9
 """Expected counts closer than this are ties."""
@@ -155,13 +156,9 @@ class MDPNavigator(Navigator):
     @classmethod
     def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "MDPNavigator":
         name = os.fspath(path)
-        header, arrays = storage.read_navigator(name)
-        storage.check_kind(name, header, cls.kind)
-        storage.check_nodes(name, header, expect_nodes)
+        header, arrays = storage.read_navigator(name, cls.kind, expect_nodes)
         nav = cls(header["n_nodes"], header["horizon"], header["alpha"])
-        counts = storage.check_array(name, arrays, "counts", nav._counts.shape)
-        if not np.issubdtype(counts.dtype, np.integer) or (counts < 0).any():
-            raise NavigatorError(f"{name!r}: 'counts' must be non-negative integers")
+        counts = storage.check_array(name, arrays, "counts", Array(nav._counts.shape, np.integer, nonnegative=True))
         nav._counts[...] = counts
         nav.provenance = header.get("provenance")
         return nav

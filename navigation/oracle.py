@@ -206,9 +206,7 @@ class OracleNavigator(Navigator):
     def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "OracleNavigator":
         """A navigator saved by ``save``."""
         name = os.fspath(path)
-        header, _ = storage.read_navigator(name)
-        storage.check_kind(name, header, cls.kind)
-        storage.check_nodes(name, header, expect_nodes)
+        header, _ = storage.read_navigator(name, cls.kind, expect_nodes)
         nav = cls(header["platform"], header.get("n_nodes"), tuple(header["turns"]), header["step"],
                   header["lookahead"])
         nav.provenance = header.get("provenance")

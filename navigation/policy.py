@@ -25,8 +25,9 @@ import os
 import numpy as np
 
 from navigation import storage
-from navigation.base import N_ACTIONS, Navigator, check_node, check_rng
+from navigation.base import N_ACTIONS, Navigator, check_choice, check_node, check_rng
 from navigation.errors import NavigatorError
+from watermaze_common.artifacts import Array
 
 POLICY_KINDS: tuple[str, ...] = ("ppo", "dqn", "ppo-node")
 OBSERVATIONS: tuple[str, ...] = ("normalised", "node")
@@ -42,13 +43,9 @@ class PolicyNavigator(Navigator):
     def __init__(self, kind: str, observation: str, weights: list[np.ndarray], biases: list[np.ndarray],
                  activation: str, n_nodes: int | None = None, scale: float = 120.0) -> None:
         super().__init__(n_nodes)
-        if kind not in POLICY_KINDS:
-            raise NavigatorError(f"unknown policy kind {kind!r}; choose from {', '.join(map(repr, POLICY_KINDS))}")
-        if observation not in OBSERVATIONS:
-            raise NavigatorError(f"unknown observation {observation!r}; choose from "
-                                 f"{', '.join(map(repr, OBSERVATIONS))}")
-        if activation not in ACTIVATIONS:
-            raise NavigatorError(f"unknown activation {activation!r}; choose from {', '.join(map(repr, ACTIVATIONS))}")
+        check_choice("policy kind", kind, POLICY_KINDS)
+        check_choice("observation", observation, OBSERVATIONS)
+        check_choice("activation", activation, ACTIVATIONS)
         if observation == "node" and n_nodes is None:
             raise NavigatorError("a policy that observes the node needs n_nodes")
         if not (isinstance(scale, (int, float)) and np.isfinite(scale) and scale > 0):
@@ -134,13 +131,11 @@ class PolicyNavigator(Navigator):
         layers = header.get("layers")
         if not isinstance(layers, int) or layers < 1:
             raise NavigatorError(f"{name!r}: 'layers' must be a positive integer, got {layers!r}")
-        for key in [f"{p}{k}" for k in range(layers) for p in ("W", "b")]:
-            if key not in arrays:
-                raise NavigatorError(f"{name!r} is missing the array {key!r}")
+        layer = [[storage.check_array(name, arrays, f"{p}{k}", Array(dtype=np.floating, finite=True))
+                  for k in range(layers)] for p in ("W", "b")]
         try:
-            nav = cls(kind, header.get("observation"), [arrays[f"W{k}"] for k in range(layers)],
-                      [arrays[f"b{k}"] for k in range(layers)], header.get("activation"), header.get("n_nodes"),
-                      header.get("scale", 120.0))
+            nav = cls(kind, header.get("observation"), layer[0], layer[1], header.get("activation"),
+                      header.get("n_nodes"), header.get("scale", 120.0))
         except NavigatorError as exc:
             raise NavigatorError(f"{name!r}: {exc}") from None
         nav.provenance = header.get("provenance")

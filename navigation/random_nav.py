@@ -30,9 +30,7 @@ class RandomNavigator(Navigator):
     def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "RandomNavigator":
         """A navigator saved by ``save``."""
         name = os.fspath(path)
-        header, _ = storage.read_navigator(name)
-        storage.check_kind(name, header, cls.kind)
-        storage.check_nodes(name, header, expect_nodes)
+        header, _ = storage.read_navigator(name, cls.kind, expect_nodes)
         nav = cls(header.get("n_nodes"))
         nav.provenance = header.get("provenance")
         return nav

@@ -34,6 +34,7 @@ from navigation.base import (
     check_rng,
 )
 from navigation.errors import NavigatorError
+from watermaze_common.artifacts import Array
 
 UPDATES: tuple[str, ...] = ("episode", "online")
 EXPLORATIONS: tuple[str, ...] = ("epsilon", "softmax")
@@ -257,17 +258,13 @@ class TDNavigator(Navigator):
     def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "TDNavigator":
         """A navigator saved by ``save`` (weights and settings; not an unfinished episode)."""
         name = os.fspath(path)
-        header, arrays = storage.read_navigator(name)
-        storage.check_kind(name, header, cls.kind)
-        storage.check_nodes(name, header, expect_nodes)
+        header, arrays = storage.read_navigator(name, cls.kind, expect_nodes)
         header = {**cls.DEFAULTS, **header}
         missing = [k for k in cls.SETTINGS if k not in header]
         if missing:
             raise NavigatorError(f"{name!r} lacks the TD settings {', '.join(missing)}")
         nav = cls(**{k: header[k] for k in cls.SETTINGS})
-        q = storage.check_array(name, arrays, "q", nav.q.shape)
-        if not np.issubdtype(q.dtype, np.floating) or not np.isfinite(q).all():
-            raise NavigatorError(f"{name!r}: 'q' must be finite floats")
+        q = storage.check_array(name, arrays, "q", Array(nav.q.shape, np.floating, finite=True))
         nav.q[...] = q
         nav.provenance = header.get("provenance")
         return nav

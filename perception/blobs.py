@@ -84,6 +84,7 @@ from perception.colours import (
 )
 from perception.errors import PerceptionError
 from perception.runs import label_pose
+from watermaze_common import checks
 
 N_CAMERAS = 3
 """Cameras per pose: left, forward, right."""
@@ -157,11 +158,7 @@ OVERFLOW_RULES: dict[str, Callable[[list[Row], int], list[Row]]] = {
 
 def _check_overflow(overflow: str) -> Callable[[list[Row], int], list[Row]]:
     """The overflow rule named ``overflow``, or a ValueError listing the choices."""
-    try:
-        return OVERFLOW_RULES[overflow]
-    except (KeyError, TypeError):
-        choices = ", ".join(repr(k) for k in OVERFLOW_RULES)
-        raise PerceptionError(f"unknown overflow rule {overflow!r}; choose from {choices}") from None
+    return OVERFLOW_RULES[checks.check_choice("overflow rule", overflow, OVERFLOW_RULES, PerceptionError)]
 
 
 @dataclass(frozen=True)
@@ -666,8 +663,7 @@ def fill_bins(blobs: Iterable[Blob], *, overflow: str = "largest") -> np.ndarray
     select = _check_overflow(overflow)
     groups: dict[str, list[Row]] = {name: [] for name in COLOURS}
     for b in blobs:
-        if b.colour not in groups:
-            raise PerceptionError(f"unknown blob colour {b.colour!r}; choose from {', '.join(COLOURS)}")
+        checks.check_choice("blob colour", b.colour, COLOURS, PerceptionError)
         groups[b.colour].append((b.x0, b.cx, b.y0, b.y1, b.area, b.x1))
     return _fill(groups, select)
 

@@ -54,20 +54,19 @@ about 0.05 % of samples on perceptual data. Float32 input (what
 ``perceive`` returns) is used as is; float64 input is shifted in float64
 before the float32 product, and the re-check always uses the input values.
 
-Only numpy and the standard library are imported.
+Only numpy, the standard library and the leaf ``watermaze_common`` (the one artifact
+format and choice check) are imported.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
-import tempfile
-import zipfile
 from typing import Any
 
 import numpy as np
 from perception.errors import PerceptionError
+from watermaze_common import artifacts, checks
 
 __all__ = ["SOFM", "SOFMFileError", "FORMAT_NAME", "FORMAT_VERSION"]
 
@@ -111,11 +110,9 @@ class _Settings:
 
 
 def _check_choice(name: str, value: Any, choices: tuple) -> Any:
-    """Return ``value`` if it is one of ``choices``, else a ValueError."""
-    if value not in choices:
-        allowed = ", ".join(repr(c) for c in choices)
-        raise PerceptionError(f"unknown {name} {value!r}; choose from {allowed}")
-    return value
+    """``value`` if it is one of ``choices``, else a PerceptionError listing them
+    (``watermaze_common.checks.check_choice``)."""
+    return checks.check_choice(name, value, choices, PerceptionError)
 
 
 def _check_int(name: str, value: Any, minimum: int) -> int:
@@ -732,30 +729,14 @@ class SOFM:
     """Where a loaded map comes from, as saved with it (``save(path, provenance=...)``)."""
 
     def save(self, path: str | os.PathLike, provenance: dict | None = None) -> None:
-        """Write one .npz (no pickle): ``weights`` (rows, cols, d) float64 and
-        ``meta``, a 0-d unicode array holding the JSON header (with ``provenance``,
-        JSON-ready, when given). Written to a temporary file beside ``path`` and
-        renamed, so a failure never leaves a half-written file at ``path``.
+        """Write one artifact (``watermaze_common/artifacts.py``; no pickle): ``weights``
+        (rows, cols, d) float64 and ``meta``, the JSON header (with ``provenance``, JSON-ready,
+        when given). Written atomically: a failure never leaves a half-written file at ``path``.
         """
         weights = np.array(self.weights)
         header = self._meta() if provenance is None else {**self._meta(), "provenance": provenance}
-        meta = np.array(json.dumps(header, sort_keys=True))
-        path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(path))
-        try:
-            fd, tmp = tempfile.mkstemp(prefix=".sofm-", suffix=".npz", dir=folder)
-        except OSError as exc:
-            raise SOFMFileError(f"cannot write {path!r}: {exc.strerror or exc}") from exc
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, weights=weights, meta=meta)
-            os.replace(tmp, path)
-        except BaseException as exc:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            if isinstance(exc, OSError):
-                raise SOFMFileError(f"cannot write {path!r}: {exc.strerror or exc}") from exc
-            raise
+        artifacts.write_artifact(path, FORMAT_NAME, FORMAT_VERSION, header, {"weights": weights},
+                                 compressed=False, error=SOFMFileError)
 
     @classmethod
     def load(
@@ -771,8 +752,9 @@ class SOFM:
         naming the file and what is wrong.
         """
         path = os.fspath(path)
-        meta, W = _read_npz(path)
-        som = _from_meta(path, meta, W)
+        meta, arrays = artifacts.read_artifact(path, FORMAT_NAME, FORMAT_VERSION, _ARRAYS, "SOFM file",
+                                               SOFMFileError)
+        som = _from_meta(path, meta, arrays["weights"])
         som.provenance = meta.get("provenance")
         if expect_shape is not None and tuple(expect_shape) != (som.rows, som.cols):
             want = "x".join(str(v) for v in expect_shape)
@@ -796,59 +778,12 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}"
 
 
-def _read_npz(path: str) -> tuple[dict, np.ndarray]:
-    """The JSON header (dict) and the weights array of a saved map."""
-    try:
-        with open(path, "rb") as fh:  # ours to close, whatever np.load raises
-            f = np.load(fh, allow_pickle=False)
-            if not isinstance(f, np.lib.npyio.NpzFile):
-                raise SOFMFileError(f"{path}: not a SOFM file (not an .npz archive)")
-            with f:
-                missing = {"weights", "meta"} - set(f.files)
-                if missing:
-                    raise SOFMFileError(
-                        f"{path}: not a SOFM file (missing {sorted(missing)};"
-                        f" found {sorted(f.files)})"
-                    )
-                raw_meta, W = f["meta"], f["weights"]
-    except SOFMFileError:
-        raise
-    except FileNotFoundError:
-        raise SOFMFileError(f"{path}: no such file") from None
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-        raise SOFMFileError(
-            f"{path}: unreadable SOFM file, truncated or corrupt ({_one_line(exc)})"
-        ) from None
-    if raw_meta.shape != () or raw_meta.dtype.kind != "U":
-        raise SOFMFileError(f"{path}: 'meta' must be a 0-d unicode array holding JSON")
-    try:
-        meta = json.loads(str(raw_meta))
-    except json.JSONDecodeError as exc:
-        raise SOFMFileError(f"{path}: 'meta' is not valid JSON ({exc})") from None
-    if not isinstance(meta, dict):
-        raise SOFMFileError(f"{path}: 'meta' JSON must be an object")
-    return meta, W
+_ARRAYS = {"weights": artifacts.Array(("rows", "cols", "dim"), np.float64, finite=True)}
+"""What a map file holds: its prototypes, of the shape its header gives (``artifacts.Array``)."""
 
 
 def _from_meta(path: str, meta: dict, W: np.ndarray) -> SOFM:
-    """Check the header against the weights and build the map."""
-    if meta.get("format") != FORMAT_NAME:
-        raise SOFMFileError(
-            f"{path}: not a SOFM file (format {meta.get('format')!r},"
-            f" expected {FORMAT_NAME!r})"
-        )
-    if meta.get("version") != FORMAT_VERSION:
-        raise SOFMFileError(
-            f"{path}: SOFM file format version {meta.get('version')!r} is not"
-            f" supported (this code reads version {FORMAT_VERSION})"
-        )
-    shape = (meta.get("rows"), meta.get("cols"), meta.get("dim"))
-    if W.dtype != np.float64 or W.shape != shape:
-        raise SOFMFileError(
-            f"{path}: weights are {W.dtype} {W.shape}, header says float64 {shape}"
-        )
-    if not np.isfinite(W).all():
-        raise SOFMFileError(f"{path}: weights hold NaN or inf")
+    """Build the map of a checked file (its header's settings, its weights)."""
     settings = dict(meta.get("settings") or {})
     for key in ("rows", "cols"):
         settings.pop(key, None)

@@ -1,6 +1,7 @@
 """Layers point one way (docs/ARCHITECTURE.md): no import cycle, imports at the top of modules, and
 each layer importing only the layers below it. perception/ and navigation/ import neither mujoco nor
-watermaze_mj."""
+watermaze_mj; the leaf watermaze_common (the one artifact format, the one choice check) imports
+nothing of the project."""
 
 import ast
 import importlib
@@ -14,10 +15,11 @@ import networkx as nx
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("watermaze_mj", "perception", "navigation")
+PACKAGES = ("watermaze_mj", "perception", "navigation", "watermaze_common")
 MAX_FUNCTION_LEVEL = 10
 
 LAYERS = [
+    ("watermaze_common",),
     ("perception", "navigation"),
     ("watermaze_mj._gl", "watermaze_mj.errors", "watermaze_mj.config", "watermaze_mj.io", "watermaze_mj.seeds",
      "watermaze_mj.fingerprint", "watermaze_mj.resources"),
@@ -109,7 +111,7 @@ def test_every_module_has_a_layer():
     assert [m for m in MODULES if _layer(m) == len(LAYERS) and m != "watermaze_mj"] == []
 
 
-@pytest.mark.parametrize("package", ["perception", "navigation"])
+@pytest.mark.parametrize("package", ["perception", "navigation", "watermaze_common"])
 def test_package_does_not_import_the_simulator(package):
     modules = [f"{package}.{m.name}" for m in pkgutil.iter_modules([str(ROOT / package)])]
     code = (
@@ -121,6 +123,19 @@ def test_package_does_not_import_the_simulator(package):
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == ""
+
+
+def test_the_leaf_imports_no_module_of_the_project_and_only_numpy_outside_the_standard_library():
+    """watermaze_common is the floor: the artifact format and the choice check, for every layer."""
+    imported = set()
+    for path in (ROOT / "watermaze_common").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                imported |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                imported.add(node.module.split(".")[0])
+    outside = imported - set(sys.stdlib_module_names) - {"__future__", "watermaze_common"}
+    assert outside == {"numpy"}
 
 
 def test_no_package_attribute_hides_a_module():

@@ -4,6 +4,7 @@ saving and loading, argument checks, determinism and the import boundary."""
 from __future__ import annotations
 
 import ast
+import json
 import math
 import pathlib
 import subprocess
@@ -470,9 +471,49 @@ def test_loading_bad_files_fails_in_one_line(tmp_path):
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
     assert "not a navigator file" in one_line_error(load_navigator, tmp_path / "junk.npz")
     np.savez(tmp_path / "other.npz", x=np.zeros(3))
-    assert "no 'header'" in one_line_error(load_navigator, tmp_path / "other.npz")
+    assert "is not a navigator file: it has no 'meta' header" in one_line_error(load_navigator, tmp_path / "other.npz")
     TDNavigator(4).save(tmp_path / "td.npz")
     assert "holds a 'td' navigator" in one_line_error(GraphNavigator.load, tmp_path / "td.npz")
+    nav = TDNavigator(4)
+    nav.q[1, 2] = np.nan
+    write_old_layout(tmp_path / "nan.npz", "td", nav._meta(), {"q": nav.q})
+    assert "array 'q' holds NaN or inf" in one_line_error(load_navigator, tmp_path / "nan.npz")
+    graph = GraphNavigator(4)
+    write_old_layout(tmp_path / "neg.npz", "graph", graph._meta(), {"counts": graph.counts - 1})
+    assert "array 'counts' holds negative values" in one_line_error(load_navigator, tmp_path / "neg.npz")
+    write_old_layout(tmp_path / "short.npz", "graph", graph._meta(), {"counts": graph.counts[:2]})
+    assert "array 'counts' has shape (2," in one_line_error(load_navigator, tmp_path / "short.npz")
+    write_old_layout(tmp_path / "v2.npz", "graph", {**graph._meta(), "version": 2}, {"counts": graph.counts})
+    assert "version 2; expected 'watermaze-mj navigator' version 1" in one_line_error(load_navigator,
+                                                                                       tmp_path / "v2.npz")
+
+
+def write_old_layout(path, kind, meta, arrays):
+    """A navigator file as written before the one artifact layout: the header under ``header``,
+    first (navigation/storage.py of then)."""
+    header = {"format": "watermaze-mj navigator", "version": 1, "kind": kind, **meta}
+    with open(path, "wb") as handle:
+        np.savez_compressed(handle, header=np.array(json.dumps(header, sort_keys=True)), **arrays)
+
+
+def test_files_of_the_old_layout_load_as_they_were_saved(tmp_path):
+    """Old files (header under ``header``) still load, to the same navigator; new ones hold ``meta``."""
+    graph = random_graph(np.random.default_rng(8), "state")
+    td = TDNavigator(6, seed=2, update="online", exploration="softmax", lam=0.5)
+    run_chain(td, np.random.default_rng(0), episodes=20)
+    for nav in (graph, td, OracleNavigator(PLATFORM, lookahead=1), RandomNavigator(9)):
+        old, new = tmp_path / f"old-{nav.kind}.npz", tmp_path / f"new-{nav.kind}.npz"
+        write_old_layout(old, nav.kind, {**nav._meta(), "provenance": {"made": "before"}}, nav._arrays())
+        nav.save(new, provenance={"made": "before"})
+        with np.load(new, allow_pickle=False) as z:
+            assert "meta" in z.files and "header" not in z.files
+        a, b = load_navigator(old, expect_nodes=nav.n_nodes), load_navigator(new, expect_nodes=nav.n_nodes)
+        assert type(a) is type(b) is type(nav) and a.provenance == b.provenance == {"made": "before"}
+        assert a._meta() == b._meta() == nav._meta()
+        for key, array in nav._arrays().items():
+            assert_array_equal(a._arrays()[key], array)
+            assert_array_equal(b._arrays()[key], array)
+        assert "made for" in one_line_error(load_navigator, old, expect_nodes=(nav.n_nodes or 0) + 1)
 
 
 # --- argument checks --------------------------------------------------------------------
@@ -496,7 +537,7 @@ def test_out_of_range_arguments_are_named(make):
 
 def test_unknown_options_list_the_choices():
     assert one_line_error(GraphNavigator, 4, "nodes") == (
-        "unknown normalisation 'nodes'; choose from 'pseudo-count', 'state', 'state-action'")
+        "unknown normalisation 'nodes'; choose from 'state', 'state-action', 'pseudo-count'")
     assert one_line_error(TDNavigator, 4, update="batch") == (
         "unknown update 'batch'; choose from 'episode', 'online'")
     message = one_line_error(TDNavigator, 4, exploration="greedy")
@@ -511,7 +552,7 @@ def test_unknown_options_list_the_choices():
 
 
 def test_navigation_imports_only_numpy_networkx_and_the_standard_library():
-    allowed = {"numpy", "networkx", "navigation", "__future__"} | set(sys.stdlib_module_names)
+    allowed = {"numpy", "networkx", "navigation", "watermaze_common", "__future__"} | set(sys.stdlib_module_names)
     for path in NAV_DIR.glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else \

@@ -151,7 +151,7 @@ def test_the_rtrack_export_writes_raw_csv_tracks_an_arena_and_an_experiment_shee
         {"_TrackID": "episode-0000", "_TargetID": "robot", "_Day": "1", "_Trial": "1", "_Arena": "arena.txt",
          "_TrackFile": "tracks/episode-0000.csv", "_TrackFileFormat": "raw.csv"}]
     assert side["goal"] == [74.31, 59.45] and side["trial_length_s"] == 2
-    with pytest.raises(ValueError, match="unknown export format 'ethovision'; choose from pathfinder, rtrack"):
+    with pytest.raises(ValueError, match="unknown export format 'ethovision'; choose from 'pathfinder', 'rtrack'"):
         export([ep], CFG, "ethovision", tmp_path)
 
 
@@ -249,7 +249,7 @@ def test_episode_metrics_takes_the_pathfinder_rule_set_by_name():
     assert m["strategy"] == pathfinder_classify(pm, geo) and m["pf_ipe"] == pm["ipe"]
     assert episode_metrics(ep, CFG, rules=PathfinderRules())["strategy"] == m["strategy"]
     assert episode_metrics(ep, CFG)["strategy"] == episode_metrics(ep, CFG, rules="robot")["strategy"]
-    with pytest.raises(InputError, match="unknown strategy rule set 'nope'; choose from robot, pathfinder"):
+    with pytest.raises(InputError, match="unknown strategy rule set 'nope'; choose from 'robot', 'pathfinder'"):
         episode_metrics(ep, CFG, rules="nope")
 
 

@@ -221,7 +221,7 @@ def test_fill_bins_and_params_reject_unknown_names():
     assert str(err.value) == "unknown overflow rule 'biggest'; choose from 'largest', 'leftmost'"
     with pytest.raises(ValueError) as err:
         fill_bins([blob("purple", 0, 2, 0, 2)])
-    assert str(err.value) == "unknown blob colour 'purple'; choose from green, yellow, blue, red"
+    assert str(err.value) == "unknown blob colour 'purple'; choose from 'green', 'yellow', 'blue', 'red'"
 
 
 @pytest.mark.parametrize(

@@ -128,7 +128,7 @@ def test_policies_are_tested_on_the_test_starts_and_saved_without_pickle(tmp_pat
         assert [e.moves for e in eps] == [e.moves for e in again]
         nav.save(tmp_path / f"{algo}.npz", provenance={"algo": algo})
         with np.load(tmp_path / f"{algo}.npz", allow_pickle=False) as f:
-            assert {"header", "W0", "b0"} <= set(f.files)
+            assert {"meta", "W0", "b0"} <= set(f.files)
         back = load_navigator(tmp_path / f"{algo}.npz")
         assert isinstance(back, PolicyNavigator) and back.kind == algo and back.provenance == {"algo": algo}
         assert summarise(evaluate(CFG, som, back, 12, seed=5, backends=FAST)) == summarise(eps)

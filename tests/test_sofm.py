@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import json
+import re
 import math
 from pathlib import Path
 
@@ -303,8 +304,9 @@ def test_garbage_missing_and_not_npz(tmp_path: Path) -> None:
     _assert_one_line_error(npy, "not an .npz archive")
     other = tmp_path / "other.npz"
     np.savez(other, vectors=np.zeros((2, 54)))
-    _assert_one_line_error(other, "missing")
-    _assert_one_line_error(tmp_path / "absent.npz", "no such file")
+    _assert_one_line_error(other, "is not a SOFM file: it has no 'meta' header")
+    _assert_one_line_error(tmp_path / "absent.npz", "does not exist")
+    _assert_one_line_error(tmp_path, "is a folder, not a file")
 
 
 def test_wrong_dim_and_shape(trained: SOFM, tmp_path: Path) -> None:
@@ -323,11 +325,24 @@ def _rewrite_meta(trained: SOFM, path: Path, **changes) -> None:
 def test_wrong_version_format_and_header(trained: SOFM, tmp_path: Path) -> None:
     path = tmp_path / "map.npz"
     _rewrite_meta(trained, path, version=2)
-    _assert_one_line_error(path, "version 2 is not supported")
+    _assert_one_line_error(path, "version 2; expected 'watermaze-mj/sofm' version 1")
     _rewrite_meta(trained, path, format="something-else")
-    _assert_one_line_error(path, "not a SOFM file")
+    _assert_one_line_error(path, "is not a SOFM file: its format is 'something-else'")
     _rewrite_meta(trained, path, dim=9)
-    _assert_one_line_error(path, "header says")
+    _assert_one_line_error(path, re.escape("array 'weights' has shape (3, 4, 7), expected (rows, cols, dim) = (3, 4, 9)"))
+    meta = trained._meta()
+    np.savez(path, meta=np.array(json.dumps(meta)))
+    _assert_one_line_error(path, "lacks the array 'weights'")
+    np.savez(path, weights=np.array(trained.weights, np.float32), meta=np.array(json.dumps(meta)))
+    _assert_one_line_error(path, "array 'weights' is float32, expected float64")
+    bad = np.array(trained.weights)
+    bad[1, 2, 3] = np.nan
+    np.savez(path, weights=bad, meta=np.array(json.dumps(meta)))
+    _assert_one_line_error(path, "array 'weights' holds NaN or inf")
+    np.savez(path, weights=np.array(trained.weights), meta=np.array(json.dumps(meta)[:-3]))
+    _assert_one_line_error(path, "has a corrupt header")
+    np.savez(path, weights=np.array(trained.weights), meta=np.array([json.dumps(meta)]))
+    _assert_one_line_error(path, "has a malformed header")
     _rewrite_meta(trained, path, settings={**trained.settings, "init": "foo"})
     _assert_one_line_error(path, "unknown init 'foo'")
 
@@ -398,7 +413,8 @@ def test_bad_query_data(square_2x2: SOFM) -> None:
 
 
 def test_module_imports_only_numpy_and_stdlib() -> None:
-    """(and perception.errors, the package's error class: no OpenCV, no simulator)"""
+    """(and perception.errors, the package's error class, and the leaf watermaze_common, the one
+    artifact format and choice check: no OpenCV, no simulator)"""
     tree = ast.parse(Path(sofm_module.__file__).read_text())
     names = set()
     for node in ast.walk(tree):
@@ -406,5 +422,5 @@ def test_module_imports_only_numpy_and_stdlib() -> None:
             names |= {a.name.split(".")[0] for a in node.names}
         elif isinstance(node, ast.ImportFrom) and node.module:
             names.add(node.module if node.module == "perception.errors" else node.module.split(".")[0])
-    allowed = {"numpy", "__future__", "dataclasses", "json", "os", "tempfile", "zipfile", "typing", "perception.errors"}
+    allowed = {"numpy", "__future__", "dataclasses", "os", "typing", "perception.errors", "watermaze_common"}
     assert names <= allowed, names - allowed

@@ -20,6 +20,7 @@ from typing import Any, Mapping
 DEFAULT_PATH = Path(__file__).with_name("default.toml")
 
 from perception.colours import BINS_PER_COLOUR  # the most panels a colour may have
+from watermaze_common import checks
 from .errors import InputError
 
 WALLS = ("north", "east", "south", "west")
@@ -30,11 +31,9 @@ class ConfigError(InputError):
 
 
 def check_choice(name: str, value, choices) -> str:
-    """``value`` if it is one of ``choices``, else a one-line ValueError that lists them
-    (``unknown camera 'fast'; choose from 'rendered', 'analytic'``)."""
-    if not isinstance(value, str) or value not in choices:
-        raise InputError(f"unknown {name} {value!r}; choose from {', '.join(map(repr, choices))}")
-    return value
+    """``value`` if it is one of ``choices``, else a one-line InputError that lists them
+    (``unknown camera 'fast'; choose from 'rendered', 'analytic'``; ``watermaze_common.checks``)."""
+    return checks.check_choice(name, value, choices, InputError)
 
 
 @dataclass(frozen=True)
@@ -412,10 +411,7 @@ def _validate_panels(cfg: Config) -> None:
 
 def _validate_wall(table: WallPanels, wall: str, length: float) -> None:
     key = f"panels.{wall}"
-    if table.colour not in BINS_PER_COLOUR:
-        raise ConfigError(
-            f"config key '{key}.colour' is {table.colour!r}; choose from {', '.join(map(repr, BINS_PER_COLOUR))}"
-        )
+    _choice(table.colour, f"{key}.colour", tuple(BINS_PER_COLOUR))
     if len(table.centres) != len(table.widths):
         raise ConfigError(
             f"config keys '{key}.centres' and '{key}.widths' must have the same length, "
@@ -589,4 +585,4 @@ def _choice(value: str, key: str, choices: tuple[str, ...]) -> None:
     try:
         check_choice(key, value, choices)
     except ValueError:
-        raise ConfigError(f"config key {key!r} is {value!r}; choose from {', '.join(map(repr, choices))}") from None
+        raise ConfigError(f"config key {key!r} is {value!r}; choose from {checks.listed(choices)}") from None

@@ -5,8 +5,9 @@ or a task's identity within a run. A file records the fingerprint of the task
 that wrote it *and its own name* (:func:`of_file`), so that a file copied or
 renamed over another is caught, as is one made with other settings.
 :func:`recorded` reads the fingerprint a file carries: the ``fingerprint`` field
-of a JSON object, or of the JSON header of an npz (``meta`` or ``header``, at the
-top level or under ``provenance``).
+of a JSON object, or of the JSON header of an npz artifact (read by
+``watermaze_common.artifacts.read_header``: ``meta``, or ``header`` in older navigator
+files; at the top level or under ``provenance``).
 
 :func:`first_difference` names the first setting in which two settings differ,
 for the one-line refusals (``sim = 'kinematic' there, 'physics' here``).
@@ -16,11 +17,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import zipfile
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+from watermaze_common import artifacts
 
 from .config import Config, to_dict
 
@@ -29,9 +30,17 @@ WORLD_SECTIONS = ("room", "panels", "platform", "cameras", "rangefinder", "motio
 
 
 def digest(obj: Any) -> str:
-    """16 hex digits of the SHA-256 of ``obj`` as canonical JSON."""
-    text = json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    """16 hex digits of the SHA-256 of ``obj``: of an array's bytes (C order, as its dtype stores
+    them: a SOFM's prototypes), of ``bytes`` as they are, of anything else as canonical JSON
+    (keys sorted, no spaces). The one digest of the project: fingerprints, the resume key of a
+    samples run, the identity of a map in the files made with it."""
+    if isinstance(obj, np.ndarray):
+        data = np.ascontiguousarray(obj).tobytes()
+    elif isinstance(obj, bytes):
+        data = obj
+    else:
+        data = json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str).encode()
+    return hashlib.sha256(data).hexdigest()[:16]
 
 
 def of_file(fingerprint: str, path: str | Path) -> str:
@@ -69,12 +78,8 @@ def recorded(path: str | Path) -> str | None:
         if path.suffix == ".json":
             obj = json.loads(path.read_text())
             return obj.get("fingerprint") if isinstance(obj, dict) else None
-        with np.load(path, allow_pickle=False) as z:
-            key = "meta" if "meta" in z.files else "header" if "header" in z.files else None
-            header = json.loads(str(z[key])) if key else None
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, UnicodeDecodeError):
-        return None
-    if not isinstance(header, dict):
+        header = artifacts.read_header(path)
+    except (OSError, ValueError, UnicodeDecodeError):  # not there, not JSON, not an artifact
         return None
     prov = header.get("provenance")
     return header.get("fingerprint") or (prov.get("fingerprint") if isinstance(prov, dict) else None)

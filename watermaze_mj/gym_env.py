@@ -87,8 +87,7 @@ def _som(som) -> SOFM | None:
 
 def _check(observation: str, backends: Backends, render_mode, som: SOFM | None) -> None:
     check_choice("observation", observation, OBSERVATIONS)
-    if render_mode not in (None, "rgb_array"):
-        raise InputError(f"unknown render_mode {render_mode!r}; choose from None, 'rgb_array'")
+    check_choice("render_mode", render_mode, (None, "rgb_array"))
     if backends.camera == "analytic" and observation not in VECTOR_KINDS:
         raise InputError("camera 'analytic' gives vectors only; use observation='vector', 'normalised' or 'node', "
                          "or camera='rendered'")

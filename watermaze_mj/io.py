@@ -8,29 +8,31 @@ no temporary file is left behind.
 
 An *artifact* is one ``.npz`` (never pickled) holding named arrays and a JSON
 header under the key ``meta``; the header's ``format`` and ``version`` say
-what the file is. :func:`read_artifact` checks both and turns every problem
-(missing, not an npz, another format or version, missing arrays) into one
-:class:`ArtifactError` line naming the file. The SOFM and navigator files of
-``perception/`` and ``navigation/`` use the same layout through their own
-small readers (those packages do not import this one; docs/ARCHITECTURE.md).
+what the file is. :func:`read_artifact` checks both, and the arrays' shapes,
+dtypes and values that an :class:`Array` asks for, and turns every problem
+(missing, not an npz, another format or version, missing or misshapen arrays)
+into one :class:`ArtifactError` line naming the file.
+
+The one writer and reader live in the leaf ``watermaze_common/artifacts.py``, so
+that the SOFM files of ``perception/`` and the navigator files of ``navigation/``
+(which may not import this package; docs/ARCHITECTURE.md) are written and read by
+the same code; this module gives them the application's error classes.
 """
 
 from __future__ import annotations
 
 import csv
-import errno
 import json
-import os
-import zipfile
 from io import StringIO
 from pathlib import Path
 from typing import IO, Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .errors import InputError, OutputError
+from watermaze_common import artifacts
+from watermaze_common.artifacts import HEADER_KEY, Array  # noqa: F401  (re-exported: the layout, the array specs)
 
-HEADER_KEY = "meta"
+from .errors import InputError, OutputError
 
 
 class ArtifactError(InputError):
@@ -38,30 +40,25 @@ class ArtifactError(InputError):
 
 
 def atomic_write(path: str | Path, write: Callable[[IO[bytes]], None]) -> Path:
-    """Call ``write(handle)`` on a temporary file beside ``path``, then rename it to ``path``.
+    """Call ``write(handle)`` on a temporary file beside ``path``, then rename it to ``path``
+    (``watermaze_common.artifacts.atomic_write``); an OS error is one :class:`OutputError` line."""
+    return artifacts.atomic_write(path, write, OutputError)
 
-    The folder is created if needed. On any failure the temporary file is removed; ``path`` is
-    either untouched or whole. An OS error (full or read-only disk, no permission, a folder in the
-    way) becomes one :class:`~watermaze_mj.errors.OutputError` line naming ``path``.
+
+def write_artifact(path: str | Path, fmt: str, version: int, header: Mapping[str, Any],
+                   arrays: Mapping[str, np.ndarray], compressed: bool = True) -> Path:
+    """An artifact: ``arrays`` plus the header ``{"format": fmt, "version": version, **header}``."""
+    return artifacts.write_artifact(path, fmt, version, header, arrays, compressed, OutputError)
+
+
+def read_artifact(path: str | Path, fmt: str, version: int, arrays: Mapping[str, Array] | tuple[str, ...] = (),
+                  what: str = "file") -> tuple[dict, dict[str, np.ndarray]]:
+    """(header without format/version, {name: array}) of an artifact written by :func:`write_artifact`.
+
+    ``arrays``: the arrays it must hold (names, or names and :class:`Array` specs). ``what`` names
+    the kind in messages ("transitions file").
     """
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        if path.is_dir():
-            raise IsADirectoryError(errno.EISDIR, "it is a folder", str(path))
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(tmp, "wb") as handle:
-            write(handle)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        try:
-            tmp.unlink()
-        except OSError:
-            pass
-        if isinstance(exc, OSError):
-            raise OutputError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from exc
-        raise
-    return path
+    return artifacts.read_artifact(path, fmt, version, arrays, what, ArtifactError)
 
 
 def write_text(path: str | Path, text: str) -> Path:
@@ -81,55 +78,3 @@ def write_csv(path: str | Path, header: Sequence[str], rows: Iterable[Sequence])
     writer.writerow(header)
     writer.writerows(rows)
     return write_text(path, buffer.getvalue())
-
-
-def save_npz(path: str | Path, arrays: Mapping[str, np.ndarray], header: Mapping[str, Any] | None = None,
-             compressed: bool = False) -> Path:
-    """Write ``arrays`` (and ``header`` as JSON under ``meta``) to one ``.npz`` atomically."""
-    payload = dict(arrays)
-    if header is not None:
-        payload[HEADER_KEY] = np.array(json.dumps(dict(header), sort_keys=True))
-    save = np.savez_compressed if compressed else np.savez
-    return atomic_write(path, lambda fh: save(fh, **payload))
-
-
-def write_artifact(path: str | Path, fmt: str, version: int, header: Mapping[str, Any],
-                   arrays: Mapping[str, np.ndarray], compressed: bool = True) -> Path:
-    """An artifact: ``arrays`` plus the header ``{"format": fmt, "version": version, **header}``."""
-    return save_npz(path, arrays, {"format": fmt, "version": version, **header}, compressed=compressed)
-
-
-def read_artifact(path: str | Path, fmt: str, version: int, names: tuple[str, ...],
-                  what: str = "file") -> tuple[dict, dict[str, np.ndarray]]:
-    """(header without format/version, {name: array}) of an artifact written by :func:`write_artifact`.
-
-    ``names``: the arrays it must hold. ``what`` names the kind in messages ("transitions file").
-    """
-    name = str(path)
-    if Path(path).is_dir():
-        raise ArtifactError(f"{what} {name!r} is a folder, not a file")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            files = set(z.files)
-            raw = z[HEADER_KEY] if HEADER_KEY in files else None
-            missing = [k for k in names if k not in files]
-            arrays = {k: z[k] for k in names if k in files}
-    except FileNotFoundError:
-        raise ArtifactError(f"{what} {name!r} does not exist") from None
-    except PermissionError:
-        raise ArtifactError(f"{what} {name!r} cannot be read: permission denied") from None
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:  # truncated, not an npz
-        raise ArtifactError(f"{what} {name!r} cannot be read ({type(exc).__name__}: {exc})") from None
-    if raw is None:
-        raise ArtifactError(f"{name!r} is not a {what}: it has no {HEADER_KEY!r} header")
-    try:
-        header = json.loads(str(raw))
-    except json.JSONDecodeError as exc:
-        raise ArtifactError(f"{what} {name!r} has a corrupt header ({exc})") from None
-    if not isinstance(header, dict) or header.get("format") != fmt or header.get("version") != version:
-        got_fmt, got_ver = (header.get("format"), header.get("version")) if isinstance(header, dict) else (None, None)
-        raise ArtifactError(f"{what} {name!r} is format {got_fmt!r} version {got_ver!r}; "
-                            f"expected {fmt!r} version {version}")
-    if missing:
-        raise ArtifactError(f"{what} {name!r} lacks the array {missing[0]!r}: a damaged or foreign file")
-    return {k: v for k, v in header.items() if k not in ("format", "version")}, arrays

@@ -29,6 +29,7 @@ from typing import Any, Iterable
 
 from tqdm import tqdm
 
+from ..config import check_choice
 from ..fingerprint import of_file, recorded
 from .pool import one_blas_thread_per_worker, process_pool, stop_now
 from ..errors import InputError, warn
@@ -72,8 +73,7 @@ def call(fn: str, kwargs: dict[str, Any], *_after: Any) -> Any:
 def run_tasks(tasks: Iterable[Task], executor: str = "local", workers: int | None = None,
               ray_address: str | None = None, desc: str = "tasks", progress: bool = True) -> list[Task]:
     """Run the tasks not yet done; return the ones that ran. Raises the first task error."""
-    if executor not in EXECUTORS:
-        raise InputError(f"unknown executor {executor!r}; choose from {', '.join(map(repr, EXECUTORS))}")
+    check_choice("executor", executor, EXECUTORS)
     tasks = list(tasks)
     _check_after(tasks)
     todo = []

@@ -33,7 +33,7 @@ from typing import Sequence
 import numpy as np
 
 from .. import io
-from ..config import Config
+from ..config import Config, check_choice
 from .episodes import Episode
 from .metrics import Arena, track_of
 from .pathfinder import FRAME_RATE, PATHFINDER_VERSION, POOL_DIAMETER, fixed_rate, pool_geometry, room_scale, to_pool
@@ -59,8 +59,7 @@ def track_name(index: int) -> str:
 def export(episodes: Sequence[Episode], cfg: Config, fmt: str, out: Path, source: str | None = None,
            rate: float = FRAME_RATE, pool_diameter: float = POOL_DIAMETER) -> dict:
     """Write the files of the module docstring for ``fmt`` (one of :data:`FORMATS`); return the sidecar."""
-    if fmt not in FORMATS:
-        raise ValueError(f"unknown export format {fmt!r}; choose from {', '.join(FORMATS)}")
+    check_choice("export format", fmt, FORMATS)
     out = Path(out)
     arena = Arena.of(cfg)
     geo = pool_geometry(arena.width, arena.depth, arena.goal, pool_diameter)

@@ -94,7 +94,7 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-from ..config import Config
+from ..config import Config, check_choice
 from ..errors import InputError
 from .pathfinder import (FRAME_RATE, PathfinderRules, fixed_rate, pathfinder_classify, pathfinder_measures,
                          pool_geometry, to_pool)
@@ -327,8 +327,7 @@ class StrategyRules:
     def from_dict(cls, data: dict) -> "StrategyRules":
         known = {f.name for f in fields(cls)}
         for key in data:
-            if key not in known:
-                raise InputError(f"unknown strategy rule {key!r}; choose from {', '.join(sorted(known))}")
+            check_choice("strategy rule", key, sorted(known))
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
 
     def to_dict(self) -> dict:
@@ -374,8 +373,7 @@ def episode_metrics(episode, cfg: Config, goal: tuple[float, float, float] | Non
     are added with the prefix ``pf_`` and whose label (one of ``PATHFINDER_STRATEGIES``, "indirect
     search" among them) is ``strategy``."""
     if isinstance(rules, str):
-        if rules not in RULE_SETS:
-            raise InputError(f"unknown strategy rule set {rules!r}; choose from {', '.join(RULE_SETS)}")
+        check_choice("strategy rule set", rules, RULE_SETS)
         rules = StrategyRules() if rules == "robot" else PathfinderRules()
     arena = Arena.of(cfg, goal)
     track = track_of(episode, arena, cfg.motion.turns)

@@ -39,7 +39,7 @@ from navigation import PolicyNavigator
 from perception.sofm import SOFM
 
 from .. import seeds
-from ..config import Config, to_dict
+from ..config import Config, check_choice, to_dict
 from ..errors import InputError
 from ..fingerprint import world
 from ..gym_env import Observer, observation_space_of
@@ -71,9 +71,7 @@ def require_sb3() -> None:
 
 
 def check_algo(algo: str) -> str:
-    if algo not in RL_ALGOS:
-        raise InputError(f"unknown algo {algo!r}; choose from {', '.join(map(repr, RL_ALGOS))}")
-    return algo
+    return check_choice("algo", algo, RL_ALGOS)
 
 
 class MazeVecEnv(VecEnv):

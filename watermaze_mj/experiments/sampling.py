@@ -2,8 +2,9 @@
 
 The rendered path renders the three cameras in worker processes (``spawn``:
 a renderer does not survive a fork), one maze per worker, chunk by chunk;
-finished chunks are kept beside the output file (``FILE.npz.parts/``) so an
-interrupted run resumes where it stopped. The analytic path
+finished chunks are kept beside the output file (``FILE.npz.parts-KEY/``, ``KEY``
+the :func:`run_key` of what determines them) so an interrupted run resumes where it
+stopped. The analytic path
 (:class:`watermaze_mj.analytic.AnalyticCamera`) is vectorised numpy.
 
 The artifact is one ``.npz`` (``allow_pickle=False``): ``poses`` (n, 3)
@@ -13,8 +14,7 @@ format version, the camera path, the seed and the full config.
 
 from __future__ import annotations
 
-import hashlib
-import json
+import glob
 import shutil
 from pathlib import Path
 
@@ -24,6 +24,8 @@ from tqdm import tqdm
 from .. import io, seeds
 from ..analytic import AnalyticCamera
 from ..config import Config, check_choice, from_dict, to_dict
+from ..errors import warn
+from ..fingerprint import digest
 from ..maze import CAMERAS, Backends, BatchedMaze
 from ..task import random_poses
 from .pool import default_workers, run_ordered
@@ -33,6 +35,9 @@ FORMAT_VERSION = 1
 CHUNK = 250  # poses per rendered task
 VECTOR_SECTIONS = ("room", "panels", "platform", "cameras", "start")
 """The config sections that decide the poses and their vectors (what a cached dataset must match)."""
+
+ARRAYS = {"poses": io.Array(("n", 3)), "vectors": io.Array(("n", 54))}
+"""What a samples file holds (``n``: its header's count)."""
 
 SamplesFileError = io.ArtifactError
 """A samples file that cannot be used (one line saying why)."""
@@ -87,10 +92,22 @@ def render_vectors_here(cfg: Config, poses: np.ndarray) -> np.ndarray:
         return _render_chunk(maze, np.asarray(poses, np.float64))
 
 
+def _warn_stale(parts: Path) -> None:
+    """Say so where the chunks of another run of the same file lie beside ``parts`` (made with other
+    settings, or before ``run_key`` was the project's one digest): they are not used, and the
+    chunks are rendered again."""
+    stem = parts.name.rpartition("-")[0]
+    for other in sorted(parts.parent.glob(glob.escape(stem) + "-*")):
+        if other != parts and other.is_dir():
+            warn(f"{str(other)!r} holds the chunks of another sampling run (other settings, or an older "
+                 "version of watermaze-mj); they are not used: remove the folder")
+
+
 def _rendered(cfg: Config, poses: np.ndarray, workers: int, parts: Path | None, progress: bool) -> np.ndarray:
     chunks = [poses[i : i + CHUNK] for i in range(0, len(poses), CHUNK)]
     done: dict[int, np.ndarray] = {}
     if parts is not None:
+        _warn_stale(parts)
         parts.mkdir(parents=True, exist_ok=True)
         for i in range(len(chunks)):
             f = parts / f"chunk_{i:06d}.npy"
@@ -119,10 +136,9 @@ def _rendered(cfg: Config, poses: np.ndarray, workers: int, parts: Path | None, 
 
 
 def run_key(cfg: Config, n: int, seed: int, camera: str) -> str:
-    """A digest of what determines a dataset (the resume folder must match it)."""
+    """A digest (``fingerprint.digest``) of what determines a dataset (the resume folder must match it)."""
     sections = {k: v for k, v in to_dict(cfg).items() if k in VECTOR_SECTIONS}
-    blob = json.dumps({"config": sections, "n": n, "seed": seed, "camera": camera}, sort_keys=True)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+    return digest({"config": sections, "n": n, "seed": seed, "camera": camera})
 
 
 def sample(cfg: Config, n: int, out: Path, seed: int = 0, camera: str = "rendered", workers: int | None = None,
@@ -146,10 +162,5 @@ def save_samples(path: Path, poses: np.ndarray, vectors: np.ndarray, cfg: Config
 
 def load_samples(path: str | Path) -> tuple[np.ndarray, np.ndarray, dict]:
     """(poses (n, 3), vectors (n, 54), meta) of a samples file; SamplesFileError says why not."""
-    meta, a = io.read_artifact(path, FORMAT, FORMAT_VERSION, ("poses", "vectors"), what="samples file")
-    poses, vectors = a["poses"], a["vectors"]
-    if poses.shape != (len(poses), 3) or vectors.shape != (len(poses), 54):
-        raise SamplesFileError(
-            f"samples file {str(path)!r} holds poses {poses.shape} and vectors {vectors.shape}; expected (n, 3) and (n, 54)"
-        )
-    return poses, vectors, meta
+    meta, a = io.read_artifact(path, FORMAT, FORMAT_VERSION, ARRAYS, what="samples file")
+    return a["poses"], a["vectors"], meta

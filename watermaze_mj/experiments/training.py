@@ -39,7 +39,6 @@ Processes
 from __future__ import annotations
 
 import copy
-import hashlib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -52,7 +51,7 @@ from navigation import GOAL, GraphNavigator, MDPNavigator, Navigator, OracleNavi
 from perception.sofm import SOFM
 
 from .. import io, seeds
-from ..fingerprint import WORLD_SECTIONS, first_difference, of_file, world
+from ..fingerprint import WORLD_SECTIONS, digest, first_difference, of_file, world
 from ..config import Config, from_dict, to_dict
 from ..maze import Backends, BatchedMaze
 from ..task import Task, random_start
@@ -267,8 +266,7 @@ def mdp_of(cfg: Config, tr: Transitions, n: int | None = None) -> MDPNavigator:
 
 def sofm_id(som: SOFM) -> dict:
     """What identifies a map in saved files: its size and a digest of its prototypes."""
-    digest = hashlib.sha256(np.ascontiguousarray(som.weights, np.float64).tobytes()).hexdigest()[:16]
-    return {"rows": som.rows, "cols": som.cols, "digest": digest}
+    return {"rows": som.rows, "cols": som.cols, "digest": digest(np.asarray(som.weights, np.float64))}
 
 
 def save_transitions(path: str | Path, tr: Transitions, fingerprint: str | None = None) -> None:
@@ -276,6 +274,10 @@ def save_transitions(path: str | Path, tr: Transitions, fingerprint: str | None 
     ``fingerprint``: the task's (the file records ``fingerprint.of_file`` of it)."""
     meta = tr.meta if fingerprint is None else {**tr.meta, "fingerprint": of_file(fingerprint, path)}
     io.write_artifact(path, FORMAT, FORMAT_VERSION, meta, {k: getattr(tr, k) for k in Transitions.ARRAYS})
+
+
+_SHAPES = {k: io.Array(("n", 3) if k in ("poses", "next_poses") else ("n",)) for k in Transitions.ARRAYS}
+"""The arrays of a transitions file: ``n`` (its header's count) of each."""
 
 
 def load_transitions(path: str | Path, som: SOFM | None = None, cfg: Config | None = None) -> Transitions:
@@ -286,10 +288,7 @@ def load_transitions(path: str | Path, som: SOFM | None = None, cfg: Config | No
     world) is a one-line :class:`TransitionsFileError`.
     """
     name = str(path)
-    meta, arrays = io.read_artifact(path, FORMAT, FORMAT_VERSION, Transitions.ARRAYS, what="transitions file")
-    n = len(arrays["actions"])
-    if any(len(a) != n for a in arrays.values()) or arrays["poses"].shape != (n, 3):
-        raise TransitionsFileError(f"{name!r} holds arrays of unequal lengths: a damaged transitions file")
+    meta, arrays = io.read_artifact(path, FORMAT, FORMAT_VERSION, _SHAPES, what="transitions file")
     if som is not None:
         _check_sofm(name, meta["sofm"], som)
     if cfg is not None:
@@ -298,7 +297,7 @@ def load_transitions(path: str | Path, som: SOFM | None = None, cfg: Config | No
         if diff is not None:
             raise TransitionsFileError(f"{name!r} was collected in another world ({diff}); collect again "
                                        "with this config, or use the config it was collected with")
-    return Transitions(**arrays, meta=meta)
+    return Transitions(**{k: arrays[k] for k in Transitions.ARRAYS}, meta=meta)
 
 
 def navigator_provenance(cfg: Config, som: SOFM, backends: Backends, fingerprint: str | None = None) -> dict:

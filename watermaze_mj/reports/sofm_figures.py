@@ -30,7 +30,7 @@ from perception.colours import COLOUR_TABLE, N_BINS
 from perception.sofm import SOFM
 
 from .. import seeds
-from ..config import Config
+from ..config import Config, check_choice
 from .roommap import draw_room
 from ..errors import InputError
 
@@ -58,9 +58,7 @@ BIN_RGB = [c.material_rgb for c in COLOUR_TABLE for _ in range(c.n_bins)]
 
 def camera_index(camera: str) -> int:
     """Position of ``camera`` ("left", "forward", "right") in the 54-vector's camera order."""
-    if camera not in CAMERA_NAMES:
-        raise InputError(f"unknown camera {camera!r}; choose from {', '.join(map(repr, CAMERA_NAMES))}")
-    return CAMERA_NAMES.index(camera)
+    return CAMERA_NAMES.index(check_choice("camera", camera, CAMERA_NAMES))
 
 
 def busiest_node(winners: np.ndarray, n_nodes: int) -> int:
