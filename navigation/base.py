@@ -9,8 +9,10 @@ The runner owns the loop (episodes, counting, rewards); navigators only answer
 from __future__ import annotations
 
 import abc
+import dataclasses
 import math
 import operator
+import os
 from typing import ClassVar
 
 import numpy as np
@@ -18,6 +20,7 @@ import numpy as np
 from navigation import storage
 from navigation.errors import NavigatorError
 from watermaze_common import checks
+from watermaze_common.artifacts import Array
 
 GOAL: int = -1
 """The extra GOAL node: ``next_node`` of a move that ended on the platform.
@@ -194,5 +197,27 @@ class Navigator(abc.ABC):
         return {"n_nodes": self.n_nodes}
 
     def _arrays(self) -> dict[str, np.ndarray]:
-        """Learned state written to the npz."""
+        """Learned state written to the npz: the navigator's own arrays, which ``load`` fills."""
         return {}
+
+    ARRAYS: ClassVar[dict[str, Array]] = {}
+    """What each array of ``_arrays()`` must be in a file (dtype, values); its shape is the one
+    of a navigator made from the file's header."""
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "Navigator":
+        """A navigator saved by ``save`` (settings, learned arrays, provenance; not an unfinished
+        episode); ``expect_nodes`` checks the SOFM size. Any problem is one NavigatorError line."""
+        name = os.fspath(path)
+        header, arrays = storage.read_navigator(name, cls.kind, expect_nodes)
+        nav = cls._from_header(name, header)
+        for key, live in nav._arrays().items():
+            spec = dataclasses.replace(cls.ARRAYS.get(key, Array()), shape=live.shape)
+            live[...] = storage.check_array(name, arrays, key, spec)
+        nav.provenance = header.get("provenance")
+        return nav
+
+    @classmethod
+    def _from_header(cls, name: str, header: dict) -> "Navigator":
+        """A fresh navigator of the settings the header of the file ``name`` records."""
+        return cls(header.get("n_nodes"))

@@ -28,14 +28,12 @@ from __future__ import annotations
 
 import heapq
 import math
-import os
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import networkx as nx
 import numpy as np
 
-from navigation import storage
 from navigation.base import (
     GOAL,
     N_ACTIONS,
@@ -473,14 +471,9 @@ class GraphNavigator(Navigator):
     def _arrays(self) -> dict[str, np.ndarray]:
         return {"counts": self._counts}
 
+    ARRAYS = {"counts": Array(dtype=np.integer, nonnegative=True)}
+
     @classmethod
-    def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "GraphNavigator":
-        """A navigator saved by ``save``; ``expect_nodes`` checks the SOFM size."""
-        name = os.fspath(path)
-        header, arrays = storage.read_navigator(name, cls.kind, expect_nodes)
-        nav = cls(header["n_nodes"], header.get("normalisation", "state-action"), header.get("update", "move"),
-                  header.get("alpha", 1.0))  # (files of version 1 before the normalisations: Fig. 5's reading)
-        counts = storage.check_array(name, arrays, "counts", Array(nav._counts.shape, np.integer, nonnegative=True))
-        nav._counts[...] = counts
-        nav.provenance = header.get("provenance")
-        return nav
+    def _from_header(cls, name: str, header: dict) -> "GraphNavigator":
+        return cls(header["n_nodes"], header.get("normalisation", "state-action"), header.get("update", "move"),
+                   header.get("alpha", 1.0))  # (files of version 1 before the normalisations: Fig. 5's reading)

@@ -21,11 +21,9 @@ nothing (all actions equal) that is a random action, as the graph's fallback.
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
-from navigation import storage
 from navigation.base import GOAL, N_ACTIONS, Navigator, check_action, check_next_node, check_node, check_rng
 from navigation.errors import NavigatorError
 from watermaze_common.artifacts import Array
@@ -153,12 +151,8 @@ class MDPNavigator(Navigator):
     def _arrays(self) -> dict[str, np.ndarray]:
         return {"counts": self._counts}
 
+    ARRAYS = {"counts": Array(dtype=np.integer, nonnegative=True)}
+
     @classmethod
-    def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "MDPNavigator":
-        name = os.fspath(path)
-        header, arrays = storage.read_navigator(name, cls.kind, expect_nodes)
-        nav = cls(header["n_nodes"], header["horizon"], header["alpha"])
-        counts = storage.check_array(name, arrays, "counts", Array(nav._counts.shape, np.integer, nonnegative=True))
-        nav._counts[...] = counts
-        nav.provenance = header.get("provenance")
-        return nav
+    def _from_header(cls, name: str, header: dict) -> "MDPNavigator":
+        return cls(header["n_nodes"], header["horizon"], header["alpha"])

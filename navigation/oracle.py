@@ -15,11 +15,9 @@ from __future__ import annotations
 
 import functools
 import math
-import os
 
 import numpy as np
 
-from navigation import storage
 from navigation.base import ACTION_TURNS, N_ACTIONS, STEP_M, Navigator, check_node, check_rng
 from navigation.errors import NavigatorError
 
@@ -203,11 +201,6 @@ class OracleNavigator(Navigator):
                 "turns": list(self.turns), "step": self.step, "lookahead": self.lookahead}
 
     @classmethod
-    def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "OracleNavigator":
-        """A navigator saved by ``save``."""
-        name = os.fspath(path)
-        header, _ = storage.read_navigator(name, cls.kind, expect_nodes)
-        nav = cls(header["platform"], header.get("n_nodes"), tuple(header["turns"]), header["step"],
-                  header["lookahead"])
-        nav.provenance = header.get("provenance")
-        return nav
+    def _from_header(cls, name: str, header: dict) -> "OracleNavigator":
+        return cls(header["platform"], header.get("n_nodes"), tuple(header["turns"]), header["step"],
+                   header["lookahead"])

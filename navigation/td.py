@@ -20,11 +20,9 @@ earns (``watermaze_mj.task.Task.reward``), the navigator only learns from it.
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
-from navigation import storage
 from navigation.base import (
     GOAL,
     N_ACTIONS,
@@ -254,17 +252,12 @@ class TDNavigator(Navigator):
     def _arrays(self) -> dict[str, np.ndarray]:
         return {"q": self.q}
 
+    ARRAYS = {"q": Array(dtype=np.floating, finite=True)}
+
     @classmethod
-    def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "TDNavigator":
-        """A navigator saved by ``save`` (weights and settings; not an unfinished episode)."""
-        name = os.fspath(path)
-        header, arrays = storage.read_navigator(name, cls.kind, expect_nodes)
+    def _from_header(cls, name: str, header: dict) -> "TDNavigator":
         header = {**cls.DEFAULTS, **header}
         missing = [k for k in cls.SETTINGS if k not in header]
         if missing:
             raise NavigatorError(f"{name!r} lacks the TD settings {', '.join(missing)}")
-        nav = cls(**{k: header[k] for k in cls.SETTINGS})
-        q = storage.check_array(name, arrays, "q", Array(nav.q.shape, np.floating, finite=True))
-        nav.q[...] = q
-        nav.provenance = header.get("provenance")
-        return nav
+        return cls(**{k: header[k] for k in cls.SETTINGS})
