@@ -15,7 +15,7 @@ import pytest
 from navigation import GraphNavigator, NavigatorError
 from perception import PerceptionError
 from perception.sofm import SOFM
-from watermaze_common import artifacts, checks
+from watermaze_common import checks
 from watermaze_common.artifacts import Array, ArtifactError, read_artifact, read_header, write_artifact
 from watermaze_mj import Config, fingerprint
 from watermaze_mj.errors import InputError, OutputError
