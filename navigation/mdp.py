@@ -21,13 +21,12 @@ nothing (all actions equal) that is a random action, as the graph's fallback.
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
-from navigation import storage
 from navigation.base import GOAL, N_ACTIONS, Navigator, check_action, check_next_node, check_node, check_rng
 from navigation.errors import NavigatorError
+from watermaze_common.artifacts import Array
 
 TIE = 1e-9
 """Expected counts closer than this are ties."""
@@ -152,16 +151,8 @@ class MDPNavigator(Navigator):
     def _arrays(self) -> dict[str, np.ndarray]:
         return {"counts": self._counts}
 
+    ARRAYS = {"counts": Array(dtype=np.integer, nonnegative=True)}
+
     @classmethod
-    def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "MDPNavigator":
-        name = os.fspath(path)
-        header, arrays = storage.read_navigator(name)
-        storage.check_kind(name, header, cls.kind)
-        storage.check_nodes(name, header, expect_nodes)
-        nav = cls(header["n_nodes"], header["horizon"], header["alpha"])
-        counts = storage.check_array(name, arrays, "counts", nav._counts.shape)
-        if not np.issubdtype(counts.dtype, np.integer) or (counts < 0).any():
-            raise NavigatorError(f"{name!r}: 'counts' must be non-negative integers")
-        nav._counts[...] = counts
-        nav.provenance = header.get("provenance")
-        return nav
+    def _from_header(cls, name: str, header: dict) -> "MDPNavigator":
+        return cls(header["n_nodes"], header["horizon"], header["alpha"])
