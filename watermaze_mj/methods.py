@@ -49,6 +49,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from importlib import metadata
 
+from watermaze_common.checks import check_choice, listed
+
 from .errors import InputError
 
 ENTRY_POINT_GROUP = "watermaze_mj.methods"
@@ -93,12 +95,9 @@ class Method:
         if not _NAME.match(self.name):
             raise InputError(f"method name {self.name!r} must be lower case letters, digits, '-' or '_', "
                              "starting with a letter")
-        if self.learns not in LEARNS:
-            raise InputError(f"method {self.name!r}: unknown learns {self.learns!r}; choose from "
-                             + ", ".join(map(repr, LEARNS)))
-        odd = [r for r in self.reads if r not in READS]
-        if odd:
-            raise InputError(f"method {self.name!r}: unknown reads {odd!r}; choose from " + ", ".join(map(repr, READS)))
+        check_choice(f"learns of method {self.name!r}:", self.learns, LEARNS, InputError)
+        for r in self.reads:
+            check_choice(f"reads of method {self.name!r}:", r, READS, InputError)
         if self.needs is None:
             object.__setattr__(self, "needs", NEEDS[self.learns])
 
@@ -277,7 +276,7 @@ def get(name: str) -> Method:
         return register(record)
     table = methods()
     if name not in table:
-        raise InputError(f"unknown method {name!r}; choose from {', '.join(map(repr, table))}, "
+        raise InputError(f"unknown method {name!r}; choose from {listed(table)}, "
                          "or name a navigator class as module:Class")
     return table[name]
 
