@@ -10,7 +10,9 @@ from perception.sofm import SOFM
 from watermaze_mj import Config
 from watermaze_mj.cli import build_parser, main
 from watermaze_mj.experiments import coverage as cov
+from watermaze_mj.experiments.maps import train_maps
 from watermaze_mj.experiments.sampling import draw_poses, load_samples, sample, vectors_of
+from watermaze_mj.reports.table1 import COLUMNS
 from watermaze_mj.reports.sofm_figures import DPI, FIG3_SIZE, NODE_SIZE, UMATRIX_SIZE, closeness_terciles
 
 TINY = ["--vectors", "3000", "--camera", "analytic", "--sizes", "4x4,8x8", "--train", "2000"]
@@ -92,7 +94,7 @@ def test_coverage_falls_as_the_map_grows():
     cfg = Config.default()
     poses = draw_poses(cfg, 10_000, seed=1)
     vectors = vectors_of(cfg, poses, camera="analytic", progress=False)
-    rows = cov.table1(poses, vectors, sizes=[(4, 4), (8, 8), (16, 16)], train_n=5000, seed=1)
+    rows = cov.table1_rows(train_maps(vectors, [(4, 4), (8, 8), (16, 16)], 5000, seed=1), poses, vectors)
     for key in ("sigma_x", "sigma_y", "area_m2", "heading_spread_deg"):
         assert cov.falls_with_size(rows, key), [r[key] for r in rows]
 
@@ -121,7 +123,7 @@ def test_table1_writes_the_table_and_figures_and_repeats_with_the_seed(tmp_path,
     assert main(["table1", *TINY, "--out", str(b), "--cache", str(tmp_path / "cache"), "--seed", "3"]) == 0
     assert (a / "vectors-analytic-3000-3.npz").exists() and not (b / "vectors-analytic-3000-3.npz").exists()
     csv = (a / "table1.csv").read_text().splitlines()
-    assert csv[0] == ",".join(cov.COLUMNS) and [r.split(",")[:2] for r in csv[1:]] == [["4", "4"], ["8", "8"]]
+    assert csv[0] == ",".join(COLUMNS) and [r.split(",")[:2] for r in csv[1:]] == [["4", "4"], ["8", "8"]]
     assert (a / "table1.csv").read_bytes() == (b / "table1.csv").read_bytes()
     assert "| 8 x 8 |" in (a / "table1.md").read_text()
     for name, size in (("fig3", FIG3_SIZE), ("fig4", NODE_SIZE), ("fig7", NODE_SIZE), ("umatrix", UMATRIX_SIZE)):
@@ -179,8 +181,7 @@ def test_train_sofm_makes_the_map_the_navigation_commands_make(tmp_path, capsys)
 
 
 def test_train_sofm_renders_unless_told_otherwise(tmp_path, monkeypatch, capsys):
-    from watermaze_mj.commands import sofm as command
-    from watermaze_mj.experiments import sampling
+    from watermaze_mj.experiments import maps, sampling
 
     seen = []
     real = sampling.vectors_of
@@ -189,6 +190,6 @@ def test_train_sofm_renders_unless_told_otherwise(tmp_path, monkeypatch, capsys)
         seen.append(camera)
         return real(cfg, poses, "analytic", progress=False)  # the rendered path itself is tested in test_sampling
 
-    monkeypatch.setattr(command, "vectors_of", spy)
+    monkeypatch.setattr(maps, "vectors_of", spy)
     assert main(["train-sofm", "--size", "2x2", "--samples", "50", "--out", str(tmp_path / "s.npz")]) == 0
     assert seen == ["rendered"] and "on 50 rendered vectors" in capsys.readouterr().out

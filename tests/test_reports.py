@@ -7,7 +7,9 @@ import pytest
 from navigation import RandomNavigator
 from watermaze_mj import Config
 from watermaze_mj.experiments.maps import train_sofm
-from watermaze_mj.reports.fig6 import Point, aggregate, claims, mdp_check, plot_fig6
+from watermaze_mj import io
+from watermaze_mj.reports.fig6 import (Point, SizeAxis, aggregate, claims, fig6_figure, mdp_check, plot_fig6,
+                                      size_label)
 from watermaze_mj.maze import Backends
 from watermaze_mj.pipelines.video import record_trials
 
@@ -83,8 +85,65 @@ def test_aggregate_uses_a_t_interval_across_seeds(tmp_path):
     p = aggregate(rows)[("graph", 10)]
     assert p.mean == pytest.approx(32.0) and p.seeds == 3
     assert p.high - p.mean == pytest.approx(4.302653 * 2.0 / np.sqrt(3), rel=1e-5)
-    plot_fig6(aggregate(rows), tmp_path / "f.png")
+    plot_fig6(aggregate(rows), tmp_path / "f.png", Config.default())
     assert (tmp_path / "f.png").stat().st_size > 0
+
+
+def _points(methods, sizes):
+    return {(m, n): Point(m, n, 30.0 - k, 28.0 - k, 32.0 - k, 2) for k, m in enumerate(methods) for n in sizes}
+
+
+PAPER_SIZES = (0, 10, 30, 100, 300, 1000, 3000, 10_000, 30_000, 100_000)
+
+
+def test_fig6_is_ticked_at_the_sample_counts_with_0_set_apart():
+    fig = fig6_figure(_points(("graph", "td"), PAPER_SIZES), Config.default())
+    ax = fig.axes[0]
+    labels = [t.get_text() for t in ax.get_xticklabels()]
+    assert labels == ["0", "10", "100", "1k", "10k", "100k"]
+    ticks = list(ax.get_xticks())
+    assert ticks[1:] == pytest.approx([1, 2, 3, 4, 5])  # log10 of the counts
+    assert ticks[1] - ticks[0] >= 1.0  # the 0 slot a decade left of 10, not where 10^0 would be
+    assert sorted(ax.get_xticks(minor=True)) == pytest.approx(np.log10([30, 300, 3000, 30_000]))
+    quick = fig6_figure(_points(("graph",), (0, 10, 100, 1000, 10_000)), Config.default()).axes[0]
+    assert [t.get_text() for t in quick.get_xticklabels()] == ["0", "10", "100", "1k", "10k"]
+    assert SizeAxis.of((0, 30, 300)).major() == [0, 10, 100, 1000]  # the decades the sizes span
+    assert [size_label(n) for n in (0, 30, 2500, 3000, 1_000_000)] == ["0", "30", "2,500", "3k", "1M"]
+
+
+def test_fig6_sets_the_methods_apart_so_that_no_interval_hides_another():
+    methods = ("graph", "td", "hybrid", "mdp")
+    ax = fig6_figure(_points(methods, (0, 10, 100)), Config.default()).axes[0]
+    bars = [c for c in ax.containers if c.__class__.__name__ == "ErrorbarContainer"]
+    assert len(bars) == len(methods)
+    xs = np.array([c.lines[0].get_xdata() for c in bars])  # (method, size)
+    for col in xs.T:  # at each size: four distinct x, within a fifth of a decade
+        assert len(set(np.round(col, 9))) == len(methods) and np.ptp(col) < 0.2
+
+
+def test_fig6_axis_text_comes_from_the_config():
+    cfg = Config.default().replace(episode={"max_moves": 60}, sofm={"rows": 12, "cols": 12})
+    ax = fig6_figure(_points(("graph",), (0, 10)), cfg).axes[0]
+    assert "60" in ax.get_ylabel() and ax.get_ylim()[1] >= 60 and "50" not in ax.get_ylabel()
+    assert "12 x 12" in ax.get_xlabel()
+
+
+def test_figures_are_written_atomically(tmp_path, monkeypatch):
+    fig = fig6_figure(_points(("graph",), (0, 10)), Config.default())
+    path = tmp_path / "f.png"
+    path.write_bytes(b"old")
+
+    def broken(fh, **kw):  # fails half-way through the file
+        fh.write(b"\x89PNG half")
+        raise RuntimeError("disk gone")
+
+    monkeypatch.setattr(fig, "savefig", broken)
+    with pytest.raises(RuntimeError, match="disk gone"):
+        io.save_figure(fig, path)
+    assert path.read_bytes() == b"old" and sorted(p.name for p in tmp_path.iterdir()) == ["f.png"]
+    monkeypatch.undo()
+    io.save_figure(fig, path)
+    assert path.read_bytes()[:4] == b"\x89PNG" and sorted(p.name for p in tmp_path.iterdir()) == ["f.png"]
 
 
 def test_trial_video_has_one_frame_per_pose(tmp_path):

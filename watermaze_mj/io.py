@@ -133,3 +133,10 @@ def read_artifact(path: str | Path, fmt: str, version: int, names: tuple[str, ..
     if missing:
         raise ArtifactError(f"{what} {name!r} lacks the array {missing[0]!r}: a damaged or foreign file")
     return {k: v for k, v in header.items() if k not in ("format", "version")}, arrays
+
+
+def save_figure(fig: Any, path: str | Path, **savefig: Any) -> Path:
+    """Write a matplotlib ``fig`` atomically (:func:`atomic_write`); the format comes from ``path``'s
+    suffix (``.png``, ``.pdf``, ``.svg``), ``savefig``: more keywords of ``Figure.savefig`` (``dpi``)."""
+    fmt = Path(path).suffix.lstrip(".").lower() or "png"
+    return atomic_write(path, lambda fh: fig.savefig(fh, format=fmt, **savefig))

@@ -3,20 +3,17 @@
 from __future__ import annotations
 
 import argparse
-import shutil
 import time
 from pathlib import Path
 
-from perception.sofm import SOFM
-
-from ..experiments.coverage import (cached_samples, falls_with_size, parse_size, parse_sizes, table1_markdown,
-                                    table1_rows, train_maps, training_subset, walk_vectors, write_table1)
 from ..config import to_dict
-from ..experiments.maps import sofm_provenance
-from ..experiments.sampling import VECTOR_SECTIONS, draw_poses, load_samples, run_key, vectors_of
+from ..experiments.coverage import falls_with_size, parse_size, parse_sizes
+from ..experiments.maps import fit_sofm, parts_folder, save_sofm, sofm_vectors, training_subset
+from ..experiments.sampling import VECTOR_SECTIONS, load_samples
 from ..fingerprint import first_difference
 from ..maze import CAMERAS as CAMERA_CHOICES
-from ..reports.sofm_figures import table1_figures
+from ..pipelines.table1 import RECORD, Table1Settings, make_table1
+from ..reports.table1 import table1_markdown
 from ..resources import BYTES_PER_POSE, check_memory
 from . import CAMERA_HELP, UsageError, command, input_file, load_cfg, nonneg_int, out_dir, out_file, pos_int
 
@@ -73,24 +70,21 @@ def cmd_train_sofm(args) -> None:
     t0 = time.perf_counter()
     vectors, camera = _training_vectors(cfg, args, out)
     t1 = time.perf_counter()
-    size = args.size or (cfg.sofm.rows, cfg.sofm.cols)
-    som = SOFM(*size, seed=args.seed).fit(vectors)
+    som = fit_sofm(vectors, args.size or (cfg.sofm.rows, cfg.sofm.cols), args.seed)
     t2 = time.perf_counter()
-    som.save(out, provenance=sofm_provenance(cfg, camera, seed=args.seed))
+    save_sofm(som, out, cfg, camera, seed=args.seed)
     qe, te = som.quantization_error(vectors), som.topographic_error(vectors)
     print(f"wrote {out}: {som.rows}x{som.cols} SOFM on {len(vectors)} {camera} vectors; "
           f"QE {qe:.3f} px, TE(4) {te:.4f}; vectors {t1 - t0:.1f} s, training {t2 - t1:.2f} s")
 
 
 def _training_vectors(cfg, args, out: Path):
-    """(vectors (n, 54), camera) from --data, or sampled with --seed as ``maps.train_sofm`` samples."""
+    """(vectors (n, 54), camera) from --data, or ``maps.sofm_vectors`` of --seed (what ``maps.train_sofm``
+    trains on)."""
     if args.data is None:
-        n, camera = args.samples or cfg.sofm.train_samples, args.camera or "rendered"
-        parts = out.with_name(out.name + f".parts-{run_key(cfg, n, args.seed, camera)}")
-        vectors = vectors_of(cfg, draw_poses(cfg, n, args.seed), camera, args.workers,
-                             parts if camera == "rendered" else None)
-        shutil.rmtree(parts, ignore_errors=True)
-        return vectors, camera
+        camera = args.camera or "rendered"
+        parts = parts_folder(out, cfg, args.seed, camera, args.samples)
+        return sofm_vectors(cfg, args.seed, camera, args.workers, True, args.samples, parts=parts), camera
     _, vectors, meta = load_samples(input_file("data", args.data))
     theirs, ours = meta.get("config", {}), to_dict(cfg)
     diff = first_difference({k: theirs.get(k) for k in VECTOR_SECTIONS}, {k: ours[k] for k in VECTOR_SECTIONS})
@@ -140,23 +134,19 @@ def cmd_table1(args) -> None:
     cfg = load_cfg(args)
     out = out_dir(args.out)
     cache = _folder(args.cache, "--cache") if args.cache is not None else out
-    clock = [("start", time.perf_counter())]
-    poses, vectors, path = cached_samples(cfg, args.vectors, args.seed, args.camera, cache, args.workers)
-    clock.append(("vectors", time.perf_counter()))
-    maps = train_maps(vectors, args.sizes, args.train, args.seed, progress=True)
-    clock.append(("training", time.perf_counter()))
-    walk = walk_vectors(cfg, args.camera, args.seed, workers=args.workers)
-    rows = table1_rows(maps, poses, vectors, progress=True, walk=walk)
-    written = write_table1(rows, out)
-    clock.append(("coverage", time.perf_counter()))
-    written += _figures(cfg, args, maps, poses, vectors, out)
-    clock.append(("figures", time.perf_counter()))
-    print(table1_markdown(rows))
+    st = Table1Settings(vectors=args.vectors, sizes=tuple(args.sizes), train=args.train, seed=args.seed,
+                        camera=args.camera, fig3_camera=args.fig3_camera, fig4_node=args.fig4_node,
+                        fig7_node=args.fig7_node, max_arrows=args.max_arrows)
+    table = make_table1(cfg, st, out, cache, args.workers)
+    print(table1_markdown(table.rows))
     for key in ("sigma_x", "sigma_y", "area_m2"):
-        print(f"{key} falls as the map grows: {'yes' if falls_with_size(rows, key) else 'NO'}")
-    print("times: " + ", ".join(f"{name} {t - clock[i][1]:.1f} s" for i, (name, t) in enumerate(clock[1:])))
-    print(f"vectors: {path}")
-    for p in written:
+        print(f"{key} falls as the map grows: {'yes' if falls_with_size(table.rows, key) else 'NO'}")
+    if table.reused:
+        print(f"reused the Table I in {out}: its inputs match {out / RECORD} (delete that file to compute it again)")
+        return
+    print("times: " + ", ".join(f"{name} {t:.1f} s" for name, t in table.seconds.items()))
+    print(f"vectors: {table.vectors_file}")
+    for p in (*table.files, out / RECORD):
         print(f"wrote {p}")
 
 
@@ -168,11 +158,3 @@ def _check_table1_args(args) -> None:
     for option, value, n in (("--fig4-node", args.fig4_node, 400), ("--fig7-node", args.fig7_node, 64)):
         if value is not None and value >= n:
             raise UsageError(f"argument {option}: expected a node id in 0..{n - 1}, got {value}")
-
-
-def _figures(cfg, args, maps: dict, poses, vectors, out: Path) -> tuple[Path, ...]:
-    """fig3.png, fig4.png, fig7.png, umatrix.png; the 8x8 and 20x20 maps are trained if not in --sizes."""
-    missing = [s for s in ((8, 8), (20, 20)) if s not in maps]
-    maps = {**maps, **train_maps(vectors, missing, args.train, args.seed)}
-    return table1_figures(cfg, maps[(8, 8)], maps[(20, 20)], poses, vectors, out, args.fig3_camera,
-                          args.fig4_node, args.fig7_node, args.max_arrows, args.seed)

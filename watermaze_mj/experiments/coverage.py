@@ -19,8 +19,10 @@ Averages are over the non-empty nodes, as the paper does; ``empty_share``
 moments are vectorised with ``np.bincount``; only the hulls loop over nodes.
 
 Each map of Table I is trained on ``train_n`` vectors (10,000 in the paper),
-a seeded random subset of the evaluation vectors, and evaluated on all of
-them (300,000 in the paper). The vectors of a run are cached in one samples
+a seeded random subset of the evaluation vectors
+(:func:`watermaze_mj.experiments.maps.train_maps`), and evaluated on all of
+them (300,000 in the paper); ``watermaze_mj/pipelines/table1.py`` runs it and
+``watermaze_mj/reports/table1.py`` writes it. The vectors of a run are cached in one samples
 file, ``vectors-<camera>-<n>-<seed>.npz``, written by
 :func:`watermaze_mj.experiments.sampling.sample` (resumable when rendered).
 """
@@ -36,7 +38,6 @@ from tqdm import tqdm
 
 from perception.sofm import SOFM
 
-from .. import io, seeds
 from ..config import MAX_MAP_SIDE, Config, check_choice, to_dict
 from ..maze import Backends, BatchedMaze
 from ..task import Task
@@ -47,10 +48,6 @@ from ..errors import InputError, warn
 
 PAPER_SIZES: tuple[tuple[int, int], ...] = ((4, 4), (8, 8), (12, 12), (14, 14), (16, 16), (20, 20))
 """The six map sizes of the paper's Table I, (rows, cols)."""
-
-COLUMNS = ("rows", "cols", "sigma_x", "sigma_y", "area_m2", "heading_spread_deg", "empty_share",
-           "nodes_used", "vectors", "self_transitions")
-"""The columns of ``table1.csv``; the first five are the paper's (docs/table1.md)."""
 
 R_FLOOR = 1e-12  # smallest mean resultant length used in the circular standard deviation
 _SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
@@ -207,23 +204,6 @@ def hull_area(points: np.ndarray) -> float:
 # --------------------------------------------------------------------------- Table I
 
 
-def training_subset(vectors: np.ndarray, n: int, seed: int) -> np.ndarray:
-    """(n, 54) seeded random subset of ``vectors`` (in their order); all when n == len."""
-    if not 1 <= n <= len(vectors):
-        raise InputError(f"training size must lie in 1..{len(vectors)} (the vectors available), got {n}")
-    if n == len(vectors):
-        return vectors
-    rng = seeds.tagged(seed, seeds.SUBSET)
-    return vectors[np.sort(rng.choice(len(vectors), n, replace=False))]
-
-
-def train_maps(vectors: np.ndarray, sizes, train_n: int, seed: int, progress: bool = False) -> dict:
-    """{(rows, cols): SOFM} trained with ``seed`` on one shared subset of ``train_n`` vectors."""
-    train = training_subset(vectors, train_n, seed)
-    return {size: SOFM(*size, seed=seed).fit(train)
-            for size in tqdm(list(sizes), desc="training maps", unit="map", disable=not progress)}
-
-
 WALK_MOVES = 10_000
 """Random-walk moves behind Table I's self-transition column."""
 
@@ -249,7 +229,7 @@ def walk_vectors(cfg: Config, camera: str, seed: int, moves: int = WALK_MOVES,
 
 def table1_rows(maps: dict, poses: np.ndarray, vectors: np.ndarray, progress: bool = False,
                 walk: tuple[np.ndarray, np.ndarray] | None = None) -> list[dict]:
-    """One Table I row (dict keyed by :data:`COLUMNS`) per map of ``maps``, in its order. ``walk``:
+    """One Table I row (a dict keyed by ``reports/table1.py``'s ``COLUMNS``) per map of ``maps``, in its order. ``walk``:
     the vectors before and after random-walk moves (:func:`walk_vectors`) for the self-transition
     column (the share of moves that stay in their node; the paper: "about half")."""
     rows = []
@@ -257,42 +237,6 @@ def table1_rows(maps: dict, poses: np.ndarray, vectors: np.ndarray, progress: bo
         stay = float((som.winner(walk[0]) == som.winner(walk[1])).mean()) if walk is not None else float("nan")
         rows.append({"rows": r, "cols": c, **node_coverage(som, poses, vectors).averages(), "self_transitions": stay})
     return rows
-
-
-def table1(poses: np.ndarray, vectors: np.ndarray, sizes=PAPER_SIZES, train_n: int = 10_000, seed: int = 0,
-           progress: bool = False, walk: tuple[np.ndarray, np.ndarray] | None = None) -> list[dict]:
-    """The paper's Table I for ``poses`` (n, 3) and their ``vectors`` (n, 54)."""
-    return table1_rows(train_maps(vectors, sizes, train_n, seed, progress), poses, vectors, progress, walk)
-
-
-def write_table1(rows: list[dict], out_dir: Path) -> tuple[Path, Path]:
-    """Write ``table1.csv`` (:data:`COLUMNS`) and ``table1.md`` into ``out_dir``; return both paths."""
-    out_dir = Path(out_dir)
-    csv_path, md_path = out_dir / "table1.csv", out_dir / "table1.md"
-    io.write_csv(csv_path, COLUMNS, ([_csv_value(row[k]) for k in COLUMNS] for row in rows))
-    io.write_text(md_path, table1_markdown(rows))
-    return csv_path, md_path
-
-
-def _csv_value(v) -> str:
-    return f"{v:.6f}" if isinstance(v, float) else str(v)
-
-
-def table1_markdown(rows: list[dict]) -> str:
-    """A Markdown table: the paper's columns, then ours (heading spread, empty nodes)."""
-    lines = ["| SOFM size | σx (m) | σy (m) | Average area (m²) | heading spread (deg) | empty nodes | vectors | "
-             "self-transitions (paper: about half) |",
-             "|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(f"| {r['rows']} x {r['cols']} | {r['sigma_x']:.3f} | {r['sigma_y']:.3f} | {r['area_m2']:.3f} "
-                     f"| {r['heading_spread_deg']:.1f} | {r['empty_share']:.1%} "
-                     f"({r['rows'] * r['cols'] - r['nodes_used']}) | {r['vectors']:,} | "
-                     f"{_share(r.get('self_transitions'))} |")
-    return "\n".join(lines) + "\n"
-
-
-def _share(v) -> str:
-    return "" if v is None or v != v else f"{v:.0%}"
 
 
 def falls_with_size(rows: list[dict], key: str) -> bool:

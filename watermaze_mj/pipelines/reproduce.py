@@ -40,15 +40,14 @@ from .. import io
 from ..config import Config, check_choice, from_dict, to_dict
 from ..maze import Backends
 from ..seeds import TABLE1_OFFSET
-from ..experiments.coverage import (WALK_MOVES, cached_samples, table1_markdown, table1_rows, train_maps, walk_vectors,
-                                    write_table1)
+from ..experiments.coverage import WALK_MOVES
 from ..experiments.diagnostics import diagnostics
 from ..experiments.episodes import summarise
 from ..errors import InputError, warn
 from ..experiments.executor import Task, run_tasks
 from ..experiments.runfolder import claim
 from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
-from ..experiments.maps import load_sofm, sofm_provenance
+from ..experiments.maps import load_sofm, save_sofm, train_sofm
 from ..experiments.metrics import STRATEGIES, episode_metrics
 from ..experiments.rl import RL_ALGOS, policy_provenance, require_sb3, train_rl
 from ..experiments.training import FORMAT_VERSION as TRANSITIONS_VERSION
@@ -58,7 +57,8 @@ from ..experiments.training import (collect_transitions, evaluate, graph_of, loa
 from ..fingerprint import digest, of_file, recorded
 from ..reports.fig6 import aggregate, claims, mdp_check, plot_fig6, write_fig6_csv, write_strategies_csv
 from ..reports.report import git_commit, versions, write_report
-from ..reports.sofm_figures import table1_figures
+from ..reports.table1 import figure_captions, table1_markdown
+from .table1 import FIGURE_MAPS, Table1Settings, make_table1
 from .video import record_trials
 
 
@@ -78,8 +78,8 @@ METHODS = ("graph", "td", "hybrid", "mdp", *RL_ALGOS)
 """The learners of Fig. 6 (``--methods``); the random policy and the oracle are always run."""
 DEFAULT_METHODS = ("graph", "td", "hybrid", "mdp")
 """The methods run unless ``--methods`` says otherwise (the deep-RL ones are opt-in: the [rl] extra)."""
-DERIVED = ("results", "seed-*", "fig6.csv", "fig6.png", "strategies.csv", "table1.csv", "table1.md", "fig3.png",
-           "fig4.png", "fig7.png", "umatrix.png", "trial.mp4", "report.md", "run.json")
+DERIVED = ("results", "seed-*", "fig6.csv", "fig6.png", "strategies.csv", "table1.csv", "table1.md", "table1.json",
+           "fig3.png", "fig4.png", "fig7.png", "umatrix.png", "trial.mp4", "report.md", "run.json")
 """What a reproduction writes into its folder (``--restart`` removes these; ``cache/`` is kept: its files are
 checked against the settings whenever they are used, and made again where they differ)."""
 
@@ -274,16 +274,13 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
     write_fig6_csv(out / "fig6.csv", rows)
     write_strategies_csv(out / "strategies.csv", rows)
     points = aggregate(rows, cfg.episode.max_moves)
-    plot_fig6(points, out / "fig6.png", title=f"{scale} scale, {len(seed_list)} seed(s), {backends}")
+    plot_fig6(points, out / "fig6.png", cfg, title=f"{scale} scale, {len(seed_list)} seed(s), {backends}")
 
     table1_md, figures = None, {"Fig. 6": "fig6.png"}
     if table1:
         t = time.perf_counter()
         table1_md = _table1(cfg, out, seed_list[0], sc, backends.camera, workers, progress)
-        figures.update({"Fig. 3: one camera's segment of an 8 x 8 SOFM": "fig3.png",
-                        "Fig. 4: the poses of one node of a 20 x 20 SOFM": "fig4.png",
-                        "Fig. 7: the poses of one node of an 8 x 8 SOFM": "fig7.png",
-                        "U-matrix of the 20 x 20 SOFM": "umatrix.png"})
+        figures.update(figure_captions(*FIGURE_MAPS))
         timings["table1"] = time.perf_counter() - t
     if video:
         t = time.perf_counter()
@@ -291,9 +288,9 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
         figures["Trial video: the graph navigator after the largest training size"] = "trial.mp4"
         timings["video"] = time.perf_counter() - t
 
-    write_report(out, scale=scale, seeds=seed_list, sim=backends.sim, camera=backends.camera, episodes=sc.episodes,
-                 points=points, claim_list=claims(points, rows), table1_md=table1_md, figures=figures, timings=timings,
-                 rows=rows)
+    write_report(out, cfg=cfg, scale=scale, seeds=seed_list, sim=backends.sim, camera=backends.camera,
+                 episodes=sc.episodes, points=points, claim_list=claims(points, rows), table1_md=table1_md,
+                 figures=figures, timings=timings, rows=rows)
     summary = {"scale": scale, "scale_settings": {"sizes": list(sc.sizes), "episodes": sc.episodes,
                                                    "table1_vectors": sc.table1_vectors},
                "seeds": seed_list, "sim": backends.sim, "camera": backends.camera, "executor": executor,
@@ -325,7 +322,7 @@ def _seed_dir(out: Path, seed: int) -> Path:
 
 def _maps(cfg: Config, out: Path, seeds: list[int], camera: str, workers: int | None, progress: bool,
           run_fp: str) -> None:
-    """Each seed's SOFM, as :func:`~watermaze_mj.experiments.maps.train_sofm` makes it, with the
+    """Each seed's SOFM, made by :func:`~watermaze_mj.experiments.maps.train_sofm`, with the
     vectors cached in ``out/cache`` (a rerun after an interrupt does not render them again). A map
     file that does not record this run's fingerprint is made again, with a warning."""
     for s in seeds:
@@ -335,11 +332,8 @@ def _maps(cfg: Config, out: Path, seeds: list[int], camera: str, workers: int | 
             continue
         if path.exists():
             warn(f"{path} was not made by this run (its fingerprint differs or is unreadable): making it again")
-        _, vectors, _ = cached_samples(cfg, cfg.sofm.train_samples, s, camera, out / "cache", workers=workers,
-                                       progress=progress, stale="recompute")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        som = SOFM(cfg.sofm.rows, cfg.sofm.cols, seed=s).fit(vectors)
-        som.save(path, provenance=sofm_provenance(cfg, camera, seed=s, fingerprint=fp))
+        som = train_sofm(cfg, s, camera, workers, progress, cache=out / "cache")
+        save_sofm(som, path, cfg, camera, seed=s, fingerprint=fp)
 
 
 TD_LOCKSTEP = "td-lockstep"  # the key of the fast path's one TD task for all seeds
@@ -425,18 +419,17 @@ def _evaluation_tasks(cfg: Config, out: Path, seeds: list[int], sc: Scale, backe
 
 
 def _table1(cfg: Config, out: Path, seed: int, sc: Scale, camera: str, workers: int | None, progress: bool) -> str:
-    poses, vectors, _ = cached_samples(cfg, sc.table1_vectors, seed + TABLE1_OFFSET if sc.table1_own_poses else seed,
-                                       camera, out / "cache", workers=workers, progress=progress, stale="recompute")
-    train_n = min(cfg.sofm.train_samples, len(vectors))
-    maps = train_maps(vectors, sc.table1_sizes, train_n, seed, progress=progress)
-    walk = walk_vectors(cfg, camera, seed, workers=workers)
-    rows = table1_rows(maps, poses, vectors, progress=progress, walk=walk)
-    write_table1(rows, out)
-    table1_figures(cfg, maps[(8, 8)], maps[(20, 20)], poses, vectors, out, seed=seed)
-    where = (f"{len(poses):,} random poses of their own" if sc.table1_own_poses else
-             f"the {len(poses):,} poses the first seed's SOFM was trained on (no extra rendering at this scale)")
-    return (f"Table I maps {where}, {camera} camera; each map trained on {train_n:,} of them. The self-transition "
-            f"column: the share of {WALK_MOVES:,} random-walk moves that stay in their node.\n\n" + table1_markdown(rows))
+    """Table I of the run (``pipelines/table1.py``: reused when its inputs match ``table1.json``), and
+    its text for the report."""
+    st = Table1Settings(vectors=sc.table1_vectors, sizes=tuple(sc.table1_sizes),
+                        train=min(cfg.sofm.train_samples, sc.table1_vectors), seed=seed, camera=camera,
+                        poses_seed=seed + TABLE1_OFFSET if sc.table1_own_poses else seed)
+    table = make_table1(cfg, st, out, out / "cache", workers, progress, stale="recompute")
+    where = (f"{st.vectors:,} random poses of their own" if sc.table1_own_poses else
+             f"the {st.vectors:,} poses the first seed's SOFM was trained on (no extra rendering at this scale)")
+    return (f"Table I maps {where}, {camera} camera; each map trained on {st.train:,} of them. The self-transition "
+            f"column: the share of {WALK_MOVES:,} random-walk moves that stay in their node.\n\n"
+            + table1_markdown(table.rows))
 
 
 def _video(cfg: Config, out: Path, seed: int, size: int, backends: Backends, episodes: int) -> None:

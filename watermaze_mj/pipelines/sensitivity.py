@@ -159,7 +159,7 @@ def run_sensitivity(cfg: Config, out: Path, seeds: int = 10, seed: int = 0, back
         verdicts = claims(points, rows, graph=graph_name(g), td=td_name(lam, p))
         table.append({"graph": g, "lambda": lam, "lr": TD_LAMBDAS.get(lam, cfg.td.lr), "test_policy": p,
                       "claims": [c.__dict__ for c in verdicts]})
-    plot_small_multiples(points, grid, out / "sensitivity.png", graph_name, td_name)
+    plot_small_multiples(points, grid, out / "sensitivity.png", graph_name, td_name, cfg.episode.max_moves)
     session = {"finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "timings_s": timings,
                "minutes": sum(timings.values()) / 60, "tasks_run": len(ran), "tasks": len(tasks),
                "commit": git_commit()}

@@ -134,39 +134,128 @@ def aggregate(rows: list[dict], max_moves: int = 50) -> dict[tuple[str, int], Po
     return points
 
 
-def plot_fig6(points: dict[tuple[str, int], Point], path: Path, title: str = "") -> None:
-    """Mean moves per episode vs log10(training size + 1 for 0), a 95 % band per method."""
-    import matplotlib
+ZERO_GAP = 1.0
+"""Decades between the 0 slot and the smallest positive training size on Fig. 6's x axis."""
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
-    for method in sorted({m for m, _ in points} - {"random", "oracle"}):
+@dataclass(frozen=True)
+class SizeAxis:
+    """Training sizes on a log10 x axis with the 0 samples point set apart: a slot :data:`ZERO_GAP`
+    decades left of the smallest positive size, behind a break in the axis. Ticks: the 0 slot and
+    each power of ten from the smallest to the largest size present (labelled 10, 100, 1k, ...);
+    the other sizes present get unlabelled minor ticks."""
+
+    sizes: tuple[int, ...]
+
+    @classmethod
+    def of(cls, sizes) -> "SizeAxis":
+        return cls(tuple(sorted(set(int(s) for s in sizes))))
+
+    @property
+    def positive(self) -> tuple[int, ...]:
+        return tuple(s for s in self.sizes if s > 0)
+
+    @property
+    def zero(self) -> float:
+        """The x of 0 samples."""
+        return math.log10(self.positive[0]) - ZERO_GAP if self.positive else 0.0
+
+    def x(self, size: int) -> float:
+        return self.zero if size <= 0 else math.log10(size)
+
+    def major(self) -> list[int]:
+        """The sizes ticked and labelled: 0, then the powers of ten the sizes present span."""
+        pos = self.positive
+        if not pos:
+            return [0]
+        lo, hi = math.floor(math.log10(pos[0])), math.ceil(math.log10(pos[-1]) - 1e-9)
+        return [0] + [10 ** k for k in range(lo, hi + 1)]
+
+    def draw(self, ax, label: str | None = None) -> None:
+        """Ticks, labels, limits and the break marks of ``ax``'s x axis."""
+        from matplotlib.transforms import blended_transform_factory
+
+        major = self.major()
+        ax.set_xticks([self.x(s) for s in major], [size_label(s) for s in major])
+        ax.set_xticks([self.x(s) for s in self.positive if s not in major], minor=True)
+        top = self.x(max(major))
+        ax.set_xlim(self.zero - 0.45, top + 0.3)
+        if self.positive:  # the break: two slashes on the x axis, a faint band up the plot
+            cut = self.zero + ZERO_GAP / 2
+            ax.axvspan(cut - 0.06, cut + 0.06, color="white", zorder=0.5)
+            ax.axvline(cut, color="0.85", lw=0.8, zorder=0.6)
+            tr = blended_transform_factory(ax.transData, ax.transAxes)
+            for dx in (-0.05, 0.05):
+                ax.plot([cut + dx - 0.04, cut + dx + 0.04], [-0.02, 0.02], transform=tr, color="k", lw=1,
+                        clip_on=False, zorder=5)
+        if label is not None:
+            ax.set_xlabel(label)
+
+
+def size_label(n: int) -> str:
+    """A training size as a tick label: 0, 10, 300, 1k, 30k, 1M."""
+    for unit, name in ((1_000_000, "M"), (1_000, "k")):
+        if n >= unit and n % unit == 0:
+            return f"{n // unit}{name}"
+    return f"{n:,}"
+
+
+DODGE = 0.045
+"""Decades between neighbouring methods' points at one training size (their error bars stay apart)."""
+
+
+def fig6_figure(points: dict[tuple[str, int], Point], cfg, title: str = ""):
+    """Fig. 6 as a :class:`matplotlib.figure.Figure`: mean moves per episode against the training size
+    (:class:`SizeAxis`), each method's 95 % interval as an error bar, the methods set a little apart
+    along x (:data:`DODGE`) so that no bar hides another, with a light band; the y axis runs to
+    ``cfg.episode.max_moves`` (what a failure counts), the x label names ``cfg.sofm``'s map size."""
+    from matplotlib.figure import Figure
+
+    max_moves = cfg.episode.max_moves
+    axis = SizeAxis.of(s for _, s in points)
+    fig = Figure(figsize=(6.4, 4.2), dpi=120, layout="tight")
+    ax = fig.add_subplot()
+    learners = sorted({m for m, _ in points} - {"random", "oracle"})
+    for k, method in enumerate(learners):
         pts = sorted((p for (m, _), p in points.items() if m == method), key=lambda p: p.size)
-        x = np.array([_logx(p.size) for p in pts])
-        ax.plot(x, [p.mean for p in pts], "o-", color=COLOURS.get(method), label=_label(method))
-        ax.fill_between(x, [p.low for p in pts], [p.high for p in pts], color=COLOURS.get(method), alpha=0.2)
+        shift = (k - (len(learners) - 1) / 2) * DODGE
+        x = np.array([axis.x(p.size) + shift for p in pts])
+        mean = np.array([p.mean for p in pts])
+        low, high = np.array([p.low for p in pts]), np.array([p.high for p in pts])
+        colour = COLOURS.get(method)
+        pos = np.array([p.size > 0 for p in pts])
+        ax.plot(x[pos], mean[pos], "-", color=colour, lw=1.4)
+        if pos.any() and not pos.all():  # across the break: dotted
+            first = int(np.argmax(pos))
+            ax.plot(x[[first - 1, first]], mean[[first - 1, first]], ":", color=colour, lw=1.2)
+        if pos.sum() > 1:
+            ax.fill_between(x[pos], low[pos], high[pos], color=colour, alpha=0.07, lw=0)
+        err = np.vstack([mean - low, high - mean])
+        ax.errorbar(x, mean, yerr=np.where(np.isfinite(err), err, 0.0), fmt="o", ms=4, color=colour, capsize=2.5,
+                    elinewidth=1.1, label=_label(method))
     for method, style in (("random", ":"), ("oracle", "--")):
         if (method, 0) in points:
             p = points[(method, 0)]
             ax.axhline(p.mean, color="grey", ls=style, lw=1, label=f"{method} ({p.mean:.1f})")
     for method, value in PAPER_UNTRAINED.items():
-        ax.plot([0], [value], marker="x", ms=9, color=COLOURS[method], ls="none", label=f"paper, {method} untrained ({value})")
-    ax.set_xlabel("log10(training data size)  (0 samples drawn at 0)")
-    ax.set_ylabel("moves per episode (failures count 50)")
-    ax.set_ylim(0, 52)
+        ax.plot([axis.zero], [value], marker="x", ms=9, color=COLOURS[method], ls="none",
+                label=f"paper, {method} untrained ({value})")
+    axis.draw(ax, f"training size (samples, log scale; 0 set apart); SOFM {cfg.sofm.rows} x {cfg.sofm.cols}")
+    ax.set_ylabel(f"moves per episode (a failure counts {max_moves})")
+    ax.set_ylim(0, max_moves + 2)
     ax.grid(alpha=0.3)
+    ax.grid(False, axis="x", which="minor")
     ax.legend(fontsize=7, loc="lower left")
     if title:
         ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    return fig
 
 
-def _logx(size: int) -> float:
-    return 0.0 if size <= 0 else math.log10(size)
+def plot_fig6(points: dict[tuple[str, int], Point], path: Path, cfg, title: str = ""):
+    """Write :func:`fig6_figure` to ``path`` (atomically); returns the figure."""
+    fig = fig6_figure(points, cfg, title)
+    io.save_figure(fig, path)
+    return fig
 
 
 def _label(method: str) -> str:

@@ -53,8 +53,10 @@ def _plot(path: Path, draw) -> None:
     fig, ax = plt.subplots(figsize=(7, 4.2), dpi=110)
     draw(ax)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    try:
+        io.save_figure(fig, path)
+    finally:
+        plt.close(fig)
 
 
 def _report(out: Path, title: str, lines: list[str]) -> None:

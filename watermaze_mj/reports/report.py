@@ -65,23 +65,26 @@ def fig6_table(points: dict[tuple[str, int], Point]) -> str:
     return "\n".join(lines)
 
 
-def write_report(out: Path, *, scale: str, seeds: list[int], sim: str, camera: str, episodes: int,
+def write_report(out: Path, *, cfg, scale: str, seeds: list[int], sim: str, camera: str, episodes: int,
                  points: dict[tuple[str, int], Point], claim_list: list[Claim], table1_md: str | None,
                  figures: dict[str, str], timings: dict[str, float], rows: list[dict] | None = None) -> Path:
-    """Write ``out / report.md``; ``figures`` maps a caption to a file name in ``out``."""
+    """Write ``out / report.md``; ``figures`` maps a caption to a file name in ``out``. The settings the
+    text restates (the move cap, the SOFM's size and training poses) come from ``cfg``."""
+    moves, sofm = cfg.episode.max_moves, cfg.sofm
     floor = points.get(("oracle", 0))
     rand = points.get(("random", 0))
     lines = [
         "# Reproduction of Busch et al. (ICRA 2007), *A Robot in a Water Maze*",
         "",
         f"Scale `{scale}`, seeds {seeds}, simulation `{sim}`, camera `{camera}`, {episodes} test episodes per point "
-        f"(an episode fails after 50 moves and then counts 50). Wall time {sum(timings.values()) / 60:.1f} min.",
+        f"(an episode fails after {moves} moves and then counts {moves}). "
+        f"Wall time {sum(timings.values()) / 60:.1f} min.",
         "",
         "Training budgets are nested: for each seed, the graph at size N uses the first N transitions of one "
         "collection of random-action walks, and TD is checkpointed at each size during one training run, so a "
-        "seed costs its largest size, not the sum. Each seed has its own SOFM (20 x 20, 10,000 random poses), "
-        "its own training data and its own test starts; within a seed every navigator and size meets the same "
-        "test starts.",
+        "seed costs its largest size, not the sum. Each seed has its own SOFM "
+        f"({sofm.rows} x {sofm.cols}, {sofm.train_samples:,} random poses), its own training data and its own "
+        "test starts; within a seed every navigator and size meets the same test starts.",
         "",
         "## Fig. 6: moves per episode against training size",
         "",

@@ -8,47 +8,48 @@ from pathlib import Path
 import numpy as np
 
 from .. import io
-from .fig6 import Point, _logx, paired
+from .fig6 import Point, SizeAxis, paired
 
 SHORT = {"held": "held", "not held": "NOT held", "not distinguishable": "n.d.", "not measured": "-"}
 
 
-def plot_small_multiples(points: dict[tuple[str, int], Point], grid, path: Path, graph_name, td_name) -> None:
-    """One panel per TD variant (lambda x test policy): TD and every graph reading, with 95 % bands."""
-    import matplotlib  # noqa: PLC0415  (matplotlib: 0.4 s to import; figures import it when they run)
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+def plot_small_multiples(points: dict[tuple[str, int], Point], grid, path: Path, graph_name, td_name,
+                         max_moves: int):
+    """One panel per TD variant (lambda x test policy): TD and every graph reading, with 95 % bands, on
+    Fig. 6's x axis (:class:`~watermaze_mj.reports.fig6.SizeAxis`: 0 set apart); y up to ``max_moves``
+    (the config's ``episode.max_moves``, what a failure counts). Written atomically; returns the figure."""
+    from matplotlib.figure import Figure  # noqa: PLC0415  (matplotlib: 0.4 s to import; figures import it when they run)
 
     variants = [(lam, p) for lam in grid.lambdas for p in grid.policies]
     cols = len(grid.policies)
     rows = len(grid.lambdas)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.0 * rows), dpi=110, sharex=True, sharey=True,
-                             squeeze=False)
+    fig = Figure(figsize=(4.2 * cols, 3.0 * rows), dpi=110, layout="tight")
+    axes = fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False)
     colours = {"state": "#1f77b4", "state-action": "#17becf", "pseudo-count": "#9467bd"}
     rand = points.get(("random", 0))
+    axis = SizeAxis.of(s for _, s in points)
     for ax, (lam, p) in zip(axes.flat, variants):
         for name, colour, label in ([(graph_name(g), colours.get(g, "k"), f"graph {g}") for g in grid.graph] +
                                     [(td_name(lam, p), "#d62728", "TD")]):
             pts = sorted((pt for (m, _), pt in points.items() if m == name), key=lambda pt: pt.size)
             if not pts:
                 continue
-            x = [_logx(pt.size) for pt in pts]
+            x = [axis.x(pt.size) for pt in pts]
             ax.plot(x, [pt.mean for pt in pts], "o-", ms=3, color=colour, label=label)
             ax.fill_between(x, [pt.low for pt in pts], [pt.high for pt in pts], color=colour, alpha=0.15)
         if rand:
             ax.axhline(rand.mean, color="grey", ls=":", lw=1, label=f"random ({rand.mean:.1f})")
         ax.set_title(f"TD lambda {lam:g}, test policy {p}", fontsize=9)
-        ax.set_ylim(0, 52)
+        ax.set_ylim(0, max_moves + 2)
+        axis.draw(ax)
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
-        ax.set_xlabel("log10(training size)  (0 drawn at 0)")
+        ax.set_xlabel("training size (log scale; 0 set apart)")
     for ax in axes[:, 0]:
-        ax.set_ylabel("moves per episode")
+        ax.set_ylabel(f"moves per episode (failure: {max_moves})")
     axes.flat[0].legend(fontsize=7, loc="lower left")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    io.save_figure(fig, path)
+    return fig
 
 
 def _mean(rows: list[dict], method: str, size: int, key: str) -> float | None:

@@ -29,7 +29,7 @@ import numpy as np
 from perception.colours import COLOUR_TABLE, N_BINS
 from perception.sofm import SOFM
 
-from .. import seeds
+from .. import io, seeds
 from ..config import Config
 from .roommap import draw_room
 from ..errors import InputError
@@ -69,8 +69,7 @@ def busiest_node(winners: np.ndarray, n_nodes: int) -> int:
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=DPI)
-    return Path(path)
+    return io.save_figure(fig, path, dpi=DPI)
 
 
 # --------------------------------------------------------------------------- Fig. 3
