@@ -159,3 +159,18 @@ def test_trial_video_has_one_frame_per_pose(tmp_path):
     assert record_trials(cfg, som, RandomNavigator(som.n_nodes), 1, 0, Backends("kinematic", "analytic"), gif) >= 2
     with pytest.raises(ValueError, match="must end in .mp4 or .gif"):
         record_trials(cfg, som, RandomNavigator(som.n_nodes), 1, 0, Backends("kinematic", "analytic"), tmp_path / "t.avi")
+
+
+def test_the_sensitivity_figure_shares_fig6s_axis_and_the_configs_move_cap(tmp_path):
+    from watermaze_mj.pipelines.sensitivity import Grid, graph_name, td_name
+    from watermaze_mj.reports.sensitivity import plot_small_multiples
+
+    grid = Grid()
+    names = [graph_name(g) for g in grid.graph] + [td_name(lam, p) for lam in grid.lambdas for p in grid.policies]
+    pts = _points(names + ["random"], (0, 10, 100, 1000))
+    fig = plot_small_multiples(pts, grid, tmp_path / "s.png", graph_name, td_name, max_moves=60)
+    assert (tmp_path / "s.png").stat().st_size > 0 and sorted(p.name for p in tmp_path.iterdir()) == ["s.png"]
+    for ax in fig.axes:
+        assert ax.get_ylim()[1] >= 60 and list(ax.get_xticks()) == pytest.approx([0, 1, 2, 3])  # 0 a decade left
+    assert [t.get_text() for t in fig.axes[-1].get_xticklabels()] == ["0", "10", "100", "1k"]
+    assert "60" in fig.axes[0].get_ylabel()

@@ -200,6 +200,19 @@ def size_label(n: int) -> str:
     return f"{n:,}"
 
 
+def draw_line(ax, axis: SizeAxis, pts: list[Point], colour, shift: float = 0.0, **kw) -> np.ndarray:
+    """``pts``' means as a line on ``axis`` (shifted ``shift`` decades): solid between positive sizes,
+    dotted across the break to the 0 slot; returns the points' x."""
+    x = np.array([axis.x(p.size) + shift for p in pts])
+    mean = np.array([p.mean for p in pts])
+    pos = np.array([p.size > 0 for p in pts])
+    ax.plot(x[pos], mean[pos], "-", color=colour, **kw)
+    if pos.any() and not pos.all():
+        first = int(np.argmax(pos))
+        ax.plot(x[[first - 1, first]], mean[[first - 1, first]], ":", color=colour, **{**kw, "label": None})
+    return x
+
+
 DODGE = 0.045
 """Decades between neighbouring methods' points at one training size (their error bars stay apart)."""
 
@@ -218,16 +231,11 @@ def fig6_figure(points: dict[tuple[str, int], Point], cfg, title: str = ""):
     learners = sorted({m for m, _ in points} - {"random", "oracle"})
     for k, method in enumerate(learners):
         pts = sorted((p for (m, _), p in points.items() if m == method), key=lambda p: p.size)
-        shift = (k - (len(learners) - 1) / 2) * DODGE
-        x = np.array([axis.x(p.size) + shift for p in pts])
+        colour = COLOURS.get(method)
+        x = draw_line(ax, axis, pts, colour, (k - (len(learners) - 1) / 2) * DODGE, lw=1.4)
         mean = np.array([p.mean for p in pts])
         low, high = np.array([p.low for p in pts]), np.array([p.high for p in pts])
-        colour = COLOURS.get(method)
         pos = np.array([p.size > 0 for p in pts])
-        ax.plot(x[pos], mean[pos], "-", color=colour, lw=1.4)
-        if pos.any() and not pos.all():  # across the break: dotted
-            first = int(np.argmax(pos))
-            ax.plot(x[[first - 1, first]], mean[[first - 1, first]], ":", color=colour, lw=1.2)
         if pos.sum() > 1:
             ax.fill_between(x[pos], low[pos], high[pos], color=colour, alpha=0.07, lw=0)
         err = np.vstack([mean - low, high - mean])

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import io
-from .fig6 import Point, SizeAxis, paired
+from .fig6 import Point, SizeAxis, draw_line, paired
 
 SHORT = {"held": "held", "not held": "NOT held", "not distinguishable": "n.d.", "not measured": "-"}
 
@@ -34,9 +34,13 @@ def plot_small_multiples(points: dict[tuple[str, int], Point], grid, path: Path,
             pts = sorted((pt for (m, _), pt in points.items() if m == name), key=lambda pt: pt.size)
             if not pts:
                 continue
-            x = [axis.x(pt.size) for pt in pts]
-            ax.plot(x, [pt.mean for pt in pts], "o-", ms=3, color=colour, label=label)
-            ax.fill_between(x, [pt.low for pt in pts], [pt.high for pt in pts], color=colour, alpha=0.15)
+            x = draw_line(ax, axis, pts, colour, marker="o", ms=3, label=label)
+            band = [k for k, pt in enumerate(pts) if pt.size > 0]  # the band stops at the break; 0 gets a bar
+            ax.fill_between(x[band], [pts[k].low for k in band], [pts[k].high for k in band], color=colour,
+                            alpha=0.15)
+            for k in (k for k, pt in enumerate(pts) if pt.size <= 0):
+                ax.errorbar(x[k], pts[k].mean, yerr=[[pts[k].mean - pts[k].low], [pts[k].high - pts[k].mean]],
+                            color=colour, capsize=2, elinewidth=1)
         if rand:
             ax.axhline(rand.mean, color="grey", ls=":", lw=1, label=f"random ({rand.mean:.1f})")
         ax.set_title(f"TD lambda {lam:g}, test policy {p}", fontsize=9)
