@@ -126,6 +126,10 @@ def test_table1_writes_the_table_and_figures_and_repeats_with_the_seed(tmp_path,
     assert csv[0] == ",".join(COLUMNS) and [r.split(",")[:2] for r in csv[1:]] == [["4", "4"], ["8", "8"]]
     assert (a / "table1.csv").read_bytes() == (b / "table1.csv").read_bytes()
     assert "| 8 x 8 |" in (a / "table1.md").read_text()
+    before = {f.name: f.stat().st_mtime_ns for f in a.iterdir()}
+    assert main(["table1", *TINY, "--out", str(a), "--seed", "3"]) == 0  # the same inputs: reused, nothing written
+    assert "reused the Table I" in capsys.readouterr().out
+    assert {f.name: f.stat().st_mtime_ns for f in a.iterdir()} == before
     for name, size in (("fig3", FIG3_SIZE), ("fig4", NODE_SIZE), ("fig7", NODE_SIZE), ("umatrix", UMATRIX_SIZE)):
         assert png_shape(a / f"{name}.png") == (round(size[1] * DPI), round(size[0] * DPI)), name
 

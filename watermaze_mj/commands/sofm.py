@@ -12,7 +12,7 @@ from ..experiments.maps import fit_sofm, parts_folder, save_sofm, sofm_vectors, 
 from ..experiments.sampling import VECTOR_SECTIONS, load_samples
 from ..fingerprint import first_difference
 from ..maze import CAMERAS as CAMERA_CHOICES
-from ..pipelines.table1 import RECORD, Table1Settings, make_table1
+from ..pipelines.table1 import FIGURE_MAPS, RECORD, Table1Settings, make_table1
 from ..reports.table1 import table1_markdown
 from ..resources import BYTES_PER_POSE, check_memory
 from . import CAMERA_HELP, UsageError, command, input_file, load_cfg, nonneg_int, out_dir, out_file, pos_int
@@ -106,7 +106,9 @@ def _training_vectors(cfg, args, out: Path):
 def _configure_table1(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vectors", type=pos_int, default=300_000, metavar="N",
                    help="random poses whose vectors are mapped to nodes (default 300000, the paper)")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help=f"folder of table1.csv, table1.md, the figures and {RECORD} (what made them: a rerun with "
+                        "the same inputs reuses the table)")
     p.add_argument("--camera", choices=CAMERA_CHOICES, default="rendered", help=CAMERA_HELP)
     p.add_argument("--sizes", type=sizes_arg, default=PAPER_SIZES_TEXT, metavar="ROWSxCOLS,...",
                    help=f"map sizes, in order (default {PAPER_SIZES_TEXT}, the paper)")
@@ -155,6 +157,7 @@ def _check_table1_args(args) -> None:
     if args.train > args.vectors:
         raise UsageError(f"--train {args.train} exceeds --vectors {args.vectors}; the maps train on a subset "
                          "of the vectors: choose --train <= --vectors")
-    for option, value, n in (("--fig4-node", args.fig4_node, 400), ("--fig7-node", args.fig7_node, 64)):
+    (sr, sc), (lr, lc) = FIGURE_MAPS
+    for option, value, n in (("--fig4-node", args.fig4_node, lr * lc), ("--fig7-node", args.fig7_node, sr * sc)):
         if value is not None and value >= n:
             raise UsageError(f"argument {option}: expected a node id in 0..{n - 1}, got {value}")

@@ -18,6 +18,7 @@ import math
 import sys
 from pathlib import Path
 
+from .. import io
 from .fig6 import aggregate, read_fig6_csv
 
 
@@ -97,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     text = markdown(table, tuple(args.labels), args.seed)
     print(text, end="")
     if args.out:
-        args.out.write_text(text)
+        io.write_text(args.out, text)  # atomically
     return 0
 
 
