@@ -226,7 +226,7 @@ def fig6_figure(points: dict[tuple[str, int], Point], cfg, title: str = ""):
 
     max_moves = cfg.episode.max_moves
     axis = SizeAxis.of(s for _, s in points)
-    fig = Figure(figsize=(6.4, 4.2), dpi=120, layout="tight")
+    fig = Figure(figsize=(8.6, 4.2), dpi=120, layout="tight")
     ax = fig.add_subplot()
     learners = sorted({m for m, _ in points} - {"random", "oracle"})
     for k, method in enumerate(learners):
@@ -253,7 +253,7 @@ def fig6_figure(points: dict[tuple[str, int], Point], cfg, title: str = ""):
     ax.set_ylim(0, max_moves + 2)
     ax.grid(alpha=0.3)
     ax.grid(False, axis="x", which="minor")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)  # beside: it hides no point
     if title:
         ax.set_title(title, fontsize=9)
     return fig
