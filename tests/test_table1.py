@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from watermaze_mj import Config
+from watermaze_mj import Config, io
 from watermaze_mj.maze import FAST
 from watermaze_mj.pipelines import reproduce as rp
 from watermaze_mj.pipelines import table1 as t1
@@ -22,8 +22,16 @@ def _mtimes(out):
     return {f: (out / f).stat().st_mtime_ns for f in (*FILES, RECORD)}
 
 
+def _quick_figures(cfg, small, large, poses, vectors, out, *a):
+    """The four figure files, without drawing them (the figures themselves: test_coverage, test_sofm_figures):
+    this test is about when Table I is made, and drawing is most of its cost."""
+    assert (small.rows, small.cols, large.rows, large.cols) == (8, 8, 20, 20)
+    return tuple(io.write_text(out / name, "figure") for name in FILES[2:])
+
+
 def test_table1_is_reused_when_its_inputs_match_and_made_again_when_not(tmp_path, monkeypatch, capsys):
     cfg = Config.default()
+    monkeypatch.setattr(t1, "table1_figures", _quick_figures)
     first = make_table1(cfg, ST, tmp_path, progress=False)
     assert not first.reused and [(r["rows"], r["cols"]) for r in first.rows] == [(4, 4), (8, 8)]
     before = _mtimes(tmp_path)
