@@ -155,8 +155,9 @@ def test_a_navigator_of_another_package_runs_in_reproduce_without_a_line_of_the_
     assert "least-tried: mean moves [95 % CI]" in report
     assert "| least-tried | the SOFM node (random-walk tries and platform hits per node and action) |" in report
     legend = subprocess.run([sys.executable, "-c", (
-        "import sys; from watermaze_mj.reports.fig6 import aggregate, fig6_figure, read_fig6_csv; "
-        "f = fig6_figure(aggregate(read_fig6_csv(sys.argv[1]), 50)); "
+        "import sys; from watermaze_mj import Config; "
+        "from watermaze_mj.reports.fig6 import aggregate, fig6_figure, read_fig6_csv; "
+        "f = fig6_figure(aggregate(read_fig6_csv(sys.argv[1]), 50), Config.default()); "
         "print('|'.join(t.get_text() for t in f.axes[0].get_legend().get_texts()))"), str(out / "fig6.csv")],
         env=env, capture_output=True, text=True, timeout=120)
     assert "least tried (example plug-in)" in legend.stdout.split("|"), legend.stderr[-2000:]

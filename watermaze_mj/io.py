@@ -78,3 +78,10 @@ def write_csv(path: str | Path, header: Sequence[str], rows: Iterable[Sequence])
     writer.writerow(header)
     writer.writerows(rows)
     return write_text(path, buffer.getvalue())
+
+
+def save_figure(fig: Any, path: str | Path, **savefig: Any) -> Path:
+    """Write a matplotlib ``fig`` atomically (:func:`atomic_write`); the format comes from ``path``'s
+    suffix (``.png``, ``.pdf``, ``.svg``), ``savefig``: more keywords of ``Figure.savefig`` (``dpi``)."""
+    fmt = Path(path).suffix.lstrip(".").lower() or "png"
+    return atomic_write(path, lambda fh: fig.savefig(fh, format=fmt, **savefig))
