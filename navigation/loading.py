@@ -4,7 +4,7 @@ and :func:`load_navigator` (both also ``navigation.REGISTRY`` and ``navigation.l
 import os
 
 from navigation import storage
-from navigation.base import Navigator
+from navigation.base import Navigator, check_choice
 from navigation.errors import NavigatorError
 from navigation.graph import GraphNavigator
 from navigation.mdp import MDPNavigator
@@ -27,7 +27,8 @@ def load_navigator(path: str | os.PathLike, expect_nodes: int | None = None) -> 
     """
     header, _ = storage.read_navigator(path)
     kind = header.get("kind")
-    if kind not in REGISTRY:
-        listed = ", ".join(f"'{k}'" for k in sorted(REGISTRY))
-        raise NavigatorError(f"{os.fspath(path)!r}: unknown navigator kind {kind!r}; choose from {listed}")
+    try:
+        check_choice("navigator kind", kind, tuple(REGISTRY))
+    except NavigatorError as exc:
+        raise NavigatorError(f"{os.fspath(path)!r}: {exc}") from None
     return REGISTRY[kind].load(path, expect_nodes=expect_nodes)

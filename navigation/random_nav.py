@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import os
 
 import numpy as np
 
-from navigation import storage
 from navigation.base import N_ACTIONS, NO_NODE, Navigator, check_node, check_rng
 
 
@@ -26,14 +24,3 @@ class RandomNavigator(Navigator):
         if node != NO_NODE:  # NO_NODE: run without a SOFM (it reads no node)
             check_node(node, self.n_nodes)
         return int(check_rng(rng).integers(N_ACTIONS))
-
-    @classmethod
-    def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "RandomNavigator":
-        """A navigator saved by ``save``."""
-        name = os.fspath(path)
-        header, _ = storage.read_navigator(name)
-        storage.check_kind(name, header, cls.kind)
-        storage.check_nodes(name, header, expect_nodes)
-        nav = cls(header.get("n_nodes"))
-        nav.provenance = header.get("provenance")
-        return nav
