@@ -23,7 +23,7 @@ LAYERS = [
      "watermaze_mj.fingerprint", "watermaze_mj.resources"),
     ("watermaze_mj.world",),
     ("watermaze_mj.robot", "watermaze_mj.analytic", "watermaze_mj.cameras"),
-    ("watermaze_mj.task", "watermaze_mj.maze"),
+    ("watermaze_mj.task", "watermaze_mj.maze", "watermaze_mj.steps"),
     ("watermaze_mj.frames", "watermaze_mj.gym_env"),
     ("watermaze_mj.experiments",),
     ("watermaze_mj.reports",),

@@ -27,7 +27,8 @@ Observations (``observation``, :data:`OBSERVATIONS`):
 
 ``som`` (a :class:`~perception.sofm.SOFM` or the path of a saved one) adds the node to
 ``info`` and to the rendered caption. Rewards, termination and truncation are the task's
-(``watermaze_mj/task.py``, the ``[reward]`` section): the move onto the platform
+(``watermaze_mj/task.py``, the ``[reward]`` section), counted and decided by the same
+:class:`~watermaze_mj.steps.Steps` as the episode runner's: the move onto the platform
 terminates, the 50th move off it truncates. ``render()`` returns the video frame
 (top-down map, trajectory, the three cameras, a caption with the move, the action and
 the node). ``sim`` and ``camera`` choose the backends as elsewhere (``camera="analytic"``
@@ -57,13 +58,15 @@ from perception.sofm import SOFM
 from .config import Config, check_choice
 from .frames import Caption, FrameMaker
 from .maze import Backends, BatchedMaze
-from .task import Task, random_start
+from .steps import Steps
+from .task import Task, random_start, random_starts
 from .errors import InputError
 
 OBSERVATIONS = ("vector", "normalised", "images", "both", "node")
 ENV_ID = "WaterMaze-v0"
 FAST_ENV_ID = "WaterMazeFast-v0"
 VECTOR_KINDS = ("vector", "normalised", "node")  # what the analytic camera can give
+_ONE = np.zeros(1, np.int64)  # the single environment's robot
 
 
 def observation_space_of(cfg: Config, observation: str, som: SOFM | None = None) -> spaces.Space:
@@ -154,30 +157,28 @@ class WaterMazeEnv(gym.Env):
         self.observation_space = observation_space_of(self.cfg, observation, self.som)
         self.action_space = spaces.Discrete(5)
         self._observe = Observer(self.maze, observation, self.som)
-        self._moves, self._done, self._last, self._episodes = 0, True, None, -1
+        self._steps = Steps(self.maze, self.task)
+        self._last, self._episodes = None, -1
         self._frames: FrameMaker | None = None
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         pose = _start_pose(options) or random_start(self.cfg, self.np_random)
-        self.maze.reset([pose])
-        self._moves, self._done, self._last = 0, False, None
+        self._steps.begin(_ONE, [pose])
+        self._last = None
         self._episodes += 1
         if self._frames is not None:
             self._frames.new_episode()
         return self._observation(), self._info(avoided=False)
 
     def step(self, action):
-        if self._done:
+        if self._steps.ended[0]:
             raise RuntimeError("the episode has ended (terminated or truncated): call reset() before step()")
         a = _action(action)
-        m = self.maze.move(np.array([a]))
-        self._moves += 1
-        reward, terminated, truncated = self.task.outcome(bool(m.on_platform[0]), bool(m.avoided[0]), self._moves,
-                                                          self.task.max_moves)
-        self._done = terminated or truncated
-        self._last = (a, bool(m.avoided[0]), terminated)
-        return self._observation(), float(reward), terminated, truncated, self._info(bool(m.avoided[0]))
+        s = self._steps.step(np.array([a]))
+        avoided, terminated, truncated = bool(s.moves.avoided[0]), bool(s.terminated[0]), bool(s.truncated[0])
+        self._last = (a, avoided, terminated)
+        return self._observation(), float(s.reward[0]), terminated, truncated, self._info(avoided)
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -190,7 +191,7 @@ class WaterMazeEnv(gym.Env):
         """The rendered frame's caption: episode, move, the last action, the node (``-`` without a SOFM)."""
         action, avoided, on = self._last if self._last is not None else (None, False, False)
         node = -1 if self._observe.nodes is None or on else int(self._observe.nodes[0])
-        return Caption(max(self._episodes, 0), self._moves, action, node, avoided, on, ENV_ID).text()
+        return Caption(max(self._episodes, 0), int(self._steps.moves[0]), action, node, avoided, on, ENV_ID).text()
 
     def close(self):
         if self._frames is not None:
@@ -203,7 +204,7 @@ class WaterMazeEnv(gym.Env):
         return {k: v[0] for k, v in obs.items()} if isinstance(obs, dict) else obs[0]
 
     def _info(self, avoided: bool) -> dict:
-        info = {"pose": np.array(self.maze.pose(0)), "avoided": bool(avoided), "moves": self._moves}
+        info = {"pose": np.array(self.maze.pose(0)), "avoided": bool(avoided), "moves": int(self._steps.moves[0])}
         if self._observe.nodes is not None:
             info["node"] = int(self._observe.nodes[0])
         return info
@@ -229,8 +230,7 @@ class WaterMazeVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._observe = Observer(self.maze, observation, self.som)
         self._rngs: list[np.random.Generator] = []
-        self._moves = np.zeros(self.num_envs, np.int64)
-        self._ended = np.zeros(self.num_envs, bool)
+        self._steps = Steps(self.maze, self.task)
         self._last = np.full(self.num_envs, -1, np.int64)  # the last action of each robot (-1: none yet)
         self._episodes = np.full(self.num_envs, -1, np.int64)
         self._frames: list[FrameMaker] | None = None
@@ -251,22 +251,19 @@ class WaterMazeVectorEnv(VectorEnv):
         a = np.asarray(actions)
         if a.shape != (self.num_envs,) or a.dtype.kind not in "iu" or a.min() < 0 or a.max() > 4:
             raise InputError(f"actions must be {self.num_envs} integers in 0..4, got {actions!r}")
-        restart = np.flatnonzero(self._ended)
-        going = np.flatnonzero(~self._ended)
+        restart = np.flatnonzero(self._steps.ended)  # ended at the last step: reset now, the action ignored
+        going = np.flatnonzero(~self._steps.ended)
         reward = np.zeros(self.num_envs, np.float64)
         terminated = np.zeros(self.num_envs, bool)
         truncated = np.zeros(self.num_envs, bool)
         avoided = np.zeros(self.num_envs, bool)
         if len(going):
-            m = self.maze.move(a[going].astype(np.int64), going)
-            self._moves[going] += 1
+            s = self._steps.step(a[going].astype(np.int64), going)
             self._last[going] = a[going]
-            reward[going], terminated[going], truncated[going] = self.task.outcomes(
-                m.on_platform, m.avoided, self._moves[going])
-            avoided[going] = m.avoided
+            reward[going], terminated[going], truncated[going] = s.reward, s.terminated, s.truncated
+            avoided[going] = s.moves.avoided
         if len(restart):
             self._start(restart)
-        self._ended = terminated | truncated
         return self._observe(), reward, terminated, truncated, self._infos(avoided)
 
     def render(self):
@@ -279,7 +276,8 @@ class WaterMazeVectorEnv(VectorEnv):
         def caption(i: int) -> str:
             action = None if self._last[i] < 0 else int(self._last[i])
             node = -1 if nodes is None else int(nodes[i])
-            return Caption(int(self._episodes[i]), int(self._moves[i]), action, node, False, False, ENV_ID).text()
+            return Caption(int(self._episodes[i]), int(self._steps.moves[i]), action, node, False, False,
+                           ENV_ID).text()
 
         return tuple(f.frame(caption(i)) for i, f in enumerate(self._frames))
 
@@ -290,17 +288,14 @@ class WaterMazeVectorEnv(VectorEnv):
         self.maze.close()
 
     def _start(self, robots: np.ndarray) -> None:
-        poses = np.array([random_start(self.cfg, self._rngs[i]) for i in robots.tolist()], np.float64)
-        self.maze.reset(poses, robots)
-        self._moves[robots] = 0
-        self._ended[robots] = False
+        self._steps.begin(robots, random_starts(self.cfg, self._rngs, robots))
         self._last[robots] = -1
         self._episodes[robots] += 1
         for i in robots.tolist() if self._frames else ():
             self._frames[i].new_episode()
 
     def _infos(self, avoided: np.ndarray) -> dict:
-        info = {"pose": self.maze.poses, "avoided": avoided.copy(), "moves": self._moves.copy()}
+        info = {"pose": self.maze.poses, "avoided": avoided.copy(), "moves": self._steps.moves.copy()}
         if self._observe.nodes is not None:
             info["node"] = self._observe.nodes.copy()
         return info

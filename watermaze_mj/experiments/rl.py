@@ -9,8 +9,10 @@ Three agents (:data:`RL_ALGOS`; docs/rl.md):
 
 Training goes through :class:`MazeVecEnv`, SB3's vectorised-environment interface over one
 :class:`~watermaze_mj.maze.BatchedMaze` of ``[rl.ppo|dqn].envs`` robots moving in lock step,
-with the task's rewards and episode ends and SB3's same-step autoreset. It gives exactly what
-SB3's ``DummyVecEnv`` of as many ``WaterMaze-v0`` environments gives (``tests/test_rl.py``).
+with the task's rewards and episode ends (the :class:`~watermaze_mj.steps.Steps` that the
+episode runner and the Gymnasium environments step through) and SB3's same-step autoreset.
+It gives exactly what SB3's ``DummyVecEnv`` of as many ``WaterMaze-v0`` environments gives
+(``tests/test_rl.py``).
 Hyperparameters: the ``[rl]`` section (SB3 2.9's defaults, the rollout and the gradient steps
 per transition kept at theirs).
 
@@ -44,7 +46,8 @@ from ..errors import InputError
 from ..fingerprint import world
 from ..gym_env import Observer, observation_space_of
 from ..maze import Backends, BatchedMaze
-from ..task import Task, random_start
+from ..steps import Steps
+from ..task import Task, random_starts
 from .training import sofm_id
 
 try:  # the [rl] extra
@@ -94,7 +97,7 @@ class MazeVecEnv(VecEnv):
         self.render_mode = None
         super().__init__(n, observation_space_of(cfg, observation, som), spaces.Discrete(5))
         self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
-        self._moves = np.zeros(n, np.int64)
+        self._steps = Steps(self.maze, self.task)
         self._actions: np.ndarray | None = None
         self.steps = 0  # environment steps made (all robots)
 
@@ -108,29 +111,24 @@ class MazeVecEnv(VecEnv):
         return self._observe()
 
     def _start(self, robots: np.ndarray) -> None:
-        poses = np.array([random_start(self.cfg, self._rngs[i]) for i in robots.tolist()], np.float64)
-        self.maze.reset(poses, robots)
-        self._moves[robots] = 0
+        self._steps.begin(robots, random_starts(self.cfg, self._rngs, robots))
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions, np.int64).reshape(self.num_envs)
 
     def step_wait(self):
-        m = self.maze.move(self._actions)
-        self._moves += 1
+        s = self._steps.step(self._actions)
         self.steps += self.num_envs
-        reward, terminated, truncated = self.task.outcomes(m.on_platform, m.avoided, self._moves)
         obs = self._observe()
-        dones = terminated | truncated
         infos: list[dict] = [{} for _ in range(self.num_envs)]
-        ended = np.flatnonzero(dones)
+        ended = np.flatnonzero(s.ended)
         if len(ended):
             for i in ended.tolist():
                 infos[i]["terminal_observation"] = np.array(obs[i])
-                infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+                infos[i]["TimeLimit.truncated"] = bool(s.truncated[i])  # the cap, off the platform
             self._start(ended)
             obs = self._observe()  # the others have not moved: their observations are as they were
-        return obs, reward.astype(np.float32), dones, infos
+        return obs, s.reward.astype(np.float32), s.ended, infos
 
     def close(self) -> None:
         self.maze.close()

@@ -20,12 +20,13 @@ on the platform and the reward the task's (:class:`~watermaze_mj.task.Task`);
 ``end_episode(success)`` at the end. Any object with ``act(node, rng)`` works
 as a policy.
 
-An episode ends on the platform, at its cap of moves (``EpisodeSpec.cap``;
-the capped move off the platform is punished as a timeout), or when its job's
-``budget`` of moves is spent (the episode is then ``truncated``, not
-punished). Results depend only on each job's own streams (its episodes'
-starts and decision generators), never on how many robots the maze has or
-which robot ran the job.
+The robots step through a :class:`~watermaze_mj.steps.Steps`, the one step of
+the Gymnasium environments too: it counts each episode's moves and ends it on
+the platform, at its cap of moves (``EpisodeSpec.cap``; the capped move off the
+platform is punished as a timeout), or when its job's ``budget`` of moves is
+spent (the episode is then ``truncated``, not punished). Results depend only
+on each job's own streams (its episodes' starts and decision generators),
+never on how many robots the maze has or which robot ran the job.
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ import numpy as np
 from navigation import GOAL
 
 from ..maze import BatchedMaze
-from ..task import Task
+from ..steps import Steps
+from ..task import NO_LIMIT, Task
 from .episodes import NO_NODE, Episode, EpisodeRecorder
 from ..errors import InputError
 
@@ -108,10 +110,10 @@ def one_episode(navigator, start, rng: np.random.Generator, som=None, cap: int |
 class _Robot:
     """What the loop keeps per busy robot."""
 
-    __slots__ = ("job", "spec", "node", "moves", "record", "vector")
+    __slots__ = ("job", "spec", "node", "record", "vector")
 
     def __init__(self, job: Job):
-        self.job, self.spec, self.node, self.moves, self.record = job, None, NO_NODE, 0, None
+        self.job, self.spec, self.node, self.record = job, None, NO_NODE, None
         self.vector = None  # the current 54-vector, kept for a navigator that observes it (uses_vector)
 
 
@@ -125,29 +127,31 @@ def run(maze: BatchedMaze, task: Task, jobs: Iterable[Job], tick: Callable[[int,
     _check_learners(jobs)
     waiting = deque(jobs)
     busy: dict[int, _Robot] = {}
+    steps = Steps(maze, task)
     idle = list(range(maze.n))  # robots without an episode: their job's next, or the next job's
     while True:
         if idle:
-            _begin_episodes(maze, busy, idle, waiting)
+            _begin_episodes(steps, busy, idle, waiting)
             idle = []  # a robot left without an episode now has no job left to run
         if not busy:
             return jobs
         robots = np.fromiter(busy, np.int64, len(busy))
-        actions = np.array([_act(task, busy[r], maze, r) for r in robots.tolist()], np.int64)
-        moves = maze.move(actions, robots)
-        next_nodes = _next_nodes(maze, busy, robots, moves.on_platform)
+        actions = np.array([_act(task, busy[r], maze, r, steps) for r in robots.tolist()], np.int64)
+        step = steps.step(actions, robots)
+        m = step.moves
+        next_nodes = _next_nodes(maze, busy, robots, m.on_platform)
         ended = 0
-        for r, a, nxt, on, avoided, t, pose in zip(robots.tolist(), actions.tolist(), next_nodes.tolist(),
-                                                   moves.on_platform.tolist(), moves.avoided.tolist(),
-                                                   moves.sim_time.tolist(), moves.poses.tolist()):
-            if _after_move(task, busy[r], r, a, nxt, on, avoided, t, pose):
+        for r, *row in zip(robots.tolist(), actions.tolist(), next_nodes.tolist(), m.on_platform.tolist(),
+                           m.avoided.tolist(), m.sim_time.tolist(), m.poses.tolist(), step.reward.tolist(),
+                           step.made.tolist(), step.ended.tolist(), step.cut.tolist()):
+            if _after_move(busy[r], r, *row):
                 ended += 1
                 idle.append(r)
         if tick is not None:
             tick(len(robots), ended)
 
 
-def _begin_episodes(maze: BatchedMaze, busy: dict, idle: list[int], waiting: deque) -> None:
+def _begin_episodes(steps: Steps, busy: dict, idle: list[int], waiting: deque) -> None:
     """Start an episode on each of ``idle``: the next of its job, or of the next waiting job
     (a robot with neither leaves ``busy`` for good)."""
     starting: list[int] = []
@@ -161,12 +165,15 @@ def _begin_episodes(maze: BatchedMaze, busy: dict, idle: list[int], waiting: deq
             state = busy[r] = _Robot(waiting.popleft())
             spec = state.job.next_episode()
         if spec is not None:
-            state.spec, state.moves = spec, 0
+            state.spec = spec
             starting.append(r)
     if not starting:
         return
-    robots = np.array(starting, np.int64)
-    maze.reset(np.array([busy[r].spec.start for r in starting], np.float64), robots)
+    robots, maze = np.array(starting, np.int64), steps.maze
+    states = [busy[r] for r in starting]
+    steps.begin(robots, np.array([s.spec.start for s in states], np.float64),
+                caps=[NO_LIMIT if s.spec.cap is None else s.spec.cap for s in states],
+                budgets=[NO_LIMIT if s.job.budget is None else s.job.budget - s.job.moves for s in states])
     nodes = _nodes(maze, busy, robots)
     poses = maze.locomotion.poses(robots)
     for r, node, pose in zip(starting, nodes.tolist(), poses.tolist()):
@@ -225,43 +232,39 @@ def _next_nodes(maze: BatchedMaze, busy: dict, robots: np.ndarray, on_platform: 
     return out
 
 
-def _act(task: Task, state: _Robot, maze: BatchedMaze, robot: int) -> int:
+def _act(task: Task, state: _Robot, maze: BatchedMaze, robot: int, steps: Steps) -> int:
     nav = state.job.navigator
     if getattr(nav, "uses_pose", False):
         return int(nav.act(state.node, state.spec.rng, pose=task.privileged(maze.pose(robot))))
     if getattr(nav, "uses_vector", False):  # a deep-RL policy: the panel heights it observes
         return int(nav.act(state.node, state.spec.rng, vector=state.vector))
     if getattr(nav, "uses_moves_left", False):  # its clock is the episode's, not the navigator's
-        cap = state.spec.cap
-        return int(nav.act(state.node, state.spec.rng, moves_left=None if cap is None else cap - state.moves))
+        return int(nav.act(state.node, state.spec.rng, moves_left=steps.moves_left(robot)))
     return int(nav.act(state.node, state.spec.rng))
 
 
-def _after_move(task: Task, state: _Robot, robot: int, action: int, next_node: int, on: bool, avoided: bool,
-                sim_time: float, pose: list) -> int:
-    """Tell the navigator, record, call the hooks; end the episode if it is over. Returns 1 if it ended."""
+def _after_move(state: _Robot, robot: int, action: int, next_node: int, on: bool, avoided: bool, sim_time: float,
+                pose: list, reward: float, made: int, ended: bool, cut: bool) -> bool:
+    """Tell the navigator, record, call the hooks; close the episode if the step ended it (``cut``:
+    by its job's budget). Returns ``ended``."""
     job, spec = state.job, state.spec
-    state.moves += 1
     job.moves += 1
-    reward, terminated, truncated = task.outcome(on, avoided, state.moves, spec.cap)
     nav = job.navigator
     if job.som is not None and getattr(nav, "learning", False):
         nav.observe(state.node, action, next_node, reward)
     state.record.add(pose, on, avoided, sim_time, action, next_node)
     if job.on_move is not None:
-        job.on_move(job, robot, Move(state.node, action, next_node, on, avoided, reward, state.moves))
+        job.on_move(job, robot, Move(state.node, action, next_node, on, avoided, reward, made))
     state.node = next_node
-    cut = job.budget is not None and job.moves >= job.budget
-    if not (terminated or truncated or cut):
-        return 0
+    if not ended:
+        return False
     end = getattr(nav, "end_episode", None)
     if end is not None:
         end(on)
-    episode = state.record.episode(spec.cap if spec.cap is not None else state.moves,
-                                   truncated=cut and not terminated and not truncated)
+    episode = state.record.episode(spec.cap if spec.cap is not None else made, truncated=cut)
     if job.keep:
         job.results.append(episode)
     if job.on_episode is not None:
         job.on_episode(job, episode)
     state.spec = state.record = None
-    return 1
+    return True
