@@ -196,3 +196,69 @@ def test_the_step_after_the_end_resets_that_robot_only():
     with pytest.raises(ValueError, match="actions must be 2 integers in 0..4"):
         envs.step(np.array([2.0, 1.0]))
     envs.close()
+
+
+# --------------------------------------------------------------------------- one step for every loop
+
+class _Replay:
+    """Plays a fixed list of actions (the runner's navigator protocol)."""
+
+    def __init__(self, actions):
+        self.actions, self.k = actions, 0
+
+    def reset(self):
+        self.k = 0
+
+    def act(self, node, rng):
+        self.k += 1
+        return self.actions[self.k - 1]
+
+
+def test_the_envs_and_the_episode_runner_give_the_same_moves_rewards_and_ends():
+    """Same starts, same actions: the single env, the native vector env and the runner (experiments/
+    runner.py) give the same poses, rewards and ends at the same moves: onto the platform, truncated
+    and punished at the 50th move, and episodes that run on."""
+    from watermaze_mj.experiments.runner import EpisodeSpec, Job, run
+    from watermaze_mj.maze import BatchedMaze
+    from watermaze_mj.task import Task
+
+    cfg = Config.default()
+    rng = np.random.default_rng(11)
+    starts = [(6.4, 6.0, 0.0), (1.0, 1.0, 3.9), (5.0, 4.0, 1.0), (2.0, 6.5, -2.0), (8.5, 2.0, 2.5)]
+    plans = [[2] * 60, [0] * 60] + [rng.integers(0, 5, 60).tolist() for _ in starts[2:]]
+
+    single = []  # per start: [(pose, reward, terminated, truncated)] until the end
+    env = gym.make("WaterMaze-v0", **FAST).unwrapped
+    for start, plan in zip(starts, plans):
+        env.reset(seed=0, options={"pose": start})
+        rows = []
+        for a in plan:
+            _, reward, terminated, truncated, info = env.step(a)
+            rows.append((tuple(info["pose"].tolist()), reward, terminated, truncated))
+            if terminated or truncated:
+                break
+        single.append(rows)
+    env.close()
+    assert [r[-1][2:] for r in single][:2] == [(True, False), (False, True)] and single[1][-1][1] <= -1.0
+
+    moved: list[list] = [[] for _ in starts]
+    jobs = [Job(_Replay(plan), [EpisodeSpec(start, np.random.default_rng(0), cfg.episode.max_moves)],
+                on_move=lambda job, robot, move, i=i: moved[i].append(move)) for i, (start, plan) in
+            enumerate(zip(starts, plans))]
+    with BatchedMaze(cfg, len(starts), FAST_PATH) as maze:
+        run(maze, Task(cfg), jobs)
+    for rows, job, seen in zip(single, jobs, moved):
+        (episode,) = job.results
+        assert [m.reward for m in seen] == [r[1] for r in rows]
+        assert [tuple(p) for p in episode.poses[1:].tolist()] == [r[0] for r in rows]
+        assert episode.success == rows[-1][2] and len(episode.actions) == len(rows)
+
+    envs = gym.make_vec("WaterMaze-v0", num_envs=len(starts), vectorization_mode="vector_entry_point", **FAST)
+    envs.reset(seed=0)
+    envs.unwrapped.maze.reset(np.array(starts), np.arange(len(starts)))
+    for k in range(max(len(r) for r in single)):
+        _, reward, terminated, truncated, info = envs.step(np.array([p[k] for p in plans]))
+        for i, rows in enumerate(single):
+            if k < len(rows):  # after its end the robot's next step is the reset step
+                assert (tuple(info["pose"][i].tolist()), reward[i], terminated[i], truncated[i]) == rows[k]
+    envs.close()

@@ -11,7 +11,8 @@ from watermaze_mj.experiments.runner import EpisodeSpec, Job, run
 from watermaze_mj.experiments.training import (MazeContext, collect_transitions, evaluate, mdp_of,
                                                oracle_navigator, train_td, train_td_seeds)
 from watermaze_mj.maze import FAST, BatchedMaze
-from watermaze_mj.task import Task
+from watermaze_mj.steps import Steps
+from watermaze_mj.task import NO_LIMIT, Task
 
 pytestmark = pytest.mark.xdist_group("test_runner")  # one worker builds the module's fixtures, once
 
@@ -109,3 +110,44 @@ def test_a_budget_cuts_the_episode_in_progress_and_the_cap_ends_the_others(setup
     assert [len(e.actions) for e in job.results] == [7, 7, 3] and job.moves == 17
     assert [e.truncated for e in job.results] == [False, False, True]
     assert [e.moves for e in job.results] == [7, 7, 3]  # a cut episode counts the moves it made
+
+
+# --------------------------------------------------------------------------- the one step (steps.py)
+
+def test_one_step_ends_each_robots_episode_at_its_cap_or_its_budget_and_punishes_only_the_cap():
+    """Robot 0 capped at 3 moves, robot 1 uncapped, robot 2 capped at 5 with a budget of 2: circling in
+    place (never the platform), 0 is truncated and punished at its 3rd move, 2 is cut at its 2nd (not
+    punished), 1 goes on."""
+    cfg = Config.default()
+    task = Task(cfg)
+    with BatchedMaze(cfg, 3, FAST) as maze:
+        steps = Steps(maze, task)
+        with pytest.raises(RuntimeError, match="no episode under way"):
+            steps.step(np.zeros(3, np.int64))  # none began
+        steps.begin(np.arange(3), [(2.0, 2.0, 0.0)] * 3, caps=[3, NO_LIMIT, 5], budgets=[NO_LIMIT, NO_LIMIT, 2])
+        assert [steps.moves_left(r) for r in range(3)] == [3, None, 5]
+        seen = [steps.step(np.zeros(3, np.int64)) for _ in range(2)]
+        assert seen[1].cut.tolist() == [False, False, True] and seen[1].ended.tolist() == [False, False, True]
+        assert not seen[1].truncated.any() and seen[1].reward[2] == task.reward(False, bool(seen[1].moves.avoided[2]))
+        with pytest.raises(RuntimeError, match=r"robots \[2\] have no episode under way"):
+            steps.step(np.zeros(3, np.int64))
+        going = np.array([0, 1], np.int64)
+        third = steps.step(np.zeros(2, np.int64), going)
+        assert third.made.tolist() == [3, 3] and third.truncated.tolist() == [True, False]
+        assert third.ended.tolist() == [True, False] and not third.cut.any()
+        assert third.reward[0] == task.reward(False, bool(third.moves.avoided[0]), timed_out=True) <= -1.0
+        for _ in range(60):
+            s = steps.step(np.zeros(1, np.int64), going[1:])
+        assert not s.ended[0] and steps.moves.tolist() == [3, 63, 2] and steps.moves_left(1) is None
+        steps.begin(np.array([0], np.int64), [(6.4, 6.0, 0.0)], caps=1)  # the platform on the capped move
+        s = steps.step(np.array([2]), np.array([0], np.int64))
+        assert s.terminated[0] and not s.truncated[0] and s.reward[0] == task.reward(True)
+
+
+def test_the_task_outcome_of_one_move_is_the_batched_rule():
+    task = Task(Config.default())
+    assert task.outcome(False, True, 7, 7) == (task.reward(False, avoided=True, timed_out=True), False, True)
+    assert task.outcome(False, False, 10**9, None) == (0.0, False, False)
+    reward, terminated, truncated = task.outcomes(np.array([False, True, False]), np.zeros(3, bool),
+                                                  np.array([4, 4, 4]), np.array([4, 4, NO_LIMIT]))
+    assert reward.tolist() == [-1.0, 1.0, 0.0] and truncated.tolist() == [True, False, False]
