@@ -99,6 +99,19 @@ def _check(observation: str, backends: Backends, render_mode, som: SOFM | None) 
         raise InputError("observation 'node' needs a SOFM: som=SOFM or the path of a saved one")
 
 
+def env_parts(cfg: Config, n: int, backends: Backends, observation: str, som=None,
+              render_mode: str | None = None) -> tuple:
+    """What an environment over ``n`` robots is made of, its arguments checked: (the SOFM, the
+    :class:`~watermaze_mj.maze.BatchedMaze`, its :class:`~watermaze_mj.task.Task`, the
+    :class:`Observer`, the :class:`~watermaze_mj.steps.Steps` it steps through). Both
+    environments here and ``experiments/rl.MazeVecEnv`` are made so."""
+    som = _som(som)
+    _check(observation, backends, render_mode, som)
+    maze = BatchedMaze(cfg, n, backends)
+    task = Task(cfg)
+    return som, maze, task, Observer(maze, observation, som), Steps(maze, task)
+
+
 def _start_pose(options: dict | None):
     """The ``pose`` of reset options (any sequence of three numbers), or None."""
     pose = (options or {}).get("pose")
@@ -148,16 +161,12 @@ class WaterMazeEnv(gym.Env):
     def __init__(self, config: Config | None = None, observation: str = "vector", sim: str = "physics",
                  camera: str = "rendered", render_mode: str | None = None, som=None):
         backends = Backends(sim, camera)
-        self.som = _som(som)
-        _check(observation, backends, render_mode, self.som)
         self.cfg = config or Config.default()
-        self.maze = BatchedMaze(self.cfg, 1, backends)
-        self.task = Task(self.cfg)
+        self.som, self.maze, self.task, self._observe, self._steps = env_parts(self.cfg, 1, backends, observation,
+                                                                              som, render_mode)
         self.observation_kind, self.camera, self.render_mode = observation, camera, render_mode
         self.observation_space = observation_space_of(self.cfg, observation, self.som)
         self.action_space = spaces.Discrete(5)
-        self._observe = Observer(self.maze, observation, self.som)
-        self._steps = Steps(self.maze, self.task)
         self._last, self._episodes = None, -1
         self._frames: FrameMaker | None = None
 
@@ -218,19 +227,15 @@ class WaterMazeVectorEnv(VectorEnv):
     def __init__(self, num_envs: int = 1, config: Config | None = None, observation: str = "vector",
                  sim: str = "physics", camera: str = "rendered", render_mode: str | None = None, som=None):
         backends = Backends(sim, camera)
-        self.som = _som(som)
-        _check(observation, backends, render_mode, self.som)
         self.cfg = config or Config.default()
-        self.maze = BatchedMaze(self.cfg, num_envs, backends)
-        self.task = Task(self.cfg)
+        self.som, self.maze, self.task, self._observe, self._steps = env_parts(self.cfg, num_envs, backends,
+                                                                              observation, som, render_mode)
         self.num_envs, self.render_mode = self.maze.n, render_mode
         self.single_observation_space = observation_space_of(self.cfg, observation, self.som)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.single_action_space = spaces.Discrete(5)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._observe = Observer(self.maze, observation, self.som)
         self._rngs: list[np.random.Generator] = []
-        self._steps = Steps(self.maze, self.task)
         self._last = np.full(self.num_envs, -1, np.int64)  # the last action of each robot (-1: none yet)
         self._episodes = np.full(self.num_envs, -1, np.int64)
         self._frames: list[FrameMaker] | None = None

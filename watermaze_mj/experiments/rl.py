@@ -44,10 +44,9 @@ from .. import seeds
 from ..config import Config, to_dict
 from ..errors import InputError
 from ..fingerprint import world
-from ..gym_env import Observer, observation_space_of
-from ..maze import Backends, BatchedMaze
-from ..steps import Steps
-from ..task import Task, random_starts
+from ..gym_env import env_parts, observation_space_of
+from ..maze import Backends
+from ..task import random_starts
 from .training import sofm_id
 
 try:  # the [rl] extra
@@ -90,14 +89,11 @@ class MazeVecEnv(VecEnv):
 
     def __init__(self, cfg: Config, n: int, backends: Backends, observation: str, som: SOFM | None = None):
         require_sb3()
-        if observation == "node" and som is None:
-            raise InputError("observation 'node' needs a SOFM")
-        self.cfg, self.maze, self.task = cfg, BatchedMaze(cfg, n, backends), Task(cfg)
-        self._observe = Observer(self.maze, observation, som)
+        self.cfg = cfg
+        som, self.maze, self.task, self._observe, self._steps = env_parts(cfg, n, backends, observation, som)
         self.render_mode = None
         super().__init__(n, observation_space_of(cfg, observation, som), spaces.Discrete(5))
         self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
-        self._steps = Steps(self.maze, self.task)
         self._actions: np.ndarray | None = None
         self.steps = 0  # environment steps made (all robots)
 
