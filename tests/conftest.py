@@ -1,8 +1,17 @@
 """Shared fixtures. MuJoCo mazes are costly to build: one per test module; a Ray cluster is costlier:
 one per test session (``make test`` keeps the tests that share costly fixtures on one xdist worker:
-``--dist loadgroup`` with ``xdist_group`` marks)."""
+``--dist loadgroup`` with ``xdist_group`` marks).
 
+The numba kernels (docs/ARCHITECTURE.md, "The fast path's kernels") are compiled here once, in the
+xdist controller before it starts its workers: otherwise each worker compiles them itself (about 11 s
+each) when both first call them together. Tests that take more than about a second are marked
+``@pytest.mark.slow``: ``make test-fast`` leaves them out, ``make test`` runs them all."""
+
+import fcntl
 import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import watermaze_mj  # noqa: F401  (selects the headless GL backend before mujoco is imported)
@@ -10,6 +19,78 @@ import pytest
 
 from watermaze_mj import WaterMaze
 from watermaze_mj.experiments.pool import one_blas_thread_per_worker
+
+
+def compile_kernels(part: str) -> None:
+    """Call numba kernels once with the argument types the code gives them, so that each is compiled
+    into its on-disk cache (``cache=True``) or loaded from it: ``part`` "camera" the analytic camera's
+    and perception's run-length labelling, "drive" the kinematic drive's and range finders'."""
+    import numpy as np
+
+    from watermaze_mj import Config
+
+    cfg = Config.default()
+    poses = np.array([[5.0, 4.0, 0.3], [0.6, 0.6, -2.4]])
+    if part == "camera":
+        from perception.runs import label_pose
+        from watermaze_mj.analytic import AnalyticCamera
+
+        camera = AnalyticCamera(cfg)
+        camera.vectors(poses)
+        camera.boxes(poses)
+        images = np.zeros((3, 16, 24, 3), np.uint8)
+        images[:, 4:9, 5:12] = (255, 0, 0)
+        for connectivity in (8, 4):
+            label_pose(images, 3, 16, connectivity)
+    elif part == "drive":
+        from watermaze_mj.robot.kinematic import KinematicMoves
+
+        moves = KinematicMoves(cfg)
+        moves.move(poses, np.array([0, 4]))  # the second robot faces a corner: avoidance reads the ranges
+        x, y, h = (np.ascontiguousarray(poses[:, i]) for i in range(3))
+        moves.ranges(x, y, h)
+        moves.ranges_fast(x, y, h)
+    else:
+        raise ValueError(f"unknown part {part!r}; choose from 'camera', 'drive'")
+
+
+def pytest_configure(config):
+    """In the xdist controller, before it starts the workers: one BLAS thread in each worker (as in the
+    project's own pools, experiments/pool.py: otherwise two workers of two BLAS threads each contend
+    for two cores), and the kernels compiled (or their caches checked) in two processes at once, one a
+    core, so that no worker compiles them."""
+    if hasattr(config, "workerinput") or not config.getoption("numprocesses", None):
+        return
+    one_blas_thread_per_worker()  # the workers inherit the environment
+    root = str(Path(watermaze_mj.__file__).resolve().parents[1])  # the code under test, wherever it lies
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+    code = "import sys; sys.path.insert(0, sys.argv[1]); import conftest; conftest.compile_kernels(sys.argv[2])"
+    procs = [subprocess.Popen([sys.executable, "-c", code, str(Path(__file__).parent), part], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+             for part in ("camera", "drive")]
+    for proc in procs:
+        _, err = proc.communicate(timeout=600)
+        if proc.returncode != 0:
+            raise pytest.UsageError(f"compiling the numba kernels failed:\n{err}")
+
+
+def made_once(tmp_path_factory, request, name: str, make) -> Path:
+    """The folder ``name`` made by ``make(folder)`` once for the whole test session, whichever xdist
+    worker asks first: it makes it under a lock in the workers' common temporary folder, the others
+    wait for the lock and then read what it made (the pytest-xdist docs' pattern for a session
+    fixture shared by the workers). Tests that read it must not change it."""
+    root = tmp_path_factory.getbasetemp()
+    if hasattr(request.config, "workerinput"):
+        root = root.parent  # pytest-of-USER/pytest-N, above each worker's popen-gwK
+    out, done = root / name, root / f"{name}.done"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.exists():
+            shutil.rmtree(out, ignore_errors=True)  # what a failed attempt left
+            out.mkdir()
+            make(out)
+            done.touch()
+    return out
 
 
 @pytest.fixture(scope="module")
