@@ -52,6 +52,7 @@ def copy_run(done, tmp_path) -> Path:
 # --------------------------------------------------------------------------- a folder, one set of settings
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("change,message", [
     ({"seed": 1}, r"seeds = \[0\] there, \[1\] here"),
     ({"backends": Backends("physics", "rendered")}, r"backends.camera = 'analytic' there, 'rendered' here"),
@@ -66,6 +67,7 @@ def test_a_rerun_with_other_settings_refuses_naming_the_first_difference(done, t
     assert (out / "fig6.csv").read_bytes() == before  # nothing lost
 
 
+@pytest.mark.slow
 def test_restart_clears_the_old_results_and_labels_only_what_it_ran(done, tmp_path):
     out = copy_run(done, tmp_path)
     (out / "notes.txt").write_text("mine")
@@ -87,6 +89,7 @@ def test_the_command_line_refuses_another_run_before_any_work(tmp_path, capsys):
     assert time.perf_counter() - t0 < 10 and sorted(p.name for p in out.iterdir()) == ["settings.json"]
 
 
+@pytest.mark.slow
 def test_results_without_settings_are_refused(done, tmp_path):
     out = copy_run(done, tmp_path)
     (out / "settings.json").unlink()
@@ -94,6 +97,7 @@ def test_results_without_settings_are_refused(done, tmp_path):
         tiny(out)
 
 
+@pytest.mark.slow
 def test_a_result_copied_over_another_is_computed_again_with_a_warning(done, tmp_path, capsys):
     out = copy_run(done, tmp_path)
     results = out / "results"
@@ -110,6 +114,7 @@ def test_a_result_copied_over_another_is_computed_again_with_a_warning(done, tmp
     assert json.loads((results / "graph-300-seed0.json").read_text())["training_size"] == 300
 
 
+@pytest.mark.slow
 def test_a_checkpoint_copied_over_another_is_retrained(done, tmp_path, capsys):
     out = copy_run(done, tmp_path)
     td = out / "seed-0" / "td"
@@ -120,6 +125,7 @@ def test_a_checkpoint_copied_over_another_is_retrained(done, tmp_path, capsys):
     assert (out / "fig6.csv").read_bytes() == (done / "fig6.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_a_protocol_folder_of_another_training_size_refuses(tmp_path):
     cfg = Config.default().replace(sofm={"rows": 4, "cols": 4, "train_samples": 300}, graph={"walk_block": 100})
     st = ProtocolSettings(train=200, probe_moves=5)
@@ -337,6 +343,7 @@ def _group(pgid: int) -> list[int]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_no_process_of_a_run_outlives_a_sigkill_of_its_main_process(tmp_path):
     proc = subprocess.Popen([sys.executable, "-c", RUN, str(tmp_path / "run")], stdout=subprocess.DEVNULL,
@@ -349,7 +356,9 @@ def test_no_process_of_a_run_outlives_a_sigkill_of_its_main_process(tmp_path):
     assert proc.poll() is None, "the run ended before it could be killed"
     os.kill(proc.pid, signal.SIGKILL)  # the main process alone: the workers are not signalled
     proc.wait(timeout=10)
-    time.sleep(5)
+    deadline = time.time() + 5  # the workers have 5 s to notice and exit
+    while _group(proc.pid) and time.time() < deadline:
+        time.sleep(0.1)
     left = _group(proc.pid)
     for pid in left:  # do not leave them running, whatever the verdict
         try:
@@ -359,6 +368,7 @@ def test_no_process_of_a_run_outlives_a_sigkill_of_its_main_process(tmp_path):
     assert left == []
 
 
+@pytest.mark.slow
 def test_the_pool_asks_the_kernel_to_kill_workers_with_their_parent():
     """(the mechanism the test above relies on: a worker whose parent is gone exits at once)"""
     from watermaze_mj.experiments.pool import die_with_parent

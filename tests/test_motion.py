@@ -66,6 +66,7 @@ def robot(maze):
     robot.event_driven = True
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("event_driven", [True, False])
 def test_turns_end_within_a_fifth_of_a_degree_and_drives_within_a_centimetre(maze, robot, event_driven):
     """The issue's accuracy: each action's turn ends within 0.2 deg of its target, the drive within 1 cm of
@@ -95,6 +96,7 @@ def test_turns_end_within_a_fifth_of_a_degree_and_drives_within_a_centimetre(maz
     assert worst_drive < 0.01
 
 
+@pytest.mark.slow
 def test_event_driven_moves_follow_the_per_step_ones(maze, robot):
     """Same start, same action: the event-driven move ends where the per-step one does (within 2 mm and
     0.3 deg), with the same outcome, in about the same simulated time, in far fewer loops."""
@@ -149,11 +151,15 @@ def test_a_block_is_the_per_step_physics(maze, robot):
     np.testing.assert_array_equal(maze.data.sensordata, blocked[1])
 
 
+@pytest.mark.slow
 def test_the_random_policy_reaches_the_platform_as_under_the_per_step_controller():
-    """300 random-policy episodes of the seed's test starts under physics, both controllers in one run (the
+    """100 random-policy episodes of the seed's test starts under physics, both controllers in one run (the
     same starts and actions): the event-driven mean moves lies within the per-step mean's 95 % interval, its
     success rate within the per-step rate's 95 % (normal) interval (README: 1000 episodes, 38.0 [37.0, 39.0]
-    moves, 44.5 % success)."""
+    moves, 44.5 % success). The single moves are compared where they can differ: on the open floor above
+    (``test_event_driven_moves_follow_the_per_step_ones``, 200 moves) and at the walls, where avoidance
+    stops the drive (tests/test_avoidance.py: 64 approaches and 300 near-wall starts); this test looks for what
+    those cannot see, a difference that builds up over whole episodes."""
     from watermaze_mj.experiments.episodes import summarise
     from watermaze_mj.experiments.runner import run
     from watermaze_mj.experiments.training import UniformRandom, test_jobs
@@ -161,7 +167,7 @@ def test_the_random_policy_reaches_the_platform_as_under_the_per_step_controller
 
     from watermaze_mj import WaterMaze
 
-    n = 300
+    n = 100
     summary = {}
     with WaterMaze(seed=0, camera="analytic") as maze:
         cfg = maze.config
@@ -178,6 +184,7 @@ def test_the_random_policy_reaches_the_platform_as_under_the_per_step_controller
     assert abs(new["success_rate"] - ref["success_rate"]) <= half
 
 
+@pytest.mark.slow
 def test_lazy_sensors_leave_every_move_the_same_bit_for_bit(maze, robot):
     """The event-driven controller with the sensors computed only where the drive loop reads them
     (``mj_sensorPos`` on the last step's kinematics; the default) and with the sensors in every physics

@@ -3,6 +3,7 @@
 import csv
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -15,7 +16,7 @@ from watermaze_mj import Config
 from watermaze_mj.maze import FAST, Backends
 from watermaze_mj.pipelines.reproduce import Scale, reproduce
 
-pytestmark = pytest.mark.xdist_group("reproduce")  # one worker: the clean run (and Ray) is made once
+from conftest import made_once
 
 TINY = Scale(sizes=(0, 30, 300), episodes=8, table1_vectors=1500, table1_sizes=((4, 4), (8, 8), (20, 20)),
              video_episodes=1)
@@ -35,17 +36,18 @@ def run_tiny(out, **kw):
                      **{"video": False, "table1": False, **kw})
 
 
-@pytest.fixture(scope="module")
-def clean(tmp_path_factory):
-    out = tmp_path_factory.mktemp("clean")
-    run_tiny(out)
-    return out
+@pytest.fixture(scope="session")
+def clean(tmp_path_factory, request):
+    """The clean run, made once for the session and shared by both xdist workers (conftest.made_once),
+    so that the interrupted run and the Ray run, each compared with it, can run on different workers."""
+    return made_once(tmp_path_factory, request, "reproduce-clean", run_tiny)
 
 
 def rows(path):
     return list(csv.DictReader(open(path)))
 
 
+@pytest.mark.slow
 def test_fig6_csv_has_every_method_size_and_seed(clean):
     r = rows(clean / "fig6.csv")
     assert list(r[0]) == ["method", "training_size", "seed", "mean_moves", "success_rate", "episodes", "ci_low", "ci_high"]
@@ -68,10 +70,13 @@ def test_fig6_csv_has_every_method_size_and_seed(clean):
     assert run["seeds"] == [0, 1] and "mujoco" in run["versions"] and "training + evaluation" in run["timings_s"]
 
 
+@pytest.mark.slow
 def test_rerun_skips_what_is_done(clean, tmp_path):
-    before = {p.name: p.stat().st_mtime_ns for p in (clean / "results").glob("*.json")}
-    run_tiny(clean)
-    after = {p.name: p.stat().st_mtime_ns for p in (clean / "results").glob("*.json")}
+    out = tmp_path / "run"  # a copy: the clean run is shared with other tests, and a copy resumes the same
+    shutil.copytree(clean, out)
+    before = {p.name: p.stat().st_mtime_ns for p in (out / "results").glob("*.json")}
+    run_tiny(out)
+    after = {p.name: p.stat().st_mtime_ns for p in (out / "results").glob("*.json")}
     assert before == after
 
 
@@ -81,6 +86,7 @@ def _sigint_default() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
+@pytest.mark.slow
 def test_a_run_interrupted_by_sigint_and_then_by_sigkill_resumes_to_the_same_csv(clean, tmp_path):
     out = tmp_path / "run"
     done = 0
@@ -106,6 +112,7 @@ def test_a_run_interrupted_by_sigint_and_then_by_sigkill_resumes_to_the_same_csv
     assert (out / "fig6.csv").read_text() == (clean / "fig6.csv").read_text()
 
 
+@pytest.mark.slow
 def test_ray_gives_the_same_results_as_the_local_pool(clean, tmp_path, ray_cluster):
     out = tmp_path / "ray"
     run_tiny(out, executor="ray")
@@ -119,6 +126,7 @@ def test_bad_choices_name_the_argument(tmp_path):
         reproduce(tiny_cfg(), TINY, tmp_path, backends=Backends(sim="warp"))
 
 
+@pytest.mark.slow
 def test_maps_equal_the_navigation_commands_map(clean):
     from perception.sofm import SOFM
     from watermaze_mj.experiments.maps import train_sofm
