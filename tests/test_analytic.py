@@ -21,6 +21,7 @@ def both():
     return poses, render_vectors_here(cfg, poses), AnalyticCamera(cfg).vectors(poses)
 
 
+@pytest.mark.slow
 def test_rendered_and_analytic_agree_over_500_random_poses(both):
     poses, rendered, analytic = both
     diff = np.abs(rendered - analytic)
@@ -33,6 +34,7 @@ def test_rendered_and_analytic_agree_over_500_random_poses(both):
     assert visibility <= 0.001
 
 
+@pytest.mark.slow
 def test_analytic_vectors_are_plausible(both):
     _, _, analytic = both
     assert analytic.dtype == np.float32 and analytic.shape == (500, 54)

@@ -106,6 +106,7 @@ def near_wall_starts(rng, n):
     return out
 
 
+@pytest.mark.slow
 def test_random_moves_near_walls_and_corners_stay_in_the_room_and_end_in_bounded_time():
     """A soak of obstacle avoidance where it fires: 850 walks of three random moves from near-wall starts
     (2,550 moves, 1,283 of them avoidance, 536 in corners; 10,000 moves of a random walk through the
@@ -132,6 +133,7 @@ def test_random_moves_near_walls_and_corners_stay_in_the_room_and_end_in_bounded
     assert worst < maze.config.motion.max_move_time
 
 
+@pytest.mark.slow
 def test_batched_wall_fits_equal_one_scan_at_a_time():
     """estimate_walls_many (the fast path's batch) gives exactly estimate_walls's walls, scan by scan."""
     import numpy as np
@@ -176,6 +178,7 @@ def _stops(maze, starts, actions, event_driven):
     return stops, results
 
 
+@pytest.mark.slow
 def test_avoidance_stops_with_the_wall_at_the_avoidance_distance_as_per_step(maze):
     """The issue's accuracy: where avoidance engages, the robot stops with the nearest wall reading at 0.4 m
     +- 2 cm, event-driven as per-step, and both engage on the same moves (the approaches above and 300

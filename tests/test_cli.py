@@ -18,6 +18,7 @@ def test_render_writes_the_three_cameras_and_a_top_down_view(tmp_path):
         assert (tmp_path / f"{name}.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_help_lists_every_command():
     res = run("--help")
     assert res.returncode == 0
@@ -51,6 +52,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, message):
     assert message in lines[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args,message", [
     (["render", "--pose", "5", "4", "x", "--out", "OUT"], "argument --pose: expected a number, got 'x'"),
     (["render", "--pose", "5", "4", "0", "--out", "OUT", "--config", "BAD"], "unknown config key 'platform.radus'"),
@@ -79,6 +81,7 @@ def test_demo_writes_images_and_a_csv_into_demo_out_by_default(tmp_path, monkeyp
     assert len(rows) > 3
 
 
+@pytest.mark.slow
 def test_the_demo_default_folder_is_not_the_folder_of_make_run():
     """`make run` is `reproduce --out $(OUT)` (Makefile), and `reproduce`'s own default is out/ too."""
     import re

@@ -20,6 +20,7 @@ B = [row("graph", 1000, 0, 28.0, 27.5, 28.5), row("graph", 1000, 1, 30.0, 29.0, 
      row("graph", 1000, 2, 32.0, 31.0, 33.0), row("td", 1000, 0, 21.5, 21.1, 22.0)]
 
 
+@pytest.mark.slow
 def test_each_point_of_the_seed_beside_the_same_seed_and_the_seeds_interval():
     rows = {(r["method"], r["training_size"]): r for r in compare(A, B, seed=0)}
     assert set(rows) == {("graph", 1000), ("td", 1000)}  # seed 1 of A is not compared

@@ -75,6 +75,7 @@ def config_text(draw) -> str:
     return "".join(f"[{name}]\n" + "\n".join(lines) + "\n" for name, lines in sections.items())
 
 
+@pytest.mark.slow
 @settings(max_examples=80, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(text=config_text())
 def test_a_config_file_fails_at_load_in_one_line_or_runs_an_episode_fast(tmp_path, text):

@@ -88,6 +88,7 @@ def test_bad_sizes_name_the_form(text):
         cov.parse_size(text)
 
 
+@pytest.mark.slow
 def test_coverage_falls_as_the_map_grows():
     cfg = Config.default()
     poses = draw_poses(cfg, 10_000, seed=1)
@@ -114,6 +115,7 @@ def png_shape(path):
     return iio.imread(path).shape[:2]
 
 
+@pytest.mark.slow
 def test_table1_writes_the_table_and_figures_and_repeats_with_the_seed(tmp_path, capsys):
     a, b = tmp_path / "a", tmp_path / "b"
     assert main(["table1", *TINY, "--out", str(a), "--seed", "3"]) == 0

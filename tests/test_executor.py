@@ -32,6 +32,7 @@ def chain(tmp_path, n=4):
     return tasks
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("workers", [1, 2])
 def test_a_task_starts_only_after_the_tasks_it_waits_for(tmp_path, workers):
     """On the local pool; on Ray, tests/test_reproduce.py runs a whole reproduction, whose evaluations
@@ -43,6 +44,7 @@ def test_a_task_starts_only_after_the_tasks_it_waits_for(tmp_path, workers):
     assert t["a0"] <= t["a1"] <= t["a2"] <= t["a3"] <= t["z"]
 
 
+@pytest.mark.slow
 def test_a_dependency_done_earlier_is_not_waited_for(tmp_path):
     tasks = chain(tmp_path)
     run_tasks([t for t in tasks if t.key in ("a0", "a1")], workers=1, progress=False)
@@ -61,6 +63,7 @@ def test_bad_task_lists_say_what_is_wrong(tmp_path):
         run_tasks([a, a], progress=False)
 
 
+@pytest.mark.slow
 def test_a_failed_task_ends_the_running_ones_at_once(tmp_path):
     """After an error (or Ctrl-C) no worker is left running a task: otherwise the interpreter's exit
     waits for each running task to finish, minutes for a training run."""

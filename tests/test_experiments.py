@@ -236,6 +236,7 @@ def test_same_seed_gives_identical_episode_csvs(tmp_path, cfg, som, transitions)
     assert len(paths[0].read_text().splitlines()) > 5
 
 
+@pytest.mark.slow
 def test_evaluation_does_not_depend_on_the_chunking(cfg, som, transitions):
     graph = transitions.graph()
     a = evaluate(cfg, som, graph, 7, seed=4, chunk=7, **FAST)
@@ -277,6 +278,7 @@ def test_a_navigator_loaded_from_disk_decides_as_before(tmp_path, cfg, som, tran
     assert "\n" not in str(err.value)
 
 
+@pytest.mark.slow
 def test_physics_and_rendered_path_is_seeded_and_worker_independent(som):
     cfg = Config.default().replace(**{**TINY, "graph": {"walk_block": 12}})
     one = collect_transitions(cfg, som, 24, seed=0, backends=Backends("physics", "rendered"))

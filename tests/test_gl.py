@@ -31,12 +31,14 @@ def osmesa_available():
     return ctypes.util.find_library("OSMesa") is not None
 
 
+@pytest.mark.slow
 def test_unset_mujoco_gl_chooses_a_headless_backend(tmp_path):
     res = render_with(None, tmp_path / "a.npy")
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() in ("egl", "osmesa")
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not osmesa_available(), reason="libosmesa6 is not installed (make system-deps installs it)")
 def test_osmesa_renders_the_same_pixels_as_egl(tmp_path):
     a, b = render_with("egl", tmp_path / "egl.npy"), render_with("osmesa", tmp_path / "osmesa.npy")

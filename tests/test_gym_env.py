@@ -98,6 +98,7 @@ def test_normalised_and_node_observations_with_a_sofm():
         e.close()
 
 
+@pytest.mark.slow
 def test_the_ids_work_in_a_process_that_has_not_imported_the_package():
     code = ("import gymnasium as gym; e = gym.make('watermaze_mj:WaterMazeFast-v0', observation='normalised'); "
             "o, _ = e.reset(seed=0); print(o.shape, e.unwrapped.maze.backends.sim)")

@@ -51,6 +51,7 @@ def test_observe_renders_the_current_state(maze):
     assert not np.array_equal(a, b)
 
 
+@pytest.mark.slow
 def test_one_pass_perceive_equals_the_per_colour_reference_on_500_rendered_poses(maze):
     """perceive (the compiled run-length labelling, perception/runs.py) and perceive_opencv (one colour
     conversion, one labelling for the three images) give bit for bit the vectors of the per-image,

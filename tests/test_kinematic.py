@@ -29,6 +29,7 @@ def _gap(a, b):
     return math.hypot(a.pose[0] - b.pose[0], a.pose[1] - b.pose[1]), abs(math.degrees(wrap(a.pose[2] - b.pose[2])))
 
 
+@pytest.mark.slow
 def test_the_two_paths_agree_on_avoidance_and_platform(pairs):
     flags = [(p.avoided, p.on_platform) == (k.avoided, k.on_platform) for p, k in pairs]
     assert all(flags)

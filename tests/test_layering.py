@@ -85,12 +85,14 @@ def _layer(module: str) -> int:
     return len(LAYERS)  # the package root
 
 
+@pytest.mark.slow
 def test_no_import_cycles_counting_imports_inside_functions():
     graph = nx.DiGraph((a, b) for a, b, _, _ in _imports() if a != b)
     cycles = [sorted(c) for c in nx.strongly_connected_components(graph) if len(c) > 1]
     assert cycles == []
 
 
+@pytest.mark.slow
 def test_few_function_level_imports_each_with_its_reason():
     inner = [(a, b, line) for a, b, line, top in _imports() if not top]
     assert len(inner) <= MAX_FUNCTION_LEVEL, inner
@@ -100,6 +102,7 @@ def test_few_function_level_imports_each_with_its_reason():
             f"{module}:{line} imports {target} inside a function without a comment saying why"
 
 
+@pytest.mark.slow
 def test_each_layer_imports_only_itself_and_the_layers_below():
     upward = [(a, b) for a, b, _, _ in _imports() if _layer(b) > _layer(a)]
     assert upward == []
@@ -109,6 +112,7 @@ def test_every_module_has_a_layer():
     assert [m for m in MODULES if _layer(m) == len(LAYERS) and m != "watermaze_mj"] == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("package", ["perception", "navigation"])
 def test_package_does_not_import_the_simulator(package):
     modules = [f"{package}.{m.name}" for m in pkgutil.iter_modules([str(ROOT / package)])]

@@ -46,6 +46,7 @@ def _random_walk(seed, moves=200):
     return np.array(poses)
 
 
+@pytest.mark.slow
 def test_one_seed_gives_bitwise_identical_poses():
     a, b = _random_walk(3), _random_walk(3)
     np.testing.assert_array_equal(a, b)

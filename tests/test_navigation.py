@@ -188,6 +188,7 @@ def random_graph(rng: np.random.Generator, normalisation: str) -> GraphNavigator
     return nav
 
 
+@pytest.mark.slow
 def test_backward_table_equals_networkx_replanning_on_random_graphs():
     rng = np.random.default_rng(2007)
     ties = 0

@@ -310,6 +310,7 @@ def _matrix(pairs: list[tuple[str, str]], rows_name: str, cols_name: str) -> str
     return "\n".join(lines) + f"\n\nagreement {agree}/{n} = {100 * agree / n:.1f} %, Cohen's kappa {kappa:.2f}"
 
 
+@pytest.mark.slow
 def test_the_pathfinder_rule_set_agrees_with_jsl_pathfinder_on_300_exported_episodes(tmp_path, xvfb_display):
     src = tmp_path / "episodes.csv"
     src.write_bytes(gzip.decompress(FIXTURE.read_bytes()))

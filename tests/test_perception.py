@@ -269,6 +269,7 @@ def test_perceive_batch_equals_perceive_row_by_row_across_chunks():
     assert perceive_batch(np.zeros((0, 3, 120, 160, 3), np.uint8)).shape == (0, 54)
 
 
+@pytest.mark.slow
 def test_perceive_accepts_non_contiguous_and_read_only_arrays():
     images = np.stack([load("mixed"), load("salt"), load("shading")])
     fortran = np.asfortranarray(images)
@@ -490,6 +491,7 @@ def test_same_image_same_vector():
 # --- the data flow stays one way ----------------------------------------------
 
 
+@pytest.mark.slow
 def test_perception_imports_neither_mujoco_nor_watermaze_mj():
     code = (
         "import sys, perception, perception.colours, perception.blobs\n"
@@ -586,12 +588,14 @@ param_sets = st.builds(
 )
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(adversarial_triples(), param_sets)
 def test_perceive_equals_the_reference_on_any_palette_image(images, params):
     assert_same_as_reference(images, params)
 
 
+@pytest.mark.slow
 def test_a_frame_of_single_pixel_runs_grows_the_kernels_scratch():
     """Every pixel its own run (alternating colours, 80 runs a row, more than the kernel's first guess of
     8 a row): perceive still equals the reference, under both connectivities, and again after the

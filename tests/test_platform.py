@@ -59,6 +59,7 @@ def _detections(maze, starts, actions, event_driven):
     return found
 
 
+@pytest.mark.slow
 def test_the_platform_is_detected_within_a_centimetre_of_where_per_step_checking_detects_it(maze):
     """Event-driven blocks end before the platform's edge could be reached: 300 moves from starts around the
     platform (0.05-0.9 m outside its edge, any heading, any action) find it, or miss it, as the per-step

@@ -31,6 +31,7 @@ def test_probe_starts_are_wall_middles_facing_the_centre():
     assert s["N"][2] == pytest.approx(-math.pi / 2) and s["W"][2] == pytest.approx(0.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["reversal", "probe", "dmp"])
 def test_each_protocol_runs_and_repeats_exactly(tmp_path, name):
     """Two seeds, twice: the same results. The reversal's first run has a worker process per seed (the

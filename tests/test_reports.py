@@ -87,6 +87,7 @@ def test_aggregate_uses_a_t_interval_across_seeds(tmp_path):
     assert (tmp_path / "f.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_trial_video_has_one_frame_per_pose(tmp_path):
     cfg = Config.default().replace(sofm={"rows": 6, "cols": 6, "train_samples": 600})
     som = train_sofm(cfg, 0, "analytic")

@@ -38,6 +38,7 @@ def runs(som):
             for algo in RL_ALGOS}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("observation", ["normalised", "node"])
 def test_the_lock_step_vecenv_equals_dummyvecenv_of_the_gym_env(som, observation):
     n, rng = 3, np.random.default_rng(0)
@@ -64,6 +65,7 @@ def test_the_lock_step_vecenv_equals_dummyvecenv_of_the_gym_env(som, observation
     ref.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", RL_ALGOS)
 def test_the_numpy_policy_acts_as_sb3s_deterministic_predict(som, algo):
     env = MazeVecEnv(CFG, 2, FAST, "node" if algo == "ppo-node" else "normalised", som)
@@ -83,6 +85,7 @@ def test_the_numpy_policy_acts_as_sb3s_deterministic_predict(som, algo):
     env.close()
 
 
+@pytest.mark.slow
 def test_checkpoint_n_is_the_policy_that_took_step_n(runs):
     """PPO here: 2 robots x 32 steps = rollouts of 64 steps; the first update comes after step 64."""
     ppo = runs["ppo"]
@@ -96,6 +99,7 @@ def test_checkpoint_n_is_the_policy_that_took_step_n(runs):
     assert not all(np.array_equal(a, b) for a, b in zip(dqn[0].weights, dqn[100].weights))
 
 
+@pytest.mark.slow
 def test_seeded_training_repeats_exactly(som, runs):
     again = train_rl(CFG, som, "dqn", 400, seed=3, backends=FAST, checkpoints=(0, 10, 64, 100))
     for n, nav in again.items():
@@ -105,6 +109,7 @@ def test_seeded_training_repeats_exactly(som, runs):
     assert not all(np.array_equal(a, b) for a, b in zip(other[400].weights, runs["dqn"][400].weights))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["ppo", "dqn"])
 def test_the_speed_settings_leave_the_trained_weights_as_they_were(som, runs, monkeypatch, algo):
     """Adam's foreach kernels and unchecked distributions change the time, not the result."""
@@ -120,6 +125,7 @@ def test_the_speed_settings_leave_the_trained_weights_as_they_were(som, runs, mo
     assert torch.distributions.Distribution._validate_args  # restored after training
 
 
+@pytest.mark.slow
 def test_policies_are_tested_on_the_test_starts_and_saved_without_pickle(tmp_path, som, runs):
     for algo in RL_ALGOS:
         nav = runs[algo][400]
@@ -143,6 +149,7 @@ def test_bad_input_is_one_line():
         train_rl(CFG, None, "ppo-node", 100, 0, FAST)
 
 
+@pytest.mark.slow
 def test_reproduce_runs_the_deep_rl_methods_beside_the_others(tmp_path):
     from watermaze_mj.pipelines.reproduce import Scale, reproduce
     from watermaze_mj.reports.fig6 import read_fig6_csv

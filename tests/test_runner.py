@@ -36,6 +36,7 @@ def assert_same_episodes(a, b):
         assert x.moves == y.moves
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["graph", "td", "random", "oracle", "mdp"])
 def test_episodes_in_lock_step_equal_one_robot_at_a_time(setup, kind):
     """(The mdp navigator decides by the moves left in each episode: the runner gives them, as 40
@@ -82,6 +83,7 @@ def test_walks_in_lock_step_equal_walk_by_walk(setup):
     assert fast.on_platform.sum() > 0 and fast.avoided.sum() > 0
 
 
+@pytest.mark.slow
 def test_td_training_of_seeds_in_lock_step_equals_one_run_per_seed(setup):
     """Three seeds' TD runs moved in lock step: every checkpoint equals that seed's own train_td."""
     cfg, som, _ = setup

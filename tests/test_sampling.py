@@ -33,6 +33,7 @@ def test_same_seed_same_file(tmp_path):
     np.testing.assert_array_equal(load_samples(a)[1], load_samples(b)[1])
 
 
+@pytest.mark.slow
 def test_rendered_sample_resumes_from_finished_chunks(tmp_path, monkeypatch):
     monkeypatch.setattr(sampling, "CHUNK", 20)
     cfg = Config.default()

@@ -29,6 +29,7 @@ def _rows(out):
         return list(csv.DictReader(f))
 
 
+@pytest.mark.slow
 def test_every_reading_is_judged_on_every_claim_the_defaults_first(study):
     out, summary = study
     table = summary["readings"]
@@ -44,6 +45,7 @@ def test_every_reading_is_judged_on_every_claim_the_defaults_first(study):
     assert len(_rows(out)) == 2 * (1 + 3 * 3 + 3 * 2 * 3)
 
 
+@pytest.mark.slow
 def test_the_shared_parts_agree_where_they_must(study):
     """Untrained, every graph reading acts as the random policy does (the same decision stream); TD's
     initial values come from its seed alone, so every lambda's untrained TD acts alike under one policy;
@@ -61,6 +63,7 @@ def test_the_shared_parts_agree_where_they_must(study):
     assert sorted(p.name for p in (seed0 / "td-lambda=0.9").glob("td-*.npz")) == ["td-0.npz", "td-300.npz", "td-60.npz"]
 
 
+@pytest.mark.slow
 def test_a_rerun_resumes_and_other_settings_are_refused(study):
     out, summary = study
     stamp = {p: p.stat().st_mtime_ns for p in (out / "results").glob("*.json")}

@@ -187,6 +187,7 @@ def test_training_reduces_quantization_error(kwargs: dict) -> None:
     assert som.quantization_error(X) < 0.95 * qe0
 
 
+@pytest.mark.slow
 def test_topology_preserved_on_uniform_square() -> None:
     U = np.random.default_rng(7).random((2000, 2))
     ordered = SOFM(10, 10, sigma_end=1.0).fit(U)
