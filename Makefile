@@ -6,20 +6,24 @@ OUT ?= out
 BASE := $(VENV)/.installed-base
 FULL := $(VENV)/.installed-full
 
-.PHONY: run test bench bench-all setup system-deps clean
+.PHONY: run test test-fast bench bench-all setup system-deps clean
 
 # `make run` needs the package alone; `make test` and `make bench` add the dev, bench, ray and rl extras
-# (rl: Stable-Baselines3 and torch, for the deep-RL baselines).
+# (rl: Stable-Baselines3 and torch, for the deep-RL baselines). Each is one pip call (one resolution, one
+# build of the editable package); the full install holds the base, so it marks both done. --no-compile:
+# Python compiles each module when it is first imported, instead of pip compiling every file of torch,
+# ray and the rest up front (more than half of pip's CPU time; the same packages are installed).
 $(BASE): pyproject.toml
 	@$(MAKE) --no-print-directory system-deps
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e .
+	$(PY) -m pip install --quiet --no-compile -e .
 	touch $(BASE)
 
-$(FULL): $(BASE)
-	$(PY) -m pip install --quiet -e '.[dev,bench,ray,rl]'
-	touch $(FULL)
+$(FULL): pyproject.toml
+	@$(MAKE) --no-print-directory system-deps
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --no-compile -e '.[dev,bench,ray,rl]'
+	touch $(BASE) $(FULL)
 
 setup: $(FULL)
 
@@ -35,8 +39,13 @@ system-deps:
 run: $(BASE)
 	$(VENV)/bin/watermaze reproduce --scale quick --out $(OUT)
 
+# `make test`: every test, on two xdist workers (tests/conftest.py compiles the numba kernels before they
+# start); `make test-fast`: the edit loop, without the tests marked slow (pyproject.toml).
 test: $(FULL)
 	$(PY) -m pytest -n 2 --dist loadgroup tests
+
+test-fast: $(FULL)
+	$(PY) -m pytest -n 2 --dist loadgroup -m "not slow" tests
 
 # `make bench`: the table of every stage beside its limit (docs/benchmarks.md); `make bench-all`: every benchmark.
 bench: $(FULL)
