@@ -10,19 +10,18 @@ FULL := $(VENV)/.installed-full
 
 # `make run` needs the package alone; `make test` and `make bench` add the dev, bench, ray and rl extras
 # (rl: Stable-Baselines3 and torch, for the deep-RL baselines). Each is one pip call (one resolution, one
-# build of the editable package); the full install holds the base, so it marks both done. --no-compile:
-# Python compiles each module when it is first imported, instead of pip compiling every file of torch,
-# ray and the rest up front (more than half of pip's CPU time; the same packages are installed).
+# build of the editable package); the full install holds the base, so it marks both done. (Not
+# --no-compile: where PYTHONDONTWRITEBYTECODE is set, every process would compile what it imports.)
 $(BASE): pyproject.toml
 	@$(MAKE) --no-print-directory system-deps
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --no-compile -e .
+	$(PY) -m pip install --quiet -e .
 	touch $(BASE)
 
 $(FULL): pyproject.toml
 	@$(MAKE) --no-print-directory system-deps
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --no-compile -e '.[dev,bench,ray,rl]'
+	$(PY) -m pip install --quiet -e '.[dev,bench,ray,rl]'
 	touch $(BASE) $(FULL)
 
 setup: $(FULL)
