@@ -146,6 +146,7 @@ def test_figures_are_written_atomically(tmp_path, monkeypatch):
     assert path.read_bytes()[:4] == b"\x89PNG" and sorted(p.name for p in tmp_path.iterdir()) == ["f.png"]
 
 
+@pytest.mark.slow
 def test_trial_video_has_one_frame_per_pose(tmp_path):
     cfg = Config.default().replace(sofm={"rows": 6, "cols": 6, "train_samples": 600})
     som = train_sofm(cfg, 0, "analytic")
