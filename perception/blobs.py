@@ -71,6 +71,7 @@ import bisect
 import threading
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Annotated
 
 import cv2
 import numpy as np
@@ -177,11 +178,16 @@ class SegmentParams:
             (keep the largest, fill left to right) or "leftmost".
     """
 
-    min_width: int = 2
-    min_height: int = 2
-    min_area: int = 4
-    connectivity: int = 8
-    overflow: str = "largest"
+    # the same in the metadata, which watermaze_mj/config.py reads (the ``[segment]`` section is this class)
+    min_width: Annotated[int, {"doc": "drop blobs narrower than this (1-px end-face slivers)", "unit": "pixels",
+                               "ge": 1}] = 2
+    min_height: Annotated[int, {"doc": "drop blobs lower than this (1-px horizontal lines)", "unit": "pixels",
+                                "ge": 1}] = 2
+    min_area: Annotated[int, {"doc": "drop blobs with fewer pixels than this (salt noise)", "unit": "pixels",
+                              "ge": 1}] = 4
+    connectivity: Annotated[int, {"doc": "8: diagonal neighbours join a blob; or 4", "choices": (4, 8)}] = 8
+    overflow: Annotated[str, {"doc": "a colour with more blobs than bins keeps the largest (filled left to "
+                                     "right) or the leftmost", "choices": tuple(OVERFLOW_RULES)}] = "largest"
 
     def __post_init__(self) -> None:
         for name in ("min_width", "min_height", "min_area"):

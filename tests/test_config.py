@@ -52,7 +52,7 @@ def test_round_trip_through_a_dict():
      r"'panels': 4 red panels, but perception has only 3 red bins per camera"),
     ({"panels": {"west": {"colour": "purple"}}}, r"'panels.west.colour' is 'purple'; choose from 'green', 'yellow'"),
     ({"panels": {"west": {"widths": [1.0]}}}, r"must have the same length, got 3 and 1"),
-    ({"motion": {"turns": [30, 0]}}, r"'motion.turns' must list 5 turns"),
+    ({"motion": {"turns": [30, 0]}}, r"'motion.turns' must list 5 values \(one per action\)"),
     ({"cameras": {"width": 161}}, r"'cameras.width' must be an even number of pixels"),
     ({"episode": {"max_moves": 0}}, r"'episode.max_moves' must be >= 1, got 0"),
 ])

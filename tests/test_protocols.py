@@ -61,6 +61,6 @@ def test_each_protocol_runs_and_repeats_exactly(tmp_path, name):
 def test_bad_settings_are_one_line_with_exit_code_2(tmp_path, capsys):
     assert main(["experiment", "dmp", "--trials", "1", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "trials must be an integer >= 2" in err[0]
+    assert len(err) == 1 and "--trials must be >= 2 (savings compare the first and the last), got 1" in err[0]
     assert main(["experiment", "maze", "--out", str(tmp_path)]) == 2
     assert "invalid choice: 'maze'" in capsys.readouterr().err

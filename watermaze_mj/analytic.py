@@ -37,7 +37,7 @@ import numba
 import numpy as np
 
 from perception.colours import BIN_OFFSETS, BINS_PER_COLOUR, N_BINS
-from perception.blobs import DEFAULT_PARAMS, SegmentParams
+from perception.blobs import SegmentParams
 
 from .config import Config
 from .world import panel_layout
@@ -49,7 +49,8 @@ NEAR = 0.05  # m: points nearer than this to the camera plane are clipped (MuJoC
 class AnalyticCamera:
     """The 54-vector of a pose computed by projecting the panels (see the module docstring)."""
 
-    def __init__(self, cfg: Config, params: SegmentParams = DEFAULT_PARAMS):
+    def __init__(self, cfg: Config, params: SegmentParams | None = None):
+        params = cfg.segment if params is None else params  # the config's [segment]
         cam = cfg.cameras
         self.width, self.height = cam.width, cam.height_px
         self.focal = (cam.height_px / 2) / math.tan(math.radians(cam.fovy) / 2)  # pixels

@@ -17,7 +17,7 @@ from . import _gl
 import mujoco
 import numpy as np
 
-from perception import perceive
+from perception import DEFAULT_PARAMS, SegmentParams, perceive
 
 from .world import CAMERAS, OVERHEAD_GROUP
 
@@ -97,8 +97,8 @@ class RenderedCamera:
     not survive a fork) and released by :meth:`close`.
     """
 
-    def __init__(self, model: mujoco.MjModel, width: int, height: int):
-        self.model, self.width, self.height = model, width, height
+    def __init__(self, model: mujoco.MjModel, width: int, height: int, params: SegmentParams = DEFAULT_PARAMS):
+        self.model, self.width, self.height, self.params = model, width, height, params  # params: [segment]
         self._rig: CameraRig | None = None
 
     def images(self, data: mujoco.MjData) -> np.ndarray:
@@ -109,7 +109,7 @@ class RenderedCamera:
 
     def vectors_at(self, locomotion, robots: np.ndarray) -> np.ndarray:
         """(m, 54) float32 perception vectors of ``robots`` (rendered one by one)."""
-        out = [perceive(self.images(locomotion.data(i))) for i in robots.tolist()]
+        out = [perceive(self.images(locomotion.data(i)), self.params) for i in robots.tolist()]
         return np.stack(out) if out else np.empty((0, 54), np.float32)
 
     def close(self) -> None:

@@ -124,7 +124,9 @@ class Observer:
         images = self.maze.images(robots) if needs_images else None
         vectors = None
         if self.kind != "images" or self.som is not None:
-            vectors = np.stack([perceive(im) for im in images]) if images is not None else self.maze.vectors(robots)
+            segment = self.maze.config.segment
+            vectors = (np.stack([perceive(im, segment) for im in images]) if images is not None
+                       else self.maze.vectors(robots))
         self.nodes = self.som.winner(vectors).astype(np.int64) if self.som is not None else None
         if images is not None:
             images = np.concatenate([images[:, 0], images[:, 1], images[:, 2]], axis=2)  # (m, H, 3W, 3)

@@ -63,7 +63,8 @@ class CameraBackend:
 
 def _rendered_camera(config: Config, rendered: "RenderedCamera | None") -> RenderedCamera:
     cam = config.cameras
-    return rendered if rendered is not None else RenderedCamera(build_model(config), cam.width, cam.height_px)
+    return rendered if rendered is not None else RenderedCamera(build_model(config), cam.width, cam.height_px,
+                                                                  config.segment)
 
 
 CAMERA_BACKENDS: dict[str, CameraBackend] = {
@@ -193,7 +194,7 @@ class BatchedMaze:
         self.model = build_model(self.config)
         self.locomotion = LOCOMOTION[backends.sim](self.config, self.model, self.n)
         cam = self.config.cameras
-        self._rendered = RenderedCamera(self.model, cam.width, cam.height_px)
+        self._rendered = RenderedCamera(self.model, cam.width, cam.height_px, self.config.segment)
         self._camera = CAMERA_BACKENDS[backends.camera].make(self.config, self._rendered)
         self._all = np.arange(self.n)
         self._radius = float(self.model.geom("chassis").size[0])

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
+from ..config import ConfigError, Grid, ProtocolSettings
 from ..maze import FAST, Backends
-from ..pipelines.protocols import PROTOCOLS, ProtocolSettings, run_protocol
-from ..pipelines.sensitivity import Grid, run_sensitivity
+from ..pipelines.protocols import PROTOCOLS, run_protocol
+from ..pipelines.sensitivity import run_sensitivity
 from .reproduce import methods_arg
 from . import (CAMERA_HELP, CAMERAS, SIM_HELP, SIMS, UsageError, command, finite, load_cfg, nonneg_int, out_dir,
                pos_int)
@@ -40,24 +42,27 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--camera", choices=CAMERAS, default=None,
                    help=CAMERA_HELP.replace(", the default)", ")").replace("; chosen explicitly", "")
                    + "; default rendered, sensitivity analytic")
-    p.add_argument("--train", type=nonneg_int, default=d.train, metavar="N",
-                   help=f"graph transitions and TD training moves before the protocol (default {d.train:,})")
-    p.add_argument("--baseline", type=pos_int, default=d.baseline, metavar="E", help="reversal: episodes before the move")
-    p.add_argument("--after", type=pos_int, default=d.after, metavar="E", help="reversal: episodes after the move")
-    p.add_argument("--window", type=pos_int, default=d.window, metavar="E", help="reversal: re-acquisition window")
-    p.add_argument("--criterion", type=finite, default=d.criterion, metavar="X",
-                   help="reversal: re-acquired within X times the pre-move mean (default 1.2)")
-    p.add_argument("--probe-moves", type=pos_int, default=d.probe_moves, metavar="M", help="probe: moves per trial")
-    p.add_argument("--days", type=pos_int, default=d.days, metavar="D", help="dmp: days (a new platform each)")
-    p.add_argument("--trials", type=pos_int, default=d.trials, metavar="T", help="dmp: trials per day (>= 2)")
+    # the protocols' flags and --sizes / --episodes override [protocol] and [sensitivity] of the config
+    p.add_argument("--train", type=nonneg_int, default=None, metavar="N",
+                   help=f"graph transitions and TD training moves before the protocol (default protocol.train, "
+                        f"{d.train:,})")
+    p.add_argument("--baseline", type=pos_int, default=None, metavar="E", help="reversal: episodes before the move")
+    p.add_argument("--after", type=pos_int, default=None, metavar="E", help="reversal: episodes after the move")
+    p.add_argument("--window", type=pos_int, default=None, metavar="E", help="reversal: re-acquisition window")
+    p.add_argument("--criterion", type=finite, default=None, metavar="X",
+                   help=f"reversal: re-acquired within X times the pre-move mean (default {d.criterion})")
+    p.add_argument("--probe-moves", type=pos_int, default=None, metavar="M", help="probe: moves per trial")
+    p.add_argument("--days", type=pos_int, default=None, metavar="D", help="dmp: days (a new platform each)")
+    p.add_argument("--trials", type=pos_int, default=None, metavar="T", help="dmp: trials per day (>= 2)")
     p.add_argument("--methods", type=methods_arg, default=None, metavar="LIST",
                    help="registered methods (or module:Class, docs/extending.md) to run beside the protocol's own "
                         "navigators, each after --train samples; sensitivity: beside the readings, at every size")
     g = Grid()
     p.add_argument("--sizes", type=sizes_arg, default=None, metavar="LIST",
-                   help="sensitivity: training sizes (default the paper's: " + ",".join(map(str, g.sizes)) + ")")
+                   help="sensitivity: training sizes (default sensitivity.sizes, the paper's: "
+                        + ",".join(map(str, g.sizes)) + ")")
     p.add_argument("--episodes", type=pos_int, default=None, metavar="E",
-                   help=f"sensitivity: test episodes per point (default {g.episodes})")
+                   help=f"sensitivity: test episodes per point (default sensitivity.episodes, {g.episodes})")
     p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
     p.add_argument("--restart", action="store_true", help="clear the results of --out (made with other settings) "
                                                           "and start again")
@@ -75,13 +80,16 @@ def cmd_experiment(args) -> None:
     for flag in ("sizes", "episodes"):
         if getattr(args, flag) is not None:
             raise UsageError(f"--{flag} is a setting of `experiment sensitivity`, not of {args.name}")
+    cfg = load_cfg(args)
+    flags = {f: getattr(args, f) for f in (*PROTOCOL_FLAGS, "methods") if getattr(args, f) is not None}
     try:
-        st = ProtocolSettings(train=args.train, baseline=args.baseline, after=args.after, window=args.window,
-                              criterion=args.criterion, probe_moves=args.probe_moves, days=args.days,
-                              trials=args.trials, methods=args.methods or ())
-    except ValueError as exc:
-        raise UsageError(f"--{str(exc).split()[0].replace('_', '-')}: {exc}") from None
-    cfg, out = load_cfg(args), out_dir(args.out)
+        st = dataclasses.replace(cfg.protocol, **flags)
+    except ConfigError as exc:
+        name = exc.key.split(".")[-1]
+        if name not in flags:
+            raise
+        raise UsageError(f"--{name.replace('_', '-')} {exc.problem}") from None
+    out = out_dir(args.out)
     t0 = time.perf_counter()
     run_protocol(cfg, args.name, out, seeds=args.seeds or 5, seed=args.seed, backends=_backends(args, Backends()),
                  settings=st, workers=args.workers, restart=args.restart)
@@ -93,14 +101,14 @@ PROTOCOL_FLAGS = ("train", "baseline", "after", "window", "criterion", "probe_mo
 
 
 def _sensitivity(args) -> None:
-    d = ProtocolSettings()
     for flag in PROTOCOL_FLAGS:
-        if getattr(args, flag) != getattr(d, flag):
+        if getattr(args, flag) is not None:
             raise UsageError(f"--{flag.replace('_', '-')} is a setting of the protocols (reversal, probe, dmp), "
                              "not of sensitivity")
-    g = Grid()
-    grid = Grid(sizes=args.sizes or g.sizes, episodes=args.episodes or g.episodes, methods=args.methods or ())
-    cfg, out = load_cfg(args), out_dir(args.out)
+    cfg = load_cfg(args)
+    flags = {f: getattr(args, f) for f in ("sizes", "episodes", "methods") if getattr(args, f) is not None}
+    grid = dataclasses.replace(cfg.sensitivity, **flags)
+    out = out_dir(args.out)
     t0 = time.perf_counter()
     summary = run_sensitivity(cfg, out, seeds=args.seeds or 10, seed=args.seed, backends=_backends(args, FAST),
                               grid=grid, workers=args.workers, restart=args.restart)

@@ -93,7 +93,7 @@ def _training_vectors(cfg, args, out: Path):
         return vectors, camera
     _, vectors, meta = load_samples(input_file("data", args.data))
     theirs, ours = meta.get("config", {}), to_dict(cfg)
-    diff = first_difference({k: theirs.get(k) for k in VECTOR_SECTIONS}, {k: ours[k] for k in VECTOR_SECTIONS})
+    diff = first_difference({k: theirs.get(k) for k in VECTOR_SECTIONS}, {k: ours.get(k) for k in VECTOR_SECTIONS})
     if diff is not None:
         raise UsageError(f"--data {str(args.data)!r} holds the vectors of another room ({diff}); sample again "
                          "with this config, or use the config it was sampled with")

@@ -329,7 +329,7 @@ def cached_samples(cfg: Config, n: int, seed: int, camera: str, cache_dir: Path,
             path.unlink()
         else:
             theirs, ours = meta.get("config", {}), to_dict(cfg)
-            differ = [k for k in VECTOR_SECTIONS if theirs.get(k) != ours[k]]
+            differ = [k for k in VECTOR_SECTIONS if theirs.get(k) != ours.get(k)]
             if not differ and meta.get("camera") == camera and meta.get("seed") == seed and len(poses) == n:
                 return poses, vectors, path
             what = f"config sections {', '.join(differ)}" if differ else "camera, seed or size"

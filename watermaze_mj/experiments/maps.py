@@ -36,7 +36,7 @@ def load_sofm(path) -> SOFM:
 def sofm_provenance(cfg: Config, camera: str, **more) -> dict:
     """What a saved map records of its making: the sections that decide its vectors, and the camera."""
     d = to_dict(cfg)
-    return {"vectors": {k: d[k] for k in VECTOR_SECTIONS}, "camera": camera, **more}
+    return {"vectors": {k: d[k] for k in VECTOR_SECTIONS if k in d}, "camera": camera, **more}
 
 
 def check_sofm_file(name: str, som: SOFM, cfg: Config) -> None:
@@ -45,7 +45,7 @@ def check_sofm_file(name: str, som: SOFM, cfg: Config) -> None:
     prov = som.provenance
     if isinstance(prov, dict) and isinstance(prov.get("vectors"), dict):
         d = to_dict(cfg)
-        diff = first_difference(prov["vectors"], {k: d[k] for k in VECTOR_SECTIONS})
+        diff = first_difference(prov["vectors"], {k: d[k] for k in VECTOR_SECTIONS if k in d})
         if diff is not None:
             raise InputError(f"{name!r} was trained on the vectors of another room ({diff}); train a map for "
                              "this config, or use the config it was trained with")

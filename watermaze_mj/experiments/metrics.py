@@ -90,13 +90,13 @@ docs/export.md): they agree with the tool itself on every one of 300 exported ep
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import Config
+from ..config import Config, MetricSettings, PathfinderRules, StrategyRules
 from ..errors import InputError
-from .pathfinder import (FRAME_RATE, PathfinderRules, fixed_rate, pathfinder_classify, pathfinder_measures,
+from .pathfinder import (FRAME_RATE, fixed_rate, pathfinder_classify, pathfinder_measures,
                          pool_geometry, to_pool)
 
 STRATEGIES = ("direct path", "focal search", "directed search", "chaining", "thigmotaxis", "scanning", "random",
@@ -180,19 +180,6 @@ def track_of(episode, arena: Arena, turns_deg) -> Track:
     x = np.repeat(poses[:-1, 0], 2)
     y = np.repeat(poses[:-1, 1], 2)
     return Track(np.append(t, ends[-1]), np.append(x, poses[-1, 0]), np.append(y, poses[-1, 1]))
-
-
-@dataclass(frozen=True)
-class MetricSettings:
-    dt: float = 0.05  # s: resampling step for time shares
-    heading_distance: float = 0.45  # m: the initial heading is taken this far from the start (a move is 0.5 m)
-    corridor_width: float = 1.6  # m: Whishaw's corridor (default: the platform's diameter)
-    wall_zone: float = 1.0  # m: thigmotaxis zone (the robot stops 0.38-0.40 m from a wall)
-    near_wall_zone: float = 0.7  # m: its inner part
-    annulus_half_width: float = 0.6  # m: chaining annulus about the goal's distance from the centre
-    cell: float = 1.0  # m: grid for coverage (80 cells in the 10 x 8 m room)
-    heading_corridor: float = 30.0  # degrees: "moving towards the goal"
-    chord: float = 0.5  # m: straightness compares the headings of successive chords this long (one move)
 
 
 def _dense(track: Track, step: float = 0.02) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -302,39 +289,6 @@ def _time_weights(t: np.ndarray) -> np.ndarray:
     return w / w.sum()
 
 
-@dataclass(frozen=True)
-class StrategyRules:
-    """Thresholds of :func:`classify` (module docstring); lengths in units of the arena's R."""
-
-    direct_cse: float = 0.2  # of R^2 / drive speed (5.1 m s in the default room)
-    direct_heading: float = 40.0  # degrees
-    focal_centroid: float = 0.3
-    focal_proximity: float = 0.35
-    focal_length: tuple[float, float] = (0.5, 5.0)
-    directed_share: float = 0.7
-    directed_length: float = 4.4
-    chaining_share: float = 0.8
-    chaining_quadrants: int = 3
-    chaining_coverage: float = 0.4
-    thigmotaxis_share: float = 0.65
-    thigmotaxis_near_share: float = 0.35
-    scanning_coverage: tuple[float, float] = (0.05, 0.5)
-    scanning_centre: float = 0.7
-    scanning_straightness: float = 0.6
-    random_coverage: float = 0.1
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "StrategyRules":
-        known = {f.name for f in fields(cls)}
-        for key in data:
-            if key not in known:
-                raise InputError(f"unknown strategy rule {key!r}; choose from {', '.join(sorted(known))}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-
 def classify(m: dict, arena: Arena, rules: StrategyRules = StrategyRules()) -> str:
     """The search strategy of a track's measures ``m`` (:func:`track_metrics`): one of :data:`STRATEGIES`."""
     R, q = arena.radius, rules
@@ -364,19 +318,22 @@ RULE_SETS = ("robot", "pathfinder")
 
 
 def episode_metrics(episode, cfg: Config, goal: tuple[float, float, float] | None = None,
-                    settings: MetricSettings = MetricSettings(),
-                    rules: StrategyRules | PathfinderRules | str = StrategyRules()) -> dict:
+                    settings: MetricSettings | None = None,
+                    rules: StrategyRules | PathfinderRules | str = "robot") -> dict:
     """Escape latency in moves and the measures of :func:`track_metrics` of one episode, with its strategy.
 
-    ``rules``: a :class:`StrategyRules` (the robot-scaled rules of the module docstring, the default), or
-    ``"pathfinder"`` / a :class:`~watermaze_mj.experiments.pathfinder.PathfinderRules`: jsl-pathfinder
-    1.5.0's rules on the episode as exported for it (10 Hz, the room on a 300-unit pool), whose measures
-    are added with the prefix ``pf_`` and whose label (one of ``PATHFINDER_STRATEGIES``, "indirect
-    search" among them) is ``strategy``."""
+    ``settings``: the measures' settings (default the config's ``[metrics]``). ``rules``: ``"robot"`` (the
+    config's ``[strategy]``: the robot-scaled rules of the module docstring, the default) or a
+    :class:`StrategyRules`, or ``"pathfinder"`` (the config's ``[pathfinder]``) / a
+    :class:`~watermaze_mj.experiments.pathfinder.PathfinderRules`: jsl-pathfinder 1.5.0's rules on the
+    episode as exported for it (10 Hz, the room on a 300-unit pool), whose measures are added with the
+    prefix ``pf_`` and whose label (one of ``PATHFINDER_STRATEGIES``, "indirect search" among them) is
+    ``strategy``."""
+    settings = cfg.metrics if settings is None else settings
     if isinstance(rules, str):
         if rules not in RULE_SETS:
             raise InputError(f"unknown strategy rule set {rules!r}; choose from {', '.join(RULE_SETS)}")
-        rules = StrategyRules() if rules == "robot" else PathfinderRules()
+        rules = cfg.strategy if rules == "robot" else cfg.pathfinder
     arena = Arena.of(cfg, goal)
     track = track_of(episode, arena, cfg.motion.turns)
     m = track_metrics(track, arena, settings)

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config import PathfinderRules
 from ..errors import InputError
 
 PATHFINDER_VERSION = "1.5.0"
@@ -93,46 +94,6 @@ class PathfinderGeometry:
     @property
     def radius(self) -> float:
         return self.pool_diameter / 2.0
-
-
-@dataclass(frozen=True)
-class PathfinderRules:
-    """jsl-pathfinder 1.5.0's ``defaultParams``: lengths in tool units, ``*_pct`` in percent (of the radius,
-    of the points or of the lattice cells), angles in degrees."""
-
-    ipe_max: float = 125.0  # direct path: IPE <=
-    heading_max: float = 40.0  # direct path: mean heading error <=
-    centroid_max_pct: float = 30.0  # focal: mean distance to the centroid < this % of R
-    goal_distance_max_pct: float = 30.0  # focal: mean distance to the goal < this % of R
-    focal_min_distance: float = 100.0  # focal: path length >
-    focal_max_distance: float = 400.0  # focal: path length <
-    corridor_min_pct: float = 70.0  # directed: share of points in the angular corridor >=
-    corridor_ipe_max: float = 1500.0  # directed: IPE <=
-    directed_max_distance: float = 400.0  # directed: path length <
-    ipe_indirect_max: float = 300.0  # indirect: IPE <
-    heading_indirect_max: float = 70.0  # indirect: mean heading error <
-    semi_centroid_max_pct: float = 50.0  # semi-focal (off by default)
-    semi_goal_distance_max_pct: float = 50.0
-    semi_focal_min_distance: float = 0.0
-    semi_focal_max_distance: float = 500.0
-    annulus_min_pct: float = 90.0  # chaining: share of points in the annulus >
-    chaining_quadrants: int = 4  # chaining: quadrants visited >=
-    chaining_max_coverage: float = 40.0  # chaining: coverage <
-    scanning_coverage: tuple[float, float] = (5.0, 20.0)  # scanning: min <= coverage < max
-    scanning_centre_max_pct: float = 60.0  # scanning: mean distance to the centre <= this % of R
-    thigmo_full_min_pct: float = 65.0  # thigmotaxis: share of points beyond R - zone >=
-    thigmo_small_min_pct: float = 35.0  # thigmotaxis: share beyond R - ceil(zone / 2) >=
-    thigmo_min_distance: float = 400.0  # thigmotaxis: path length >
-    random_min_coverage: float = 10.0  # random: coverage >=
-    use_direct: bool = True
-    use_focal: bool = True
-    use_directed: bool = True
-    use_indirect: bool = True
-    use_semi_focal: bool = False
-    use_chaining: bool = True
-    use_scanning: bool = True
-    use_thigmotaxis: bool = True
-    use_random: bool = True
 
 
 def _angle_between(v1: np.ndarray, v2: np.ndarray) -> float:

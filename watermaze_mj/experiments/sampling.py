@@ -30,8 +30,9 @@ from .pool import default_workers, run_ordered
 FORMAT = "watermaze-samples"
 FORMAT_VERSION = 1
 CHUNK = 250  # poses per rendered task
-VECTOR_SECTIONS = ("room", "panels", "platform", "cameras", "start")
-"""The config sections that decide the poses and their vectors (what a cached dataset must match)."""
+VECTOR_SECTIONS = ("room", "panels", "platform", "cameras", "start", "segment")
+"""The config sections that decide the poses and their vectors (what a cached dataset must match); ``segment``
+is recorded only where it differs from its defaults (``config.to_dict``), so files made before it keep matching."""
 
 SamplesFileError = io.ArtifactError
 """A samples file that cannot be used (one line saying why)."""

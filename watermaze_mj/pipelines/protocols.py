@@ -42,7 +42,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -50,7 +50,7 @@ from navigation import GraphNavigator, RandomNavigator
 
 from .. import io, seeds
 from .. import methods as registry
-from ..config import Config, check_choice, from_dict, to_dict
+from ..config import Config, ProtocolSettings, check_choice, from_dict, to_dict
 from ..maze import Backends, BatchedMaze
 from ..task import Task, random_start
 from ..experiments.episodes import write_episodes_csv
@@ -65,44 +65,10 @@ from ..experiments.rl import train_rl
 from ..experiments.training import collect_transitions, graph_of, robots_for, td_navigator, train_td
 from ..reports.protocols import write_protocol_outputs
 from ..reports.report import git_commit, versions
-from ..errors import InputError
 
 PROTOCOLS = ("reversal", "probe", "dmp")
 PROTOCOL_VERSION = 1
 """The format of ``seed-S/NAME.json``."""
-
-
-@dataclass(frozen=True)
-class ProtocolSettings:
-    train: int = 30_000  # graph transitions and TD training moves before the protocol
-    baseline: int = 50  # reversal: learning-on episodes at the first platform
-    after: int = 1000  # reversal: episodes after the move
-    window: int = 10  # reversal: episodes averaged for the re-acquisition test
-    criterion: float = 1.2  # reversal: re-acquired within this factor of the pre-move mean
-    probe_moves: int = 50  # probe: moves per trial
-    days: int = 8  # dmp
-    trials: int = 4  # dmp: trials per day
-    methods: tuple[str, ...] = ()  # registered methods run beside the protocol's own navigators (methods.py)
-
-    def __post_init__(self):
-        object.__setattr__(self, "methods", tuple(self.methods))
-        for ref in self.methods:
-            registry.get(ref)  # a one-line error naming an unknown method
-        if self.methods and self.train < 1:
-            raise InputError(f"train must be >= 1 where methods are added (they are built after train samples), "
-                             f"got {self.train}")
-        for f in fields(self):
-            if f.name == "methods":
-                continue
-            v = getattr(self, f.name)
-            low = 0 if f.name == "train" else 1
-            if f.name == "criterion":
-                if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 1):
-                    raise InputError(f"criterion must be a number >= 1, got {v!r}")
-            elif isinstance(v, bool) or not isinstance(v, int) or v < low:
-                raise InputError(f"{f.name} must be an integer >= {low}, got {v!r}")
-        if self.trials < 2:
-            raise InputError(f"trials must be an integer >= 2 (savings compare the first and the last), got {self.trials}")
 
 
 def check_protocol(name: str) -> str:

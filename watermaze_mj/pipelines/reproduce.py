@@ -27,7 +27,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +35,7 @@ from perception.sofm import FORMAT_VERSION as SOFM_VERSION
 from perception.sofm import SOFM
 
 from .. import io, methods as registry
-from ..config import Config, check_choice, from_dict, to_dict
+from ..config import SCALES, Config, Scale, check_choice, from_dict, to_dict
 from ..maze import Backends
 from ..seeds import TABLE1_OFFSET
 from ..experiments.coverage import (WALK_MOVES, cached_samples, table1_markdown, table1_rows, train_maps, walk_vectors,
@@ -61,29 +60,12 @@ from ..reports.sofm_figures import table1_figures
 from .video import record_trials
 
 
-@dataclass(frozen=True)
-class Scale:
-    sizes: tuple[int, ...]  # training data sizes of Fig. 6
-    episodes: int  # test episodes per point
-    table1_vectors: int  # random poses of Table I
-    table1_sizes: tuple[tuple[int, int], ...] = ((4, 4), (8, 8), (12, 12), (14, 14), (16, 16), (20, 20))
-    video_episodes: int = 3
-    table1_own_poses: bool = True  # False: Table I reuses the first seed's SOFM training poses (no extra rendering)
-
-
 RESULT_VERSION = 2
 """The format of ``results/*.json`` (one Fig. 6 point each; 2: with its diagnostics)."""
 DERIVED = ("results", "seed-*", "fig6.csv", "fig6.png", "strategies.csv", "table1.csv", "table1.md", "fig3.png",
            "fig4.png", "fig7.png", "umatrix.png", "trial.mp4", "report.md", "run.json")
 """What a reproduction writes into its folder (``--restart`` removes these; ``cache/`` is kept: its files are
 checked against the settings whenever they are used, and made again where they differ)."""
-
-SCALES = {
-    "quick": Scale(sizes=(0, 10, 100, 1000, 10_000), episodes=40, table1_vectors=10_000, table1_own_poses=False),
-    "paper": Scale(sizes=(0, 10, 30, 100, 300, 1000, 3000, 10_000, 30_000, 100_000), episodes=1000,
-                   table1_vectors=300_000),
-}
-
 
 # --------------------------------------------------------------------------- task functions (run in workers)
 
@@ -259,12 +241,12 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
               restart: bool = False, methods: tuple[str, ...] | None = None) -> dict:
     """Run (or resume) a reproduction into ``out``; returns the run summary written to run.json.
 
-    ``scale``: "quick", "paper" or a :class:`Scale` (tests use tiny ones). ``methods``: the learners
-    of Fig. 6, registered names or ``module:Class`` (watermaze_mj/methods.py; default: the registry's
+    ``scale``: "quick" or "paper" (``cfg.scale.quick``, ``cfg.scale.paper``), or a :class:`Scale` (tests use
+    tiny ones). ``methods``: the learners of Fig. 6, registered names or ``module:Class`` (watermaze_mj/methods.py; default: the registry's
     defaults); the baselines (random, oracle) always run. A folder that holds a run of other settings is
     refused unless ``restart`` (``experiments/runfolder.py``)."""
     methods = method_refs(registry.default_methods() if methods is None else methods)
-    sc = scale if isinstance(scale, Scale) else SCALES[check_choice("scale", scale, SCALES)]
+    sc = scale if isinstance(scale, Scale) else getattr(cfg.scale, check_choice("scale", scale, SCALES))
     scale = scale if isinstance(scale, str) else "custom"
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -21,11 +21,10 @@ from __future__ import annotations
 import dataclasses
 import json
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 from .. import io
-from ..config import Config, to_dict
+from ..config import Config, Grid, to_dict
 from ..experiments.executor import Task, run_tasks
 from ..experiments.runfolder import claim
 from ..fingerprint import digest
@@ -34,7 +33,7 @@ from ..reports.fig6 import CLAIM_RULES, aggregate, claims, write_fig6_csv
 from ..reports.report import git_commit, versions
 from ..reports.sensitivity import plot_small_multiples, write_sensitivity_report
 from ..methods import BASELINES
-from .reproduce import (RESULT_VERSION, SCALES, Scale, _evaluation_tasks, _maps, _seed_dir, _task, _training_tasks,
+from .reproduce import (RESULT_VERSION, Scale, _evaluation_tasks, _maps, _seed_dir, _task, _training_tasks,
                         method_refs, task_fingerprint)
 
 GRAPH_READINGS = {
@@ -49,24 +48,6 @@ seeds 100 and 101: ``benchmarks/td_settings.py lr``, docs/navigation.md); 0.9 ke
 so that the study's first reading is the defaults."""
 TD_POLICIES = ("greedy-ties", "softmax")
 """The test policies compared: the one before the readings were settled, and the default."""
-
-
-@dataclass(frozen=True)
-class Grid:
-    sizes: tuple[int, ...] = SCALES["paper"].sizes
-    episodes: int = 1000
-    graph: tuple[str, ...] = tuple(GRAPH_READINGS)
-    lambdas: tuple[float, ...] = tuple(TD_LAMBDAS)
-    policies: tuple[str, ...] = TD_POLICIES
-    methods: tuple[str, ...] = ()  # registered methods run beside the readings, at the defaults (methods.py)
-
-    def recorded(self) -> dict:
-        """The grid as ``settings.json`` records it (``methods`` only where some are added, so that a study
-        without them keeps the fingerprint it had before the field existed)."""
-        d = dict(self.__dict__)
-        if not d["methods"]:
-            del d["methods"]
-        return d
 
 
 def graph_name(g: str) -> str:
