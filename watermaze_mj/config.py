@@ -28,23 +28,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Mapping
 
-from perception.blobs import SegmentParams
+DEFAULT_PATH = Path(__file__).with_name("default.toml")
+
+from perception.blobs import SegmentParams  # the [segment] section (its fields' metadata read here)
 from perception.colours import BINS_PER_COLOUR  # the most panels a colour may have
 from . import methods as registry
 from .errors import InputError
 
-DEFAULT_PATH = Path(__file__).with_name("default.toml")
 WALLS = ("north", "east", "south", "west")
 
 
 class ConfigError(InputError):
-    """A setting that is unknown, mistyped or makes the set-up impossible. ``key``: the setting's
-    key; ``problem``: what is wrong with it (the message without the key), for callers that name
-    the setting otherwise (a command-line flag)."""
-
-    def __init__(self, message: str, key: str = "", problem: str = ""):
-        super().__init__(message)
-        self.key, self.problem = key, problem or message
+    """A setting that is unknown, mistyped or makes the set-up impossible."""
 
 
 def check_choice(name: str, value, choices) -> str:
@@ -82,20 +77,20 @@ class Spec:
     def allowed(self, integer: bool) -> str:
         """What the bounds allow, as the errors and docs/config.md say it: ``in (0, 100] m``, ``in 1..100``,
         ``>= 0``, ``an even number of pixels in [8, 4096]``."""
-        low, high = (self.ge, self.gt), (self.le, self.lt)
-        lo = self.ge if self.ge is not None else self.gt
-        hi = self.le if self.le is not None else self.lt
+        closed_lo, closed_hi = self.ge is not None, self.le is not None
+        lo = self.ge if closed_lo else self.gt
+        hi = self.le if closed_hi else self.lt
         if self.even:
             return f"an even number{' of ' + self.unit if self.unit else ''} in [{_num(lo)}, {_num(hi)}]"
         if lo is not None and hi is not None:
-            if integer and low[0] is not None and high[0] is not None:
+            if integer and closed_lo and closed_hi:
                 return f"in {_num(lo)}..{_num(hi)}"
-            span = f"{'[' if low[0] is not None else '('}{_num(lo)}, {_num(hi)}{']' if high[0] is not None else ')'}"
+            span = f"{'[' if closed_lo else '('}{_num(lo)}, {_num(hi)}{']' if closed_hi else ')'}"
             return f"in {span}" + (f" {self.unit}" if self.unit else "")
         if lo is not None:
-            return f"{'>=' if low[0] is not None else '>'} {_num(lo)}"
+            return f"{'>=' if closed_lo else '>'} {_num(lo)}"
         if hi is not None:
-            return f"{'<=' if high[0] is not None else '<'} {_num(hi)}"
+            return f"{'<=' if closed_hi else '<'} {_num(hi)}"
         return ""
 
     def outside(self, v: float) -> bool:
@@ -104,11 +99,14 @@ class Spec:
                 or (self.even and v % 2 != 0))
 
     def count(self) -> str:
+        """How many items a list must have: ``3 values``, ``at least 1 value``, ``1 to 8 values``."""
         if self.length is not None:
-            return str(self.length)
-        if self.max_len is None:
-            return f"at least {self.min_len}"
-        return f"{self.min_len or 0} to {self.max_len}"
+            text = str(self.length)
+        elif self.max_len is None:
+            text = f"at least {self.min_len}"
+        else:
+            text = f"{self.min_len or 0} to {self.max_len}"
+        return text + (" value" if text.endswith(" 1") or text == "1" else " values")
 
 
 def _num(v) -> str:
@@ -119,8 +117,16 @@ def _why(spec: Spec) -> str:
     return f" ({spec.why})" if spec.why else ""
 
 
+def _error(message: str, key: str, problem: str = "") -> ConfigError:
+    """A :class:`ConfigError` that also carries ``key`` (the setting) and ``problem`` (the message without
+    the key), for callers that name the setting otherwise (a command-line flag)."""
+    err = ConfigError(message)
+    err.key, err.problem = key, problem or message
+    return err
+
+
 def _fail(key: str, problem: str) -> typing.NoReturn:
-    raise ConfigError(f"config key {key!r} {problem}", key, problem)
+    raise _error(f"config key {key!r} {problem}", key, problem)
 
 
 def _split(hint: Any) -> tuple[Any, Spec | None]:
@@ -142,7 +148,7 @@ def check(spec: Spec, value: Any, key: str, integer: bool) -> None:
         n = len(value)
         if ((spec.length is not None and n != spec.length) or (spec.min_len is not None and n < spec.min_len)
                 or (spec.max_len is not None and n > spec.max_len)):
-            _fail(key, f"must list {spec.count()} values{_why(spec)}, got {_plain(value)}")
+            _fail(key, f"must list {spec.count()}{_why(spec)}, got {_plain(value)}")
         for i, v in enumerate(value):
             check(dataclasses.replace(spec, length=None, min_len=None, max_len=None), v, f"{key}[{i}]", integer)
         return
@@ -171,12 +177,12 @@ def _build(cls: type, data: Any, where: str) -> Any:
     """``cls`` from a table: every key known, each converted and checked; a field with a default may be
     left out (a dataclass field's default is merged under what the table gives)."""
     if not isinstance(data, Mapping):
-        raise ConfigError(f"[{where}] must be a table, got {data!r}", where)
+        raise _error(f"[{where}] must be a table, got {data!r}", where)
     fields = {f.name: f for f in dataclasses.fields(cls)}
     for key in data:
         if key not in fields:
-            raise ConfigError(f"unknown config key {_join(where, key)!r}; allowed keys here: {', '.join(fields)}",
-                              _join(where, key))
+            raise _error(f"unknown config key {_join(where, key)!r}; allowed keys here: {', '.join(fields)}",
+                         _join(where, key))
     values = {}
     for name, f in fields.items():
         key, hint = _join(where, name), _hints(cls)[name]
@@ -186,7 +192,7 @@ def _build(cls: type, data: Any, where: str) -> Any:
                 value = deep_merge(to_dict(f.default), value)
             values[name] = _convert(hint, value, key)
         elif f.default is dataclasses.MISSING:
-            raise ConfigError(f"missing config key {key!r}", key)
+            raise _error(f"missing config key {key!r}", key)
     return cls(**values)
 
 
@@ -799,7 +805,7 @@ def validate(cfg: Config) -> None:
     for axis, side in (("x", room.width), ("y", room.depth)):
         value = getattr(pl, axis)
         if not pl.radius <= value <= side - pl.radius:
-            raise ConfigError(
+            raise _error(
                 f"config key 'platform.{axis}' = {value} puts the platform outside the room: "
                 f"allowed {pl.radius:g} <= {axis} <= {side - pl.radius:g} (radius {pl.radius:g})", f"platform.{axis}")
     if not cfg.cameras.height < room.wall_height:
@@ -807,13 +813,13 @@ def validate(cfg: Config) -> None:
                                 f"got {cfg.cameras.height}")
     _validate_start(cfg)
     if cfg.rl.ppo.envs * cfg.rl.ppo.n_steps < 2:
-        raise ConfigError("config keys 'rl.ppo.envs' x 'rl.ppo.n_steps' (the rollout) must be >= 2", "rl.ppo.n_steps")
+        raise _error("config keys 'rl.ppo.envs' x 'rl.ppo.n_steps' (the rollout) must be >= 2", "rl.ppo.n_steps")
 
 
 def _validate_panels(cfg: Config) -> None:
     p = cfg.panels
     if not p.bottom < p.top <= cfg.room.wall_height:
-        raise ConfigError(
+        raise _error(
             f"config keys 'panels.bottom'/'panels.top' must satisfy 0 <= bottom < top <= room.wall_height "
             f"({cfg.room.wall_height}), got {p.bottom} / {p.top}", "panels.top")
     counts = dict.fromkeys(BINS_PER_COLOUR, 0)
@@ -821,7 +827,7 @@ def _validate_panels(cfg: Config) -> None:
         key, length = f"panels.{wall}", cfg.room.width if wall in ("north", "south") else cfg.room.depth
         counts[table.colour] += len(table.centres)
         if len(table.centres) != len(table.widths):
-            raise ConfigError(f"config keys '{key}.centres' and '{key}.widths' must have the same length, "
+            raise _error(f"config keys '{key}.centres' and '{key}.widths' must have the same length, "
                               f"got {len(table.centres)} and {len(table.widths)}", f"{key}.widths")
         spans = []
         for i, (c, w) in enumerate(zip(table.centres, table.widths)):
@@ -832,11 +838,11 @@ def _validate_panels(cfg: Config) -> None:
         spans.sort()
         for (lo0, hi0, i0), (lo1, hi1, i1) in zip(spans, spans[1:]):
             if lo1 < hi0:
-                raise ConfigError(f"config key '{key}.centres': panels {i0} and {i1} overlap ({lo0:g} to {hi0:g} m "
+                raise _error(f"config key '{key}.centres': panels {i0} and {i1} overlap ({lo0:g} to {hi0:g} m "
                                   f"and {lo1:g} to {hi1:g} m); panels must not overlap", f"{key}.centres")
     for colour, n in counts.items():
         if n > BINS_PER_COLOUR[colour]:
-            raise ConfigError(f"config key 'panels': {n} {colour} panels, but perception has only "
+            raise _error(f"config key 'panels': {n} {colour} panels, but perception has only "
                               f"{BINS_PER_COLOUR[colour]} {colour} bins per camera", "panels")
 
 
@@ -879,8 +885,10 @@ def settings_markdown() -> str:
               "run-level sections and without `metrics`, `strategy`, `pathfinder` and `segment` where they hold "
               "their defaults; `segment` counts among the sections that decide a SOFM's vectors.", ""]
     for where, cls, value in _sections(Config, cfg, ""):
-        doc = (cls.__doc__ or "").split("\n\n")[0] if cls.__module__ == __name__ and not cls.__doc__.startswith(
-            cls.__name__ + "(") else ""
+        doc = cls.__doc__ or ""
+        doc = "" if doc.startswith(cls.__name__ + "(") else doc.split("\n\n")[0]  # not dataclass's own signature
+        if cls.__module__ != __name__:
+            doc += f" `{cls.__name__}` of {cls.__module__.replace('.', '/')}.py."
         lines += [f"## [{where}]", ""] + ([" ".join(doc.replace("``", "`").split()), ""] if doc else [])
         lines += ["| key | type | default | allowed | meaning |", "|---|---|---|---|---|"]
         for name, hint in _hints(cls).items():
@@ -890,8 +898,7 @@ def settings_markdown() -> str:
             spec = spec or Spec("")
             allowed = ", ".join(f"`{c}`" for c in spec.choices) if spec.choices else spec.allowed(_is_int(base))
             if spec.length is not None or spec.min_len is not None or spec.max_len is not None:
-                allowed = (f"{spec.count()} values" + (f", each {allowed}" if allowed else "")).replace(
-                    "at least 1 values", "at least 1 value")
+                allowed = spec.count() + (f", each {allowed}" if allowed else "")
             unit = f" ({spec.unit})" if spec.unit and spec.unit not in allowed else ""
             meaning = spec.doc + unit + (f"; {spec.why}" if spec.why and spec.why not in spec.doc else "")
             lines.append(f"| `{name}` | {_type_name(base)} | `{_toml(getattr(value, name))}` | {allowed or 'any'} "
