@@ -32,8 +32,9 @@ from .pool import default_workers, run_ordered
 FORMAT = "watermaze-samples"
 FORMAT_VERSION = 1
 CHUNK = 250  # poses per rendered task
-VECTOR_SECTIONS = ("room", "panels", "platform", "cameras", "start")
-"""The config sections that decide the poses and their vectors (what a cached dataset must match)."""
+VECTOR_SECTIONS = ("room", "panels", "platform", "cameras", "start", "segment")
+"""The config sections that decide the poses and their vectors (what a cached dataset must match); ``segment``
+is recorded only where it differs from its defaults (``config.to_dict``), so files made before it keep matching."""
 
 ARRAYS = {"poses": io.Array(("n", 3)), "vectors": io.Array(("n", 54))}
 """What a samples file holds (``n``: its header's count)."""
