@@ -160,7 +160,7 @@ def test_a_navigator_of_another_package_runs_in_reproduce_without_a_line_of_the_
         "f = fig6_figure(aggregate(read_fig6_csv(sys.argv[1]), 50), Config.default()); "
         "print('|'.join(t.get_text() for t in f.axes[0].get_legend().get_texts()))"), str(out / "fig6.csv")],
         env=env, capture_output=True, text=True, timeout=120)
-    assert "least tried (example plug-in)" in legend.stdout.split("|"), legend.stderr[-2000:]
+    assert "least tried (example plug-in)" in legend.stdout.strip().split("|"), legend.stderr[-2000:]
     assert subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT, capture_output=True,
                           text=True).stdout == tracked  # the run changed no file of the project
 
