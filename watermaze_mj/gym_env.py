@@ -57,7 +57,7 @@ from perception.sofm import SOFM
 
 from .config import Config, check_choice
 from .frames import Caption, FrameMaker
-from .maze import Backends, BatchedMaze
+from .maze import Backends, BatchedMaze, camera_backend
 from .steps import Steps
 from .task import Task, random_start, random_starts
 from .errors import InputError
@@ -90,9 +90,9 @@ def _som(som) -> SOFM | None:
 def _check(observation: str, backends: Backends, render_mode, som: SOFM | None) -> None:
     check_choice("observation", observation, OBSERVATIONS)
     check_choice("render_mode", render_mode, (None, "rgb_array"))
-    if backends.camera == "analytic" and observation not in VECTOR_KINDS:
-        raise InputError("camera 'analytic' gives vectors only; use observation='vector', 'normalised' or 'node', "
-                         "or camera='rendered'")
+    if not camera_backend(backends.camera).from_images and observation not in VECTOR_KINDS:
+        raise InputError(f"camera {backends.camera!r} gives vectors only; use observation='vector', 'normalised' "
+                         "or 'node', or camera='rendered'")
     if observation == "node" and som is None:
         raise InputError("observation 'node' needs a SOFM: som=SOFM or the path of a saved one")
 
@@ -134,7 +134,8 @@ class Observer:
         self.nodes: np.ndarray | None = None  # of the robots of the last call
 
     def __call__(self, robots=None):
-        needs_images = self.kind in ("images", "both") or self.maze.backends.camera == "rendered"
+        # a camera that segments images renders them anyway: its vectors come from them
+        needs_images = self.kind in ("images", "both") or camera_backend(self.maze.backends.camera).from_images
         images = self.maze.images(robots) if needs_images else None
         vectors = None
         if self.kind != "images" or self.som is not None:

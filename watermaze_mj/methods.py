@@ -253,6 +253,13 @@ def names(*, learners: bool | None = None, plugins: bool = True) -> tuple[str, .
     return tuple(n for n, m in table.items() if learners is None or m.learner == learners)
 
 
+def built_in(learns: str) -> tuple[Method, ...]:
+    """The built-in methods that learn as ``learns`` (one of :data:`LEARNS`), in the order of registration:
+    e.g. ``"sb3"``, the deep-RL agents of ``experiments/rl.py``, whose seeds follow this order."""
+    check_choice("way of learning", learns, LEARNS, InputError)
+    return tuple(m for m in _BUILT_IN.values() if m.learns == learns)
+
+
 def plugin_note() -> str:
     """``" (and from installed packages: a, b)"`` for the entry points of other packages, found without
     importing them; empty when there are none."""

@@ -29,6 +29,7 @@ from .. import seeds
 from ..config import Config, to_dict
 from ..errors import InputError
 from ..fingerprint import first_difference
+from ..maze import camera_backend
 from .coverage import cached_samples
 from .sampling import VECTOR_SECTIONS, draw_poses, run_key, vectors_of
 
@@ -50,7 +51,7 @@ def sofm_vectors(cfg: Config, seed: int, camera: str = "rendered", workers: int 
     if cache is not None:
         return cached_samples(cfg, n, seed, camera, Path(cache), workers=workers, progress=progress,
                               stale="recompute")[1]
-    vectors = vectors_of(cfg, draw_poses(cfg, n, seed), camera, workers, parts if camera == "rendered" else None,
+    vectors = vectors_of(cfg, draw_poses(cfg, n, seed), camera, workers, None if camera_backend(camera).batched else parts,
                          progress)
     if parts is not None:
         shutil.rmtree(parts, ignore_errors=True)

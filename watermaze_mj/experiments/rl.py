@@ -44,6 +44,7 @@ from tqdm import tqdm
 from navigation import PolicyNavigator
 from perception.sofm import SOFM
 
+from .. import methods as registry
 from .. import seeds
 from ..config import Config, check_choice, to_dict
 from ..errors import InputError
@@ -53,10 +54,12 @@ from ..maze import Backends
 from ..task import random_starts
 from .training import sofm_id
 
-RL_ALGOS = ("ppo", "dqn", "ppo-node")
-"""The deep-RL methods (``reproduce --methods``, ``train-rl --algo``)."""
-OBSERVATION = {"ppo": "normalised", "dqn": "normalised", "ppo-node": "node"}
-"""What each agent observes (the Gymnasium observation kinds of ``gym_env``)."""
+RL_ALGOS = tuple(m.name for m in registry.built_in("sb3"))
+"""The deep-RL methods (``reproduce --methods``, ``train-rl --algo``): the registry's methods that
+Stable-Baselines3 trains (``methods.py``), in its order (ppo, dqn, ppo-node), which their seeds follow."""
+OBSERVATION = {m.name: "node" if "node" in m.reads else "normalised" for m in registry.built_in("sb3")}
+"""What each agent observes (the Gymnasium observation kinds of ``gym_env``): the SOFM node where its
+record reads the node, else the normalised 54-vector."""
 FORMAT_VERSION = 1
 """The version of the policies' provenance (``rl`` in their headers)."""
 

@@ -60,7 +60,7 @@ def vectors_of(cfg: Config, poses: np.ndarray, camera: str = "rendered", workers
     backend = camera_backend(camera)
     if backend.batched:  # many poses a call: in this process
         return _batched(cfg, poses, backend, progress)
-    return _rendered(cfg, poses, workers or default_workers(), parts, progress)
+    return _rendered(cfg, poses, backend.name, workers or default_workers(), parts, progress)
 
 
 def _batched(cfg: Config, poses: np.ndarray, backend, progress: bool) -> np.ndarray:
@@ -75,9 +75,10 @@ def _batched(cfg: Config, poses: np.ndarray, backend, progress: bool) -> np.ndar
 # --------------------------------------------------------------------------- rendered, in workers
 
 
-def _rendering_maze(cfg_dict: dict) -> BatchedMaze:
-    """A worker's context: one robot, placed at each pose, rendered (no physics runs)."""
-    return BatchedMaze(from_dict(cfg_dict), 1, Backends("kinematic", "rendered"))
+def _rendering_maze(cfg_dict: dict, camera: str = "rendered") -> BatchedMaze:
+    """A worker's context: one robot, placed at each pose, seen by the (unbatched) ``camera``: rendered
+    by default (no physics runs)."""
+    return BatchedMaze(from_dict(cfg_dict), 1, Backends("kinematic", camera))
 
 
 def _render_chunk(maze: BatchedMaze, poses: np.ndarray) -> np.ndarray:
@@ -105,7 +106,8 @@ def _warn_stale(parts: Path) -> None:
                  "version of watermaze-mj); they are not used: remove the folder")
 
 
-def _rendered(cfg: Config, poses: np.ndarray, workers: int, parts: Path | None, progress: bool) -> np.ndarray:
+def _rendered(cfg: Config, poses: np.ndarray, camera: str, workers: int, parts: Path | None,
+              progress: bool) -> np.ndarray:
     chunks = [poses[i : i + CHUNK] for i in range(0, len(poses), CHUNK)]
     done: dict[int, np.ndarray] = {}
     if parts is not None:
@@ -119,7 +121,7 @@ def _rendered(cfg: Config, poses: np.ndarray, workers: int, parts: Path | None, 
                 except (ValueError, OSError):
                     f.unlink()  # a chunk cut short by an interrupt: redo it
     todo = [i for i in range(len(chunks)) if i not in done]
-    with tqdm(total=len(poses), initial=sum(len(chunks[i]) for i in done), desc="rendered vectors",
+    with tqdm(total=len(poses), initial=sum(len(chunks[i]) for i in done), desc=f"{camera} vectors",
               unit="pose", disable=not progress) as bar:
 
         def keep(k: int, vectors: np.ndarray) -> None:  # finished chunks stay in `parts` if interrupted
@@ -130,7 +132,7 @@ def _rendered(cfg: Config, poses: np.ndarray, workers: int, parts: Path | None, 
             bar.update(len(vectors))
 
         run_ordered(_render_chunk, [(chunks[i],) for i in todo], min(workers, max(1, len(todo))),
-                    factory=_rendering_maze, args=(to_dict(cfg),), on_done=keep)
+                    factory=_rendering_maze, args=(to_dict(cfg), camera), on_done=keep)
     return np.concatenate([done[i] for i in range(len(chunks))]) if chunks else np.empty((0, 54), np.float32)
 
 
