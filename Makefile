@@ -39,12 +39,17 @@ run: $(BASE)
 	$(VENV)/bin/watermaze reproduce --scale quick --out $(OUT)
 
 # `make test`: every test, on two xdist workers (tests/conftest.py compiles the numba kernels before they
-# start); `make test-fast`: the edit loop, without the tests marked slow (pyproject.toml).
+# start); `make test-fast`: the edit loop, without the tests marked slow (pyproject.toml). Both let Python
+# cache what it compiles (PYTHONDONTWRITEBYTECODE unset, where a machine sets it): else each worker and
+# each of the ~30 subprocesses of the suite compiles the project again, and pytest rewrites every test
+# module again (collection 9.1 s -> 4.5 s a process; docs/speed.md).
+TEST_ENV := env -u PYTHONDONTWRITEBYTECODE
+
 test: $(FULL)
-	$(PY) -m pytest -n 2 --dist loadgroup tests
+	$(TEST_ENV) $(PY) -m pytest -n 2 --dist loadgroup tests
 
 test-fast: $(FULL)
-	$(PY) -m pytest -n 2 --dist loadgroup -m "not slow" tests
+	$(TEST_ENV) $(PY) -m pytest -n 2 --dist loadgroup -m "not slow" tests
 
 # `make bench`: the table of every stage beside its limit (docs/benchmarks.md); `make bench-all`: every benchmark.
 bench: $(FULL)

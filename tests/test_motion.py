@@ -153,35 +153,35 @@ def test_a_block_is_the_per_step_physics(maze, robot):
 
 @pytest.mark.slow
 def test_the_random_policy_reaches_the_platform_as_under_the_per_step_controller():
-    """100 random-policy episodes of the seed's test starts under physics, both controllers in one run (the
-    same starts and actions): the event-driven mean moves lies within the per-step mean's 95 % interval, its
-    success rate within the per-step rate's 95 % (normal) interval (README: 1000 episodes, 38.0 [37.0, 39.0]
-    moves, 44.5 % success). The single moves are compared where they can differ: on the open floor above
+    """40 random-policy episodes of the seed's test starts under physics, both controllers in one run (the
+    same starts and actions), compared episode by episode: at least 90 % of them end after the same
+    number of moves with the same outcome, and the mean moves differ by less than one move. Paired, this sees a drift of one move on average,
+    which the per-step mean's 95 % interval over 100 unpaired episodes (several moves wide) could not; the
+    single moves are compared where they can differ: on the open floor above
     (``test_event_driven_moves_follow_the_per_step_ones``, 200 moves) and at the walls, where avoidance
     stops the drive (tests/test_avoidance.py: 64 approaches and 300 near-wall starts); this test looks for what
     those cannot see, a difference that builds up over whole episodes."""
-    from watermaze_mj.experiments.episodes import summarise
     from watermaze_mj.experiments.runner import run
     from watermaze_mj.experiments.training import UniformRandom, test_jobs
     from watermaze_mj.task import Task
 
     from watermaze_mj import WaterMaze
 
-    n = 100
-    summary = {}
+    n = 40
+    ends = {}
     with WaterMaze(seed=0, camera="analytic") as maze:
         cfg = maze.config
         for ev in (False, True):
             maze.batch.locomotion.event_driven = ev
             jobs = run(maze.batch, Task(cfg), test_jobs(cfg, None, UniformRandom(), 0, 0, n))
-            summary[ev] = summarise([job.results[0] for job in jobs])
-    ref, new = summary[False], summary[True]
-    half = 1.96 * math.sqrt(ref["success_rate"] * (1 - ref["success_rate"]) / n)
-    print(f"random policy, {n} episodes: per-step {ref['mean_moves']:.2f} [{ref['ci_low']:.2f}, {ref['ci_high']:.2f}] "
-          f"moves, {ref['success_rate']:.1%} success; event-driven {new['mean_moves']:.2f} moves, "
-          f"{new['success_rate']:.1%}")
-    assert ref["ci_low"] <= new["mean_moves"] <= ref["ci_high"]
-    assert abs(new["success_rate"] - ref["success_rate"]) <= half
+            ends[ev] = [(len(e.actions), e.success) for e in (job.results[0] for job in jobs)]
+    ref, new = np.array(ends[False]), np.array(ends[True])
+    same = (ref == new).all(axis=1).mean()
+    print(f"random policy, {n} episodes: per-step {ref[:, 0].mean():.2f} moves, {ref[:, 1].mean():.1%} success; "
+          f"event-driven {new[:, 0].mean():.2f} moves, {new[:, 1].mean():.1%}; {same:.0%} of episodes the same")
+    assert same >= 0.9
+    assert abs(new[:, 0].mean() - ref[:, 0].mean()) < 1.0
+    assert 0 < ref[:, 1].sum() < n  # both outcomes occur: the comparison covers reaching and missing the platform
 
 
 @pytest.mark.slow
