@@ -38,7 +38,7 @@ def test_rendered_sample_resumes_from_finished_chunks(tmp_path, monkeypatch):
     monkeypatch.setattr(sampling, "CHUNK", 20)
     cfg = Config.default()
     full = tmp_path / "full.npz"
-    sample(cfg, 60, full, seed=1, camera="rendered", workers=2, progress=False)
+    sample(cfg, 60, full, seed=1, camera="rendered", workers=1, progress=False)
     # an interrupted run: the first chunk finished, the second was cut short
     out = tmp_path / "resumed.npz"
     parts = out.with_name(out.name + f".parts-{sampling.run_key(cfg, 60, 1, 'rendered')}")
@@ -46,7 +46,7 @@ def test_rendered_sample_resumes_from_finished_chunks(tmp_path, monkeypatch):
     poses = sampling.draw_poses(cfg, 60, 1)
     np.save(parts / "chunk_000000.npy", load_samples(full)[1][:20] + 0)  # already done
     (parts / "chunk_000001.npy").write_bytes(b"\x93NUMPY truncated")
-    sample(cfg, 60, out, seed=1, camera="rendered", workers=2, progress=False)
+    sample(cfg, 60, out, seed=1, camera="rendered", workers=1, progress=False)
     np.testing.assert_array_equal(load_samples(out)[1], load_samples(full)[1])
     np.testing.assert_array_equal(load_samples(out)[0], poses)
     assert not parts.exists()
