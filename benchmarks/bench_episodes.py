@@ -29,7 +29,7 @@ import numpy as np
 
 from navigation import GOAL
 from watermaze_mj import Config
-from watermaze_mj.experiments.episodes import summarise
+from watermaze_mj.analysis.episodes import summarise
 from watermaze_mj.experiments.maps import train_sofm
 from watermaze_mj.experiments.training import collect_transitions, evaluate, graph_of
 from watermaze_mj.maze import FAST, Backends

@@ -28,7 +28,7 @@ from navigation import RandomNavigator
 from scipy import stats
 
 from watermaze_mj import Config
-from watermaze_mj.experiments.episodes import summarise
+from watermaze_mj.analysis.episodes import summarise
 from watermaze_mj.experiments.maps import train_sofm
 from watermaze_mj.experiments.training import evaluate, train_td_seeds
 from watermaze_mj.maze import FAST

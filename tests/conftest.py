@@ -18,7 +18,7 @@ import watermaze_mj  # noqa: F401  (selects the headless GL backend before mujoc
 import pytest
 
 from watermaze_mj import WaterMaze
-from watermaze_mj.experiments.pool import one_blas_thread_per_worker
+from watermaze_mj.infra.pool import one_blas_thread_per_worker
 
 
 def compile_kernels(part: str) -> None:
@@ -56,7 +56,7 @@ def compile_kernels(part: str) -> None:
 
 def pytest_configure(config):
     """In the xdist controller, before it starts the workers: one BLAS thread in each worker (as in the
-    project's own pools, experiments/pool.py: otherwise two workers of two BLAS threads each contend
+    project's own pools, infra/pool.py: otherwise two workers of two BLAS threads each contend
     for two cores), and the kernels compiled (or their caches checked) in two processes at once, one a
     core, so that no worker compiles them."""
     if hasattr(config, "workerinput") or not config.getoption("numprocesses", None):

@@ -209,7 +209,7 @@ def test_segment_settings_reach_both_cameras():
 
 
 def test_metric_and_rule_settings_reach_the_measures():
-    from watermaze_mj.experiments.metrics import episode_metrics
+    from watermaze_mj.analysis.metrics import episode_metrics
     from watermaze_mj.experiments.runner import one_episode, run
     from watermaze_mj.maze import FAST, BatchedMaze
     from watermaze_mj.task import Task

@@ -9,7 +9,9 @@ import pytest
 from perception.sofm import SOFM
 from watermaze_mj import Config
 from watermaze_mj.cli import build_parser, main
-from watermaze_mj.experiments import coverage as cov
+from watermaze_mj.analysis import coverage as cov
+from watermaze_mj.experiments import coverage as vectors_cache
+from watermaze_mj.experiments.coverage import cached_samples
 from watermaze_mj.experiments.maps import train_maps
 from watermaze_mj.experiments.sampling import draw_poses, load_samples, sample, vectors_of
 from watermaze_mj.reports.table1 import COLUMNS
@@ -102,15 +104,15 @@ def test_coverage_falls_as_the_map_grows():
 
 def test_cached_vectors_are_reused_and_a_foreign_cache_is_refused(tmp_path, monkeypatch):
     cfg = Config.default()
-    poses, vectors, path = cov.cached_samples(cfg, 200, 4, "analytic", tmp_path, progress=False)
+    poses, vectors, path = cached_samples(cfg, 200, 4, "analytic", tmp_path, progress=False)
     assert path.name == "vectors-analytic-200-4.npz"
-    monkeypatch.setattr(cov, "sample", lambda *a, **k: pytest.fail("recomputed a cached file"))
-    again = cov.cached_samples(cfg, 200, 4, "analytic", tmp_path, progress=False)
+    monkeypatch.setattr(vectors_cache, "sample", lambda *a, **k: pytest.fail("recomputed a cached file"))
+    again = cached_samples(cfg, 200, 4, "analytic", tmp_path, progress=False)
     np.testing.assert_array_equal(again[1], vectors)
     other = cfg.replace(episode={"max_moves": 20})  # does not change the vectors
-    np.testing.assert_array_equal(cov.cached_samples(other, 200, 4, "analytic", tmp_path)[1], vectors)
+    np.testing.assert_array_equal(cached_samples(other, 200, 4, "analytic", tmp_path)[1], vectors)
     with pytest.raises(ValueError, match="made with another config sections platform"):
-        cov.cached_samples(cfg.replace(platform={"x": 2.5}), 200, 4, "analytic", tmp_path)
+        cached_samples(cfg.replace(platform={"x": 2.5}), 200, 4, "analytic", tmp_path)
 
 
 def png_shape(path):

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from watermaze_mj.experiments.executor import Task, run_tasks
+from watermaze_mj.infra.executor import Task, run_tasks
 from watermaze_mj.io import write_json
 
 

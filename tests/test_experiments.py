@@ -18,7 +18,7 @@ from watermaze_mj import Config, WaterMaze
 from watermaze_mj import config as config_module
 from watermaze_mj.cli import main
 from watermaze_mj.experiments import training
-from watermaze_mj.experiments.episodes import write_episodes_csv
+from watermaze_mj.analysis.episodes import write_episodes_csv
 from watermaze_mj.experiments.maps import train_sofm
 from watermaze_mj.experiments.runner import one_episode, run
 from watermaze_mj.experiments.training import (
@@ -363,7 +363,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, made, capsys, args, message)
 
 
 def test_trajectory_csv_reloads_to_the_same_arrays(tmp_path, cfg, som, transitions):
-    from watermaze_mj.experiments.episodes import EPISODE_COLUMNS, episodes_from_csv, read_episodes_csv
+    from watermaze_mj.analysis.episodes import EPISODE_COLUMNS, episodes_from_csv, read_episodes_csv
 
     eps = evaluate(cfg, som, transitions.graph(), 5, seed=6, **FAST)
     path = tmp_path / "t.csv"

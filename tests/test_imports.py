@@ -107,7 +107,7 @@ def project_modules() -> list[str]:
 def test_a_pool_worker_importing_every_module_of_the_project_imports_no_deep_rl_library():
     """A spawned worker imports its task function's module (``watermaze_mj/pipelines/reproduce.py``
     for a reproduction's tasks, which imports ``experiments/rl.py``); any module may hold one."""
-    from watermaze_mj.experiments.pool import process_pool
+    from watermaze_mj.infra.pool import process_pool
 
     modules = project_modules()
     assert "watermaze_mj.experiments.rl" in modules and "watermaze_mj.pipelines.reproduce" in modules

@@ -18,7 +18,7 @@ import pytest
 from watermaze_mj import Config
 from watermaze_mj.cli import main
 from watermaze_mj.errors import InputError
-from watermaze_mj.experiments.episodes import mean_interval
+from watermaze_mj.analysis.episodes import mean_interval
 from watermaze_mj.maze import FAST, Backends
 from watermaze_mj.pipelines.protocols import ProtocolSettings, run_protocol
 from watermaze_mj.pipelines.reproduce import Scale, reproduce
@@ -371,9 +371,9 @@ def test_no_process_of_a_run_outlives_a_sigkill_of_its_main_process(tmp_path):
 @pytest.mark.slow
 def test_the_pool_asks_the_kernel_to_kill_workers_with_their_parent():
     """(the mechanism the test above relies on: a worker whose parent is gone exits at once)"""
-    from watermaze_mj.experiments.pool import die_with_parent
+    from watermaze_mj.infra.pool import die_with_parent
 
-    code = ("import os, sys; sys.path.insert(0, os.getcwd()); from watermaze_mj.experiments.pool import "
+    code = ("import os, sys; sys.path.insert(0, os.getcwd()); from watermaze_mj.infra.pool import "
             "die_with_parent; die_with_parent(1)")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=60)
     assert res.returncode == 1  # "parent" 1 is not its parent, so it is taken for dead: the worker exits

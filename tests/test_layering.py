@@ -23,6 +23,8 @@ LAYERS = [
     ("perception", "navigation"),
     ("watermaze_mj._gl", "watermaze_mj.errors", "watermaze_mj.config", "watermaze_mj.io", "watermaze_mj.seeds",
      "watermaze_mj.fingerprint", "watermaze_mj.resources", "watermaze_mj.methods", "watermaze_mj.registration"),
+    ("watermaze_mj.infra",),
+    ("watermaze_mj.analysis",),
     ("watermaze_mj.world",),
     ("watermaze_mj.robot", "watermaze_mj.analytic", "watermaze_mj.cameras"),
     ("watermaze_mj.task", "watermaze_mj.maze", "watermaze_mj.steps"),
@@ -128,6 +130,32 @@ def test_package_does_not_import_the_simulator(package):
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == ""
 
+
+
+SIMULATOR = ("mujoco", "watermaze_mj.world", "watermaze_mj.robot", "watermaze_mj.cameras", "watermaze_mj.analytic",
+             "watermaze_mj.maze", "watermaze_mj.task", "watermaze_mj.steps", "watermaze_mj.frames",
+             "watermaze_mj.gym_env", "watermaze_mj.experiments")
+"""What the layers from ``world`` up bring in: the simulator and everything that runs episodes."""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("package", ["watermaze_mj.infra", "watermaze_mj.analysis"])
+def test_infra_and_analysis_never_import_the_maze(package):
+    """Every module of infra/ and analysis/ and every project module they reach, at any depth and
+    counting the imports inside functions, imported in a fresh process, leaves no module of the
+    simulator or of the episode layers in ``sys.modules``."""
+    graph = nx.DiGraph((a, b) for a, b, _, _ in _imports() if a != b)
+    modules = {m for m in MODULES if m == package or m.startswith(package + ".")}
+    reached = sorted(modules.union(*(nx.descendants(graph, m) for m in modules if m in graph)))
+    code = (
+        "import importlib, sys\n"
+        f"for name in {reached!r}: importlib.import_module(name)\n"
+        f"bad = sorted(m for m in sys.modules if any(m == s or m.startswith(s + '.') for s in {SIMULATOR!r}))\n"
+        "print(','.join(bad))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == ""
 
 def test_the_leaf_imports_no_module_of_the_project_and_only_numpy_outside_the_standard_library():
     """watermaze_common is the floor: the artifact format and the choice check, for every layer."""

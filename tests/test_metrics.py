@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from watermaze_mj import Config
-from watermaze_mj.experiments.episodes import Episode
-from watermaze_mj.experiments.metrics import (
+from watermaze_mj.analysis.episodes import Episode
+from watermaze_mj.analysis.metrics import (
     Arena,
     StrategyRules,
     Track,

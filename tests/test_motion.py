@@ -160,7 +160,7 @@ def test_the_random_policy_reaches_the_platform_as_under_the_per_step_controller
     (``test_event_driven_moves_follow_the_per_step_ones``, 200 moves) and at the walls, where avoidance
     stops the drive (tests/test_avoidance.py: 64 approaches and 300 near-wall starts); this test looks for what
     those cannot see, a difference that builds up over whole episodes."""
-    from watermaze_mj.experiments.episodes import summarise
+    from watermaze_mj.analysis.episodes import summarise
     from watermaze_mj.experiments.runner import run
     from watermaze_mj.experiments.training import UniformRandom, test_jobs
     from watermaze_mj.task import Task

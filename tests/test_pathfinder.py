@@ -31,10 +31,10 @@ import pytest
 from watermaze_mj import Config
 from watermaze_mj.cli import main
 from watermaze_mj.errors import InputError
-from watermaze_mj.experiments.episodes import Episode, episodes_from_csv
-from watermaze_mj.experiments.export import export, tool_track
-from watermaze_mj.experiments.metrics import episode_metrics
-from watermaze_mj.experiments.pathfinder import (
+from watermaze_mj.analysis.episodes import Episode, episodes_from_csv
+from watermaze_mj.analysis.export import export, tool_track
+from watermaze_mj.analysis.metrics import episode_metrics
+from watermaze_mj.analysis.pathfinder import (
     PATHFINDER_STRATEGIES,
     TOOL_LABELS,
     PathfinderGeometry,

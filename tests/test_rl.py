@@ -12,7 +12,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
 from navigation import PolicyNavigator, load_navigator  # noqa: E402
 from watermaze_mj import Config  # noqa: E402
 from watermaze_mj.errors import InputError  # noqa: E402
-from watermaze_mj.experiments.episodes import summarise  # noqa: E402
+from watermaze_mj.analysis.episodes import summarise  # noqa: E402
 from watermaze_mj.experiments.maps import train_sofm  # noqa: E402
 from watermaze_mj.experiments.rl import (MazeVecEnv, RL_ALGOS, check_algo, make_model, policy_navigator,  # noqa: E402
                                          train_rl)

@@ -543,7 +543,7 @@ class Grid:
         return d
 
 
-# --------------------------------------------------------------------------- the analysis (experiments/metrics.py)
+# --------------------------------------------------------------------------- the analysis (analysis/metrics.py)
 
 
 def _m(doc: str) -> Spec:
@@ -552,7 +552,7 @@ def _m(doc: str) -> Spec:
 
 @dataclass(frozen=True)
 class MetricSettings:
-    """The water-maze measures of a track: ``[metrics]`` (experiments/metrics.py)."""
+    """The water-maze measures of a track: ``[metrics]`` (analysis/metrics.py)."""
 
     dt: Annotated[float, Spec("resampling step for time shares", "s", gt=0)] = 0.05
     heading_distance: Annotated[float, _m("the initial heading is taken this far from the start (a move: 0.5 m)")] = 0.45
@@ -576,7 +576,7 @@ def _r(doc: str) -> Spec:
 
 @dataclass(frozen=True)
 class StrategyRules:
-    """Thresholds of the robot-scaled search-strategy rules: ``[strategy]`` (experiments/metrics.py
+    """Thresholds of the robot-scaled search-strategy rules: ``[strategy]`` (analysis/metrics.py
     ``classify``); lengths in units of the arena's R."""
 
     direct_cse: Annotated[float, Spec("direct path: cumulative search error <=, of R^2 / drive speed", ge=0)] = 0.2
@@ -617,7 +617,7 @@ def _units(doc: str) -> Spec:
 
 @dataclass(frozen=True)
 class PathfinderRules:
-    """jsl-pathfinder 1.5.0's ``defaultParams``: ``[pathfinder]`` (experiments/pathfinder.py); lengths in tool
+    """jsl-pathfinder 1.5.0's ``defaultParams``: ``[pathfinder]`` (analysis/pathfinder.py); lengths in tool
     units, ``*_pct`` in percent (of the radius, of the points or of the lattice cells), angles in degrees."""
 
     ipe_max: Annotated[float, _units("direct path: IPE <=")] = 125.0

@@ -6,9 +6,9 @@ import argparse
 from pathlib import Path
 
 from ..errors import InputError, OutputError
-from ..experiments.episodes import EPISODE_COLUMNS, episodes_from_csv
-from ..experiments.export import FORMATS, export
-from ..experiments.pathfinder import FRAME_RATE
+from ..analysis.episodes import EPISODE_COLUMNS, episodes_from_csv
+from ..analysis.export import FORMATS, export
+from ..analysis.pathfinder import FRAME_RATE
 from . import UsageError, input_file, load_cfg, out_dir
 
 

@@ -20,9 +20,9 @@ from .. import methods as registry
 from ..errors import InputError
 from ..experiments.navigators import Sources, navigator
 from ..config import to_dict
-from ..experiments.episodes import summarise, write_episodes_csv
+from ..analysis.episodes import summarise, write_episodes_csv
 from ..experiments.maps import check_sofm_file, load_sofm, sofm_provenance, train_sofm
-from ..experiments.pool import default_workers
+from ..infra.pool import default_workers
 from ..experiments.rl import OBSERVATION, RL_ALGOS, policy_provenance, require_sb3, train_rl
 from ..resources import BYTES_PER_EPISODE, BYTES_PER_TRANSITION, check_memory
 from ..experiments.training import (check_navigator_file, collect_transitions, evaluate, graph_of, load_transitions,

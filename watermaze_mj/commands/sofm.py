@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from ..config import to_dict
-from ..experiments.coverage import falls_with_size, parse_size, parse_sizes
+from ..analysis.coverage import falls_with_size, parse_size, parse_sizes
 from ..experiments.maps import fit_sofm, parts_folder, save_sofm, sofm_vectors, training_subset
 from ..experiments.sampling import VECTOR_SECTIONS, load_samples
 from ..fingerprint import first_difference

@@ -42,7 +42,7 @@ from navigation import GOAL
 from ..maze import BatchedMaze
 from ..steps import Steps
 from ..task import NO_LIMIT, Task
-from .episodes import NO_NODE, Episode, EpisodeRecorder
+from ..analysis.episodes import NO_NODE, Episode, EpisodeRecorder
 from ..errors import InputError
 
 

@@ -27,7 +27,7 @@ from ..errors import warn
 from ..fingerprint import digest
 from ..maze import Backends, BatchedMaze, camera_backend
 from ..task import random_poses
-from .pool import default_workers, run_ordered
+from ..infra.pool import default_workers, run_ordered
 
 FORMAT = "watermaze-samples"
 FORMAT_VERSION = 1

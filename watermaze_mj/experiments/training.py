@@ -55,8 +55,8 @@ from ..fingerprint import WORLD_SECTIONS, digest, first_difference, of_file, wor
 from ..config import Config, from_dict, to_dict
 from ..maze import Backends, BatchedMaze
 from ..task import Task, random_start
-from .episodes import Episode
-from .pool import run_ordered
+from ..analysis.episodes import Episode
+from ..infra.pool import run_ordered
 from .runner import EpisodeSpec, Job, one_episode, run
 from ..errors import InputError
 

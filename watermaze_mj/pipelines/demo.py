@@ -15,7 +15,7 @@ from ..config import Config
 from ..maze import WaterMaze
 from ..reports.images import write_pose_images
 from ..task import Task
-from ..experiments.episodes import mean_interval, write_episodes_csv
+from ..analysis.episodes import mean_interval, write_episodes_csv
 from ..experiments.runner import run
 from ..experiments.training import UniformRandom, test_jobs
 

@@ -53,12 +53,12 @@ from .. import methods as registry
 from ..config import Config, ProtocolSettings, check_choice, from_dict, to_dict
 from ..maze import Backends, BatchedMaze
 from ..task import Task, random_start
-from ..experiments.episodes import write_episodes_csv
-from ..experiments.executor import Task as PipelineTask, run_tasks
-from ..experiments.runfolder import claim
+from ..analysis.episodes import write_episodes_csv
+from ..infra.executor import Task as PipelineTask, run_tasks
+from ..infra.runfolder import claim
 from ..fingerprint import digest, of_file
 from ..experiments.maps import train_sofm
-from ..experiments.metrics import episode_metrics
+from ..analysis.metrics import episode_metrics
 from ..experiments.runner import EpisodeSpec, Job, run
 from ..experiments.navigators import Sources, fresh, navigator
 from ..experiments.rl import train_rl

@@ -39,14 +39,14 @@ from ..config import SCALES, Config, Scale, check_choice, from_dict, to_dict
 from ..maze import Backends
 from ..seeds import TABLE1_OFFSET
 from ..experiments.coverage import WALK_MOVES
-from ..experiments.diagnostics import diagnostics
-from ..experiments.episodes import summarise
+from ..analysis.diagnostics import diagnostics
+from ..analysis.episodes import summarise
 from ..errors import InputError, warn
-from ..experiments.executor import Task, run_tasks
-from ..experiments.runfolder import claim
+from ..infra.executor import Task, run_tasks
+from ..infra.runfolder import claim
 from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
 from ..experiments.maps import load_sofm, save_sofm, train_sofm
-from ..experiments.metrics import STRATEGIES, episode_metrics
+from ..analysis.metrics import STRATEGIES, episode_metrics
 from ..experiments.navigators import Sources, fresh, navigator
 from ..experiments.rl import policy_provenance, require_sb3, train_rl
 from ..experiments.training import FORMAT_VERSION as TRANSITIONS_VERSION
@@ -244,7 +244,7 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
     ``scale``: "quick" or "paper" (``cfg.scale.quick``, ``cfg.scale.paper``), or a :class:`Scale` (tests use
     tiny ones). ``methods``: the learners of Fig. 6, registered names or ``module:Class`` (watermaze_mj/methods.py; default: the registry's
     defaults); the baselines (random, oracle) always run. A folder that holds a run of other settings is
-    refused unless ``restart`` (``experiments/runfolder.py``)."""
+    refused unless ``restart`` (``infra/runfolder.py``)."""
     methods = method_refs(registry.default_methods() if methods is None else methods)
     sc = scale if isinstance(scale, Scale) else getattr(cfg.scale, check_choice("scale", scale, SCALES))
     scale = scale if isinstance(scale, str) else "custom"

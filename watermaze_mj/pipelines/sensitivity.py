@@ -25,8 +25,8 @@ from pathlib import Path
 
 from .. import io
 from ..config import Config, Grid, to_dict
-from ..experiments.executor import Task, run_tasks
-from ..experiments.runfolder import claim
+from ..infra.executor import Task, run_tasks
+from ..infra.runfolder import claim
 from ..fingerprint import digest
 from ..maze import FAST, Backends
 from ..reports.fig6 import CLAIM_RULES, aggregate, claims, write_fig6_csv

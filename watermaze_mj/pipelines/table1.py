@@ -4,7 +4,7 @@ behind ``watermaze table1`` and the table1 stage of ``watermaze reproduce``.
 Steps: the vectors of ``vectors`` random poses (cached as a samples file in the cache folder,
 ``experiments/coverage.py``); one map per size, all trained on one seeded subset of ``train`` of them
 (``experiments/maps.py``); the coverage statistics of each map and the self-transitions of a random
-walk (``experiments/coverage.py``); ``table1.csv`` and ``table1.md`` (``reports/table1.py``); the
+walk (``analysis/coverage.py``); ``table1.csv`` and ``table1.md`` (``reports/table1.py``); the
 figures of the :data:`FIGURE_MAPS` (trained like the others if not among the sizes;
 ``reports/sofm_figures.py``); last ``table1.json``, the record of :func:`inputs` and the rows.
 
@@ -26,7 +26,8 @@ from perception.sofm import FORMAT_VERSION as SOFM_VERSION
 from .. import io
 from ..config import Config
 from ..errors import warn
-from ..experiments.coverage import WALK_MOVES, cached_samples, table1_rows, walk_vectors
+from ..analysis.coverage import table1_rows
+from ..experiments.coverage import WALK_MOVES, cached_samples, walk_vectors
 from ..experiments.maps import train_maps
 from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
 from ..fingerprint import digest, first_difference, world

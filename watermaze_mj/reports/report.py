@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .. import io
 from .. import methods as registry
-from ..experiments.metrics import STRATEGIES
+from ..analysis.metrics import STRATEGIES
 from .fig6 import CLAIM_RULES, MDP_TARGETS, PAPER_RANDOM_LIKE, Claim, Point, hybrid_check, mdp_check, paired, strategy_shares
 
 PACKAGES = ("mujoco", "numpy", "scipy", "opencv-python-headless", "networkx", "matplotlib", "imageio",
@@ -133,7 +133,7 @@ DIAGNOSTICS = (("single_observation_share", "decisions on a once-seen (node, act
 
 
 def _diagnostics_section(rows: list[dict]) -> list[str]:
-    """Per method and training size, the mean diagnostics across seeds (experiments/diagnostics.py)."""
+    """Per method and training size, the mean diagnostics across seeds (analysis/diagnostics.py)."""
     groups: dict = {}
     for r in rows:
         if "diagnostics" in r:
@@ -146,7 +146,7 @@ def _diagnostics_section(rows: list[dict]) -> list[str]:
         return f"{100 * sum(v) / len(v):.0f} %" if v else ""
 
     lines = ["", "## Diagnostics: why each point is where it is", "",
-             "Means over the seeds (experiments/diagnostics.py): " + "; ".join(f"**{i + 1}** {text}"
+             "Means over the seeds (analysis/diagnostics.py): " + "; ".join(f"**{i + 1}** {text}"
                                                                             for i, (_, text) in enumerate(DIAGNOSTICS)) + ".",
              "", "| method | training size | " + " | ".join(str(i + 1) for i in range(len(DIAGNOSTICS))) + " |",
              "|---|---|" + "---|" * len(DIAGNOSTICS)]
@@ -219,7 +219,7 @@ def _strategy_section(rows: list[dict]) -> list[str]:
     n = max((r.get("strategy_episodes", 0) for r in rows), default=0)
     lines = ["", "## Search strategies by training size", "",
              f"The first {n} test episodes of each point and seed, classified by the Pathfinder-style rules of "
-             "watermaze_mj/experiments/metrics.py (percent of episodes, mean over seeds; `strategies.csv` has "
+             "watermaze_mj/analysis/metrics.py (percent of episodes, mean over seeds; `strategies.csv` has "
              "every seed).", "",
              "| method | size | " + " | ".join(STRATEGIES) + " |", "|---|---|" + "---|" * len(STRATEGIES)]
     for (m, size), sh in shares.items():

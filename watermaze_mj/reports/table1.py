@@ -1,6 +1,6 @@
 """Table I's files: ``table1.csv`` (:data:`COLUMNS`), ``table1.md`` and the captions of its figures.
 
-The rows come from :func:`watermaze_mj.experiments.coverage.table1_rows` (one per map, in order);
+The rows come from :func:`watermaze_mj.analysis.coverage.table1_rows` (one per map, in order);
 the definitions of the columns are in docs/table1.md.
 """
 

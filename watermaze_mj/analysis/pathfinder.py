@@ -9,7 +9,7 @@ pool's radius. The room is therefore exported onto that pool
 the room's area (radius ``sqrt(width * depth / pi)``, 5.05 m for 10 x 8 m)
 becomes the pool (radius 150), and resampled at a fixed frame rate
 (:func:`fixed_rate`, 10 Hz) along the track of
-:func:`~watermaze_mj.experiments.metrics.track_of`. docs/export.md has the
+:func:`~watermaze_mj.analysis.metrics.track_of`. docs/export.md has the
 file layout and the settings to enter in Pathfinder.
 
 :func:`pathfinder_measures` computes what 1.5.0's ``calculateValues``

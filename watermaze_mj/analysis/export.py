@@ -5,7 +5,7 @@ circular pool in their own units and, for Pathfinder, the pool, goal and goal
 diameter entered by hand. :func:`export` writes, under ``out``:
 
 - ``tracks/episode-NNNN.csv``, one per episode: the episode's track
-  (:func:`~watermaze_mj.experiments.metrics.track_of`: per move a turn in
+  (:func:`~watermaze_mj.analysis.metrics.track_of`: per move a turn in
   place, then a straight drive) resampled at :data:`~.pathfinder.FRAME_RATE`
   (10 Hz) along the path, the room's centre at the origin and scaled so that
   the circle with the room's area becomes Pathfinder's default pool (diameter

@@ -1,9 +1,9 @@
 """The water-maze measures labs use, per trajectory, and a search-strategy classifier.
 
 A trajectory here is a :class:`Track`: time-stamped positions (t s, x m, y m),
-what tracking software exports (:mod:`~watermaze_mj.experiments.export` writes
+what tracking software exports (:mod:`~watermaze_mj.analysis.export` writes
 them in Pathfinder's and Rtrack's layouts). An
-:class:`~watermaze_mj.experiments.episodes.Episode` becomes one with
+:class:`~watermaze_mj.analysis.episodes.Episode` becomes one with
 :func:`track_of`: within each move the robot first turns in place (it stays
 at the move's start for ``|turn| / turn_rate`` seconds, at most the move's
 time), then drives in a straight line to the move's end for the rest of the
@@ -82,7 +82,7 @@ random walk, which covers well under Pathfinder's 35 %, would be scanning).
 
 These robot-scaled rules are the default. ``episode_metrics(..., rules="pathfinder")`` applies
 jsl-pathfinder 1.5.0's own rules instead, unchanged, with its "indirect search", to the episode as
-``watermaze export --format pathfinder`` writes it (:mod:`~watermaze_mj.experiments.pathfinder`,
+``watermaze export --format pathfinder`` writes it (:mod:`~watermaze_mj.analysis.pathfinder`,
 docs/export.md): they agree with the tool itself on every one of 300 exported episodes
 (``tests/test_pathfinder.py``).
 """
@@ -314,7 +314,7 @@ def classify(m: dict, arena: Arena, rules: StrategyRules = StrategyRules()) -> s
 
 RULE_SETS = ("robot", "pathfinder")
 """The rule sets of :func:`episode_metrics`: ``robot`` (:class:`StrategyRules`, the default) and
-``pathfinder`` (:class:`~watermaze_mj.experiments.pathfinder.PathfinderRules`, docs/export.md)."""
+``pathfinder`` (:class:`~watermaze_mj.analysis.pathfinder.PathfinderRules`, docs/export.md)."""
 
 
 def episode_metrics(episode, cfg: Config, goal: tuple[float, float, float] | None = None,
@@ -325,7 +325,7 @@ def episode_metrics(episode, cfg: Config, goal: tuple[float, float, float] | Non
     ``settings``: the measures' settings (default the config's ``[metrics]``). ``rules``: ``"robot"`` (the
     config's ``[strategy]``: the robot-scaled rules of the module docstring, the default) or a
     :class:`StrategyRules`, or ``"pathfinder"`` (the config's ``[pathfinder]``) / a
-    :class:`~watermaze_mj.experiments.pathfinder.PathfinderRules`: jsl-pathfinder 1.5.0's rules on the
+    :class:`~watermaze_mj.analysis.pathfinder.PathfinderRules`: jsl-pathfinder 1.5.0's rules on the
     episode as exported for it (10 Hz, the room on a 300-unit pool), whose measures are added with the
     prefix ``pf_`` and whose label (one of ``PATHFINDER_STRATEGIES``, "indirect search" among them) is
     ``strategy``."""

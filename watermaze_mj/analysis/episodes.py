@@ -69,7 +69,7 @@ class EpisodeRecorder:
 
 EPISODE_COLUMNS = ("episode", "step", "t", "x", "y", "heading", "action", "node", "on_platform", "avoided", "move_time")
 """The trajectory CSV's columns (``watermaze export`` turns them into Pathfinder's and Rtrack's layouts:
-:mod:`~watermaze_mj.experiments.export`)."""
+:mod:`~watermaze_mj.analysis.export`)."""
 
 
 def write_episodes_csv(path: Path, episodes: Iterable[Episode]) -> None:
