@@ -8,6 +8,7 @@ import pytest
 
 from perception.sofm import SOFM
 from watermaze_mj import Config
+from watermaze_mj.config import parse_size
 from watermaze_mj.cli import build_parser, main
 from watermaze_mj.analysis import coverage as cov
 from watermaze_mj.experiments import coverage as vectors_cache
@@ -83,13 +84,13 @@ def test_terciles_rank_closest_third_first():
 
 @pytest.mark.parametrize("text,size", [("20x20", (20, 20)), ("4X8", (4, 8)), (" 12x14 ", (12, 14))])
 def test_sizes_parse(text, size):
-    assert cov.parse_size(text) == size
+    assert parse_size(text) == size
 
 
 @pytest.mark.parametrize("text", ["20by20", "0x5", "5x0", "20", "x20", "-4x4", "4x4x4", ""])
 def test_bad_sizes_name_the_form(text):
     with pytest.raises(ValueError, match="expected ROWSxCOLS"):
-        cov.parse_size(text)
+        parse_size(text)
 
 
 @pytest.mark.slow

@@ -157,6 +157,29 @@ def test_infra_and_analysis_never_import_the_maze(package):
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == ""
 
+
+COMMAND_MAY_NOT_IMPORT = ("watermaze_mj.experiments", "watermaze_mj.analysis", "watermaze_mj.reports")
+"""A command parses arguments, chooses the backends and calls a pipeline: the work is the pipelines'."""
+
+
+def test_commands_call_pipelines_and_import_no_experiment_analysis_or_report():
+    bad = [(a, b, line) for a, b, line, _ in _imports() if a.startswith("watermaze_mj.commands")
+           and any(b == m or b.startswith(m + ".") for m in COMMAND_MAY_NOT_IMPORT)]
+    assert bad == []
+
+
+def test_no_command_module_imports_another_command_modules_private_names():
+    private = []
+    for module, path in MODULES.items():
+        if not module.startswith("watermaze_mj.commands"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                source = _targets(module, node, path.name == "__init__.py")
+                private += [(module, node.lineno, a.name) for a in node.names if a.name.startswith("_")
+                            and any(s.startswith("watermaze_mj.commands") and s != module for s in source)]
+    assert private == []
+
 def test_the_leaf_imports_no_module_of_the_project_and_only_numpy_outside_the_standard_library():
     """watermaze_common is the floor: the artifact format and the choice check, for every layer."""
     imported = set()

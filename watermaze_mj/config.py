@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import tomllib
 import typing
 from dataclasses import dataclass
@@ -254,6 +255,32 @@ MAX_MAP_SIDE = 100
 """The most rows or columns of a SOFM (10,000 nodes; the paper's largest is 20 x 20)."""
 MAX_INT = 10_000_000
 """The largest count of the deep-RL settings and of the run-level sizes."""
+_SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``"20x20"`` -> ``(20, 20)``; a ValueError names the allowed form ``ROWSxCOLS``."""
+    m = _SIZE_RE.match(text)
+    if not m or int(m[1]) < 1 or int(m[2]) < 1:
+        raise InputError(f"expected ROWSxCOLS with positive integers (e.g. 20x20), got {text!r}")
+    if max(int(m[1]), int(m[2])) > MAX_MAP_SIDE:
+        raise InputError(f"expected ROWSxCOLS of at most {MAX_MAP_SIDE} each (10,000 nodes), got {text!r}")
+    return int(m[1]), int(m[2])
+
+
+def parse_sizes(text: str) -> list[tuple[int, int]]:
+    """``"4x4,8x8"`` -> ``[(4, 4), (8, 8)]``, in the given order, each size once."""
+    try:
+        sizes = [parse_size(part) for part in text.split(",")]
+    except ValueError as exc:
+        if "at most" in str(exc):  # a size too large: say that, not that the list is malformed
+            raise
+        raise InputError("expected a comma-separated list of ROWSxCOLS with positive integers "
+                         f"(e.g. 4x4,8x8), got {text!r}") from None
+    if len(set(sizes)) != len(sizes):
+        raise InputError(f"expected each ROWSxCOLS once, got {text!r}")
+    return sizes
+
 
 @dataclass(frozen=True)
 class RoomConfig:

@@ -29,7 +29,6 @@ moves); this module runs no episode and imports nothing of the maze.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,41 +36,12 @@ from tqdm import tqdm
 
 from perception.sofm import SOFM
 
-from ..config import MAX_MAP_SIDE
 from ..errors import InputError
 
 PAPER_SIZES: tuple[tuple[int, int], ...] = ((4, 4), (8, 8), (12, 12), (14, 14), (16, 16), (20, 20))
 """The six map sizes of the paper's Table I, (rows, cols)."""
 
 R_FLOOR = 1e-12  # smallest mean resultant length used in the circular standard deviation
-_SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
-
-
-# --------------------------------------------------------------------------- sizes
-
-
-def parse_size(text: str) -> tuple[int, int]:
-    """``"20x20"`` -> ``(20, 20)``; a ValueError names the allowed form ``ROWSxCOLS``."""
-    m = _SIZE_RE.match(text)
-    if not m or int(m[1]) < 1 or int(m[2]) < 1:
-        raise InputError(f"expected ROWSxCOLS with positive integers (e.g. 20x20), got {text!r}")
-    if max(int(m[1]), int(m[2])) > MAX_MAP_SIDE:
-        raise InputError(f"expected ROWSxCOLS of at most {MAX_MAP_SIDE} each (10,000 nodes), got {text!r}")
-    return int(m[1]), int(m[2])
-
-
-def parse_sizes(text: str) -> list[tuple[int, int]]:
-    """``"4x4,8x8"`` -> ``[(4, 4), (8, 8)]``, in the given order, each size once."""
-    try:
-        sizes = [parse_size(part) for part in text.split(",")]
-    except ValueError as exc:
-        if "at most" in str(exc):  # a size too large: say that, not that the list is malformed
-            raise
-        raise InputError("expected a comma-separated list of ROWSxCOLS with positive integers "
-                         f"(e.g. 4x4,8x8), got {text!r}") from None
-    if len(set(sizes)) != len(sizes):
-        raise InputError(f"expected each ROWSxCOLS once, got {text!r}")
-    return sizes
 
 
 # --------------------------------------------------------------------------- per-node statistics

@@ -5,11 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..errors import InputError, OutputError
-from ..analysis.episodes import EPISODE_COLUMNS, episodes_from_csv
-from ..analysis.export import FORMATS, export
-from ..analysis.pathfinder import FRAME_RATE
-from . import UsageError, input_file, load_cfg, out_dir
+from ..pipelines.export import FORMATS, FRAME_RATE, read_tracks, write_tracks
+from . import input_file, load_cfg, out_dir
 
 
 def _configure(p: argparse.ArgumentParser) -> None:
@@ -25,23 +22,5 @@ def _configure(p: argparse.ArgumentParser) -> None:
 def cmd_export(args) -> None:
     cfg = load_cfg(args)
     path = input_file("episodes", args.episodes)
-    try:
-        episodes = episodes_from_csv(path, cfg.episode.max_moves)
-    except (InputError, UnicodeDecodeError, IndexError) as exc:
-        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        for prefix in (f"{str(path)!r} is not a trajectory CSV: ", f"{str(path)!r} "):
-            why = why[len(prefix):] if why.startswith(prefix) else why
-        raise UsageError(f"--episodes {str(path)!r} is not a trajectory CSV: {why}; it needs the columns "
-                         f"{', '.join(EPISODE_COLUMNS)}") from None
-    if not episodes:
-        raise UsageError(f"--episodes {str(path)!r} holds no episodes (a header and no rows)")
-    out = out_dir(args.out)
-    try:
-        sidecar = export(episodes, cfg, args.format, out, source=str(path))
-    except OutputError:
-        raise
-    except InputError as exc:  # a pose that is not a number, time running backwards
-        raise UsageError(f"--episodes {str(path)!r}: {str(exc).splitlines()[0]}") from None
-    print(f"wrote {len(episodes)} tracks to {out / 'tracks'} and {out / (args.format + '.json')}: pool diameter "
-          f"{sidecar['pool_diameter']:g}, goal ({sidecar['goal'][0]:.2f}, {sidecar['goal'][1]:.2f}) diameter "
-          f"{sidecar['goal_diameter']:.2f}, {sidecar['units_per_m']:.3f} units per m, {FRAME_RATE:g} Hz")
+    episodes = read_tracks(cfg, path)
+    write_tracks(episodes, cfg, args.format, out_dir(args.out), path)

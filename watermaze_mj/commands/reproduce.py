@@ -8,12 +8,12 @@ from pathlib import Path
 
 from .. import methods as registry
 from ..errors import InputError
+from ..pipelines.navigation import run_video
 from ..pipelines.reproduce import method_refs, reproduce
-from ..pipelines.video import record_trials
 from ..resources import BYTES_PER_EPISODE, check_memory
 from . import (UsageError, backend_arguments, backends_of, input_file, load_cfg, nonneg_int, out_dir,
                pos_int, positive)
-from .navigation import _navigator, _paths, _som, check_files, navigator_arg, navigator_help
+from .navigation import check_files, navigator_arg, navigator_help, run_arguments, run_of
 
 
 def methods_arg(text: str) -> tuple[str, ...]:
@@ -70,7 +70,7 @@ def _configure_video(p: argparse.ArgumentParser) -> None:
     p.add_argument("--load", type=Path, default=None, metavar="FILE.npz", help="td (or graph): a saved navigator")
     p.add_argument("--fps", type=positive, default=4.0, metavar="F",
                    help="frames per second, a finite number > 0 (one frame per pose; default 4)")
-    _paths(p)
+    run_arguments(p)
     for action in p._actions:  # --out here is the video file, not a folder
         if action.dest == "out":
             action.metavar, action.help = "FILE.mp4|FILE.gif", "the video file (.mp4 or .gif)"
@@ -86,10 +86,5 @@ def cmd_video(args) -> None:
         if isinstance(path, Path):
             input_file(flag, path)
     cfg = load_cfg(args)
-    method = check_files(args)
-    som = _som(args, cfg, folder, needed=method.reads_node)
-    nav, size = _navigator(args, cfg, som)
-    label = method.name + (f", {size:,} {'steps' if 'sb3' in method.needs else 'transitions'}" if size else "")
-    t0 = time.perf_counter()
-    frames = record_trials(cfg, som, nav, args.episodes, args.seed, backends_of(args), args.out, label, args.fps)
-    print(f"wrote {args.out}: {args.episodes} episodes, {frames} frames; {time.perf_counter() - t0:.1f} s")
+    run_video(cfg, run_of(args, folder), check_files(args), args.episodes, args.out, args.fps, args.transitions,
+              args.size, args.load)

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 from pathlib import Path
 
-from ..pipelines.demo import pose_images, run_demo
-from ..experiments.sampling import sample
-from ..reports.images import write_pose_images
+from ..pipelines.demo import render_pose, run_demo
+from ..pipelines.sampling import run_sample
 from ..resources import BYTES_PER_EPISODE, BYTES_PER_POSE, check_memory
 from . import backend_arguments, finite, load_cfg, out_dir, out_file, pos_int
 
@@ -24,8 +22,7 @@ def cmd_render(args) -> None:
     cfg = load_cfg(args)
     x, y, heading = args.pose
     out = out_dir(args.out)
-    paths = write_pose_images(*pose_images(cfg, (x, y, math.radians(heading))), out)
-    for path in paths:
+    for path in render_pose(cfg, (x, y, math.radians(heading)), out):
         print(path)
 
 
@@ -58,6 +55,4 @@ def cmd_sample(args) -> None:
     cfg = load_cfg(args)
     out = out_file(args.out, ".npz")
     check_memory(f"sample --n {args.n}", args.n * BYTES_PER_POSE)
-    t0 = time.perf_counter()
-    sample(cfg, args.n, out, seed=args.seed, camera=args.camera, workers=args.workers)
-    print(f"wrote {out}: {args.n} poses, {args.camera} vectors, {time.perf_counter() - t0:.1f} s")
+    run_sample(cfg, args.n, out, args.seed, args.camera, args.workers)

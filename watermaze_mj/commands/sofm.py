@@ -3,17 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
-from ..config import to_dict
-from ..analysis.coverage import falls_with_size, parse_size, parse_sizes
-from ..experiments.maps import fit_sofm, parts_folder, save_sofm, sofm_vectors, training_subset
-from ..experiments.sampling import VECTOR_SECTIONS, load_samples
-from ..fingerprint import first_difference
+from ..config import parse_size, parse_sizes
 from ..maze import CAMERAS as CAMERA_CHOICES
+from ..pipelines.sofm import run_train_sofm
 from ..pipelines.table1 import FIGURE_MAPS, RECORD, Table1Settings, make_table1
-from ..reports.table1 import table1_markdown
 from ..resources import BYTES_PER_POSE, check_memory
 from . import CAMERA_HELP, UsageError, input_file, load_cfg, nonneg_int, out_dir, out_file, pos_int
 
@@ -66,37 +61,9 @@ def cmd_train_sofm(args) -> None:
         check_memory(f"train-sofm --samples {args.samples}", args.samples * BYTES_PER_POSE)
     cfg = load_cfg(args)
     out = out_file(args.out, ".npz")
-    t0 = time.perf_counter()
-    vectors, camera = _training_vectors(cfg, args, out)
-    t1 = time.perf_counter()
-    som = fit_sofm(vectors, args.size or (cfg.sofm.rows, cfg.sofm.cols), args.seed)
-    t2 = time.perf_counter()
-    save_sofm(som, out, cfg, camera, seed=args.seed)
-    qe, te = som.quantization_error(vectors), som.topographic_error(vectors)
-    print(f"wrote {out}: {som.rows}x{som.cols} SOFM on {len(vectors)} {camera} vectors; "
-          f"QE {qe:.3f} px, TE(4) {te:.4f}; vectors {t1 - t0:.1f} s, training {t2 - t1:.2f} s")
-
-
-def _training_vectors(cfg, args, out: Path):
-    """(vectors (n, 54), camera) from --data, or ``maps.sofm_vectors`` of --seed (what ``maps.train_sofm``
-    trains on)."""
-    if args.data is None:
-        camera = args.camera or "rendered"
-        parts = parts_folder(out, cfg, args.seed, camera, args.samples)
-        return sofm_vectors(cfg, args.seed, camera, args.workers, True, args.samples, parts=parts), camera
-    _, vectors, meta = load_samples(input_file("data", args.data))
-    theirs, ours = meta.get("config", {}), to_dict(cfg)
-    diff = first_difference({k: theirs.get(k) for k in VECTOR_SECTIONS}, {k: ours.get(k) for k in VECTOR_SECTIONS})
-    if diff is not None:
-        raise UsageError(f"--data {str(args.data)!r} holds the vectors of another room ({diff}); sample again "
-                         "with this config, or use the config it was sampled with")
-    if args.camera is not None and args.camera != meta.get("camera"):
-        raise UsageError(f"--camera {args.camera} disagrees with --data {str(args.data)!r}, "
-                         f"which holds {meta.get('camera')} vectors; drop --camera or pick another file")
-    n = args.samples or len(vectors)
-    if n > len(vectors):
-        raise UsageError(f"--samples {n} exceeds the {len(vectors)} vectors of --data {str(args.data)!r}")
-    return training_subset(vectors, n, args.seed), meta.get("camera")
+    if args.data is not None:
+        input_file("data", args.data)
+    run_train_sofm(cfg, out, args.seed, args.size, args.samples, args.camera, args.data, args.workers)
 
 
 # --------------------------------------------------------------------------- table1
@@ -137,9 +104,9 @@ def cmd_table1(args) -> None:
                         camera=args.camera, fig3_camera=args.fig3_camera, fig4_node=args.fig4_node,
                         fig7_node=args.fig7_node, max_arrows=args.max_arrows)
     table = make_table1(cfg, st, out, cache, args.workers)
-    print(table1_markdown(table.rows))
+    print(table.markdown)
     for key in ("sigma_x", "sigma_y", "area_m2"):
-        print(f"{key} falls as the map grows: {'yes' if falls_with_size(table.rows, key) else 'NO'}")
+        print(f"{key} falls as the map grows: {'yes' if table.falls(key) else 'NO'}")
     if table.reused:
         print(f"reused the Table I in {out}: its inputs match {out / RECORD} (delete that file to compute it again)")
         return

@@ -27,10 +27,15 @@ def pose_images(cfg: Config, pose: tuple[float, float, float]) -> tuple[np.ndarr
         return obs.images, render_overhead(maze.model, maze.data)
 
 
+def render_pose(cfg: Config, pose: tuple[float, float, float], out: Path) -> list[Path]:
+    """The PNGs of :func:`pose_images` at ``pose`` in ``out`` (``reports/images.py``); their paths."""
+    return write_pose_images(*pose_images(cfg, pose), out)
+
+
 def run_demo(cfg: Config, out: Path, episodes: int = 5, seed: int = 0) -> None:
     t0 = time.perf_counter()
     pose = (cfg.room.width / 2, cfg.room.depth / 2, math.pi / 2)
-    for p in write_pose_images(*pose_images(cfg, pose), out):
+    for p in render_pose(cfg, pose, out):
         print(f"wrote {p}")
     with WaterMaze(cfg, seed=seed) as maze:
         bar = tqdm(total=episodes, desc="random episodes", unit="ep")

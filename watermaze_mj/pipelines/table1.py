@@ -26,13 +26,13 @@ from perception.sofm import FORMAT_VERSION as SOFM_VERSION
 from .. import io
 from ..config import Config
 from ..errors import warn
-from ..analysis.coverage import table1_rows
+from ..analysis.coverage import falls_with_size, table1_rows
 from ..experiments.coverage import WALK_MOVES, cached_samples, walk_vectors
 from ..experiments.maps import train_maps
 from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
 from ..fingerprint import digest, first_difference, world
 from ..reports.sofm_figures import table1_figures
-from ..reports.table1 import write_table1
+from ..reports.table1 import table1_markdown, write_table1
 
 RECORD = "table1.json"
 FORMAT, VERSION = "watermaze-mj table1", 1
@@ -71,6 +71,15 @@ class Table1:
     reused: bool
     vectors_file: Path | None = None  # the cached samples file (None when reused)
     seconds: dict[str, float] = field(default_factory=dict)  # vectors, training, coverage, figures
+
+    @property
+    def markdown(self) -> str:
+        """The table as ``table1.md`` holds it."""
+        return table1_markdown(self.rows)
+
+    def falls(self, key: str) -> bool:
+        """Whether ``key`` strictly falls from each map to the next larger one (the paper's claim)."""
+        return falls_with_size(self.rows, key)
 
 
 def inputs(cfg: Config, st: Table1Settings) -> dict:
