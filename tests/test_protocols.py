@@ -8,7 +8,8 @@ import pytest
 from watermaze_mj import Config
 from watermaze_mj.cli import main
 from watermaze_mj.maze import FAST as FAST_PATH
-from watermaze_mj.pipelines.protocols import ProtocolSettings, probe_starts, reacquisition, run_protocol
+from watermaze_mj.experiments.protocols import probe_starts, reacquisition
+from watermaze_mj.pipelines.protocols import ProtocolSettings, run_protocol
 
 CFG = Config.default().replace(sofm={"rows": 6, "cols": 6, "train_samples": 600}, graph={"walk_block": 100})
 TINY = ProtocolSettings(train=400, baseline=4, after=8, window=3, probe_moves=12, days=2, trials=2)

@@ -1,0 +1,243 @@
+"""Beyond the paper: the reversal, probe and delayed-matching-to-place protocols, one seed at a time
+(:func:`protocol_episodes`); ``pipelines/protocols.py`` runs them over seeds as tasks and hands the
+results to ``reports/protocols.py``.
+
+Every seed first makes its own navigators as Fig. 6 does, at one training
+size ``--train N`` (default 30,000): a 20 x 20 SOFM from its random poses,
+a graph from the first N random-walk transitions, TD after N training moves.
+Then, with the platform of the config at first:
+
+``reversal``
+    ``baseline`` episodes (learning on) at the platform, then the platform
+    moves to the opposite quadrant (``(W - x, D - y)``) for ``after``
+    episodes of three navigators: TD (learning on), the graph with its old
+    transitions plus those of its own new episodes, and a graph rebuilt from
+    its new episodes only. A learning graph adds an episode's transitions
+    when the episode ends (``update="episode"``: it plans on a fixed map
+    during a trial). Re-acquisition: the first episode ``e`` after the
+    move such that episodes ``e .. e + window - 1`` average at most
+    ``criterion`` (1.2) times the navigator's pre-move mean (the rebuilt
+    graph is held to the old graph's).
+``probe``
+    the platform is removed (its detection radius becomes 1 um: no move ends
+    on it) and each navigator (graph, TD, learning off, and random) makes
+    one ``probe_moves``-move trial from each of four starts: the middle of
+    the N, E, S and W walls, ``start.wall_margin`` from the wall, facing the
+    room's centre. Measured against the former platform: time in its
+    quadrant, crossings of its area, mean distance to it.
+``dmp``
+    delayed matching-to-place: ``days`` days of ``trials`` trials; each day
+    the platform moves to a new place (uniform, at least 1.5 m from the walls
+    and 2 m from the day before), learning on. Savings: trial 1 minus trial
+    ``trials`` moves, per day.
+
+Seeds of the protocols: key ``(PROTOCOL, p, ...)`` of ``watermaze_mj/seeds.py``
+(``p`` = 0 reversal, 1 probe, 2 dmp); every navigator of a seed meets the same
+starts. The navigators of one phase are independent, so they run in lock step
+on the robots of one maze (``experiments/runner.py``), each on its own streams.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+from navigation import GraphNavigator, RandomNavigator
+
+from .. import methods as registry
+from .. import seeds
+from ..analysis.metrics import episode_metrics
+from ..config import Config, ProtocolSettings, to_dict
+from ..maze import Backends, BatchedMaze
+from ..task import Task, random_start
+from .maps import train_sofm
+from .navigators import Sources, fresh, navigator
+from .rl import train_rl
+from .runner import EpisodeSpec, Job, run
+from .training import collect_transitions, graph_of, robots_for, td_navigator, train_td
+
+PROTOCOLS = ("reversal", "probe", "dmp")
+"""The protocols, in the order of their seed key ``p`` (module docstring)."""
+
+
+def protocol_episodes(name: str, cfg: Config, st: ProtocolSettings, seed: int, backends: Backends) -> tuple[dict, dict]:
+    """One seed of protocol ``name``: (the result that ``seed-S/NAME.json`` records, per navigator and
+    episode; ``{slug: [Episode]}``, the episodes of each navigator and phase, one trajectory CSV each)."""
+    som, graph, td, tr = _prepare(cfg, seed, backends, st.train)
+    added = _added(cfg, st, seed, backends, som, tr, td)
+    graph.update = "episode"  # a learning graph plans on a fixed map during a trial
+    runner = _Runner(cfg, som, backends, seed, PROTOCOLS.index(name))
+    try:
+        return {"reversal": _reversal, "probe": _probe, "dmp": _dmp}[name](cfg, st, runner, graph, td, added)
+    finally:
+        runner.close()
+
+
+def _prepare(cfg: Config, seed: int, backends: Backends, train: int):
+    """The seed's SOFM, graph (first ``train`` transitions), TD (``train`` training moves) and the transitions."""
+    som = train_sofm(cfg, seed, backends.camera)
+    if train == 0:
+        return som, GraphNavigator(som.n_nodes, cfg.graph.normalisation, alpha=cfg.graph.alpha), \
+            td_navigator(cfg, som.n_nodes, seed), None
+    tr = collect_transitions(cfg, som, train, seed, backends)
+    td = train_td(cfg, som, train, seed, backends)[train]
+    return som, graph_of(cfg, tr), td, tr
+
+
+def _added(cfg: Config, st: ProtocolSettings, seed: int, backends: Backends, som, tr, td) -> dict:
+    """The navigators of ``st.methods`` after ``st.train`` samples, built as Fig. 6 builds them
+    (experiments/navigators.py): from the seed's transitions and TD run, or trained here on their own."""
+    trained, out = {("td", st.train): td}, {}
+    for ref in st.methods:
+        m = registry.get(ref)
+        if "sb3" in m.needs:
+            trained[(m.name, st.train)] = train_rl(cfg, som, m.name, st.train, seed, backends)[st.train]
+        if "own" in m.needs:
+            trained[(m.name, st.train)] = train_td(cfg, som, st.train, seed, backends,
+                                                   navigator=fresh(m, som, seed))[st.train]
+        out[m.name] = navigator(m, cfg, som, seed, st.train, Sources.in_memory(tr, trained))
+    return out
+
+
+class _Runner:
+    """Phases of a protocol: the navigators' episodes in lock step, one maze per platform placement."""
+
+    def __init__(self, cfg: Config, som, backends: Backends, seed: int, protocol: int):
+        self.cfg, self.som, self.backends, self.seed, self.protocol = cfg, som, backends, seed, protocol
+        self._mazes: dict = {}
+
+    def _maze(self, cfg: Config, robots: int) -> tuple[BatchedMaze, Task]:
+        key = (json.dumps(to_dict(cfg.platform), sort_keys=True), robots)
+        if key not in self._mazes:
+            self._mazes[key] = (BatchedMaze(cfg, robots, self.backends), Task(cfg))
+        return self._mazes[key]
+
+    def start(self, cfg: Config, index: int):
+        return random_start(cfg, seeds.generator(self.seed, seeds.PROTOCOL, self.protocol, seeds.STARTS, index))
+
+    def phase(self, cfg: Config, navs: dict, indices, streams, starts=None, cap: int | None = None) -> dict:
+        """Episodes ``indices`` of each navigator of ``navs`` (name -> navigator; ``streams``: the
+        decision stream of each), learning as each is set: ``{name: [Episode]}``. ``starts``: one
+        pose per index instead of the random starts; ``cap``: moves per episode (default
+        ``episode.max_moves``)."""
+        cap = cfg.episode.max_moves if cap is None else cap
+
+        def specs(stream: int):
+            for j, i in enumerate(indices):
+                rng = seeds.generator(self.seed, seeds.PROTOCOL, self.protocol, seeds.DECISIONS, stream, i)
+                yield EpisodeSpec(self.start(cfg, i) if starts is None else starts[j], rng, cap)
+
+        jobs = [Job(nav, specs(k), self.som) for nav, k in zip(navs.values(), streams)]
+        maze, task = self._maze(cfg, robots_for(self.backends, len(jobs)))
+        run(maze, task, jobs)
+        return {name: job.results for name, job in zip(navs, jobs)}
+
+    def close(self):
+        for maze, _ in self._mazes.values():
+            maze.close()
+
+
+def _reversal(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td, added: dict):
+    pl, room = cfg.platform, cfg.room
+    moved = cfg.replace(platform={"x": room.width - pl.x, "y": room.depth - pl.y})
+    extra = _new(added, ("td", "graph (old + new)", "graph (new only)"))
+    navs = {"td": td, "graph (old + new)": graph, **extra}
+    records, episodes, pre = [], {}, {}
+    for nav in navs.values():
+        nav.learning = True
+    before = run.phase(cfg, navs, range(st.baseline), streams=range(len(navs)))
+    for name, eps in before.items():
+        pre[name] = float(np.mean([e.moves for e in eps]))
+        records += [_rec(name, "before", i, e) for i, e in enumerate(eps)]
+        episodes[_slug(name) + "-before"] = eps
+    rebuilt = GraphNavigator(graph.n_nodes, cfg.graph.normalisation, alpha=cfg.graph.alpha)
+    rebuilt.update = "episode"
+    navs = {"td": td, "graph (old + new)": graph, "graph (new only)": rebuilt, **extra}  # streams 10, 11, 12, ...
+    pre["graph (new only)"] = pre["graph (old + new)"]
+    after = run.phase(moved, navs, range(st.baseline, st.baseline + st.after), streams=[10 + k for k in range(len(navs))])
+    reacquired = {}
+    for name, eps in after.items():
+        records += [_rec(name, "after", i, e) for i, e in enumerate(eps)]
+        episodes[_slug(name) + "-after"] = eps
+        reacquired[name] = reacquisition([e.moves for e in eps], pre[name], st.window, st.criterion)
+    return ({"pre_move_mean": pre, "episodes_to_reacquire": reacquired, "records": records,
+             "platforms": [[pl.x, pl.y], [moved.platform.x, moved.platform.y]]}, episodes)
+
+
+def reacquisition(moves, pre_mean: float, window: int, criterion: float) -> int | None:
+    """The first episode e (counted from 1) after which ``window`` episodes average at most
+    ``criterion * pre_mean`` moves; None if that never happens."""
+    m = np.asarray(moves, float)
+    if len(m) < window:
+        return None
+    avg = np.convolve(m, np.ones(window) / window, mode="valid")
+    ok = np.flatnonzero(avg <= criterion * pre_mean)
+    return int(ok[0]) + 1 if len(ok) else None
+
+
+def probe_starts(cfg: Config) -> dict[str, tuple[float, float, float]]:
+    """The four probe starts: each wall's middle, ``start.wall_margin`` from it, facing the centre."""
+    W, D, m = cfg.room.width, cfg.room.depth, cfg.start.wall_margin
+    points = {"N": (W / 2, D - m), "E": (W - m, D / 2), "S": (W / 2, m), "W": (m, D / 2)}
+    return {k: (x, y, math.atan2(D / 2 - y, W / 2 - x)) for k, (x, y) in points.items()}
+
+
+def _probe(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td, added: dict):
+    pl = cfg.platform
+    goal = (pl.x, pl.y, pl.radius)
+    removed = cfg.replace(platform={"radius": 1e-6})
+    navs = {"graph": graph, "td": td, "random": RandomNavigator(graph.n_nodes), **_new(added, ("graph", "td", "random"))}
+    for nav in navs.values():
+        nav.learning = False
+    where = probe_starts(cfg)
+    trials = run.phase(removed, navs, range(len(where)), streams=range(len(navs)), starts=list(where.values()),
+                       cap=st.probe_moves)
+    records = []
+    for name, eps in trials.items():
+        for start, ep in zip(where, eps):
+            m = episode_metrics(ep, cfg, goal=goal)
+            records.append({"navigator": name, "start": start, "moves_made": len(ep.actions),
+                            **{key: m[key] for key in ("target_share", "crossings", "proximity", "path_length",
+                                                        "quadrant_NE", "quadrant_NW", "quadrant_SW", "quadrant_SE",
+                                                        "strategy")}})
+    return {"records": records, "former_platform": list(goal)}, trials
+
+
+def _dmp(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td, added: dict):
+    rng = seeds.generator(run.seed, seeds.PROTOCOL, run.protocol, seeds.PLACES)
+    W, D = cfg.room.width, cfg.room.depth
+    places, prev = [], (cfg.platform.x, cfg.platform.y)
+    while len(places) < st.days:
+        x, y = rng.uniform(1.5, W - 1.5), rng.uniform(1.5, D - 1.5)
+        if math.hypot(x - prev[0], y - prev[1]) >= 2.0:
+            places.append((float(x), float(y)))
+            prev = (x, y)
+    navs = {"td": td, "graph": graph, "random": RandomNavigator(graph.n_nodes), **_new(added, ("td", "graph", "random"))}
+    for nav in navs.values():
+        nav.learning = True
+    episodes: dict[str, list] = {name: [] for name in navs}
+    records = []
+    for d, (x, y) in enumerate(places):
+        day = run.phase(cfg.replace(platform={"x": x, "y": y}), navs,
+                        range(d * st.trials, (d + 1) * st.trials), streams=range(len(navs)))
+        for name, eps in day.items():
+            episodes[name] += eps
+            records += [{"navigator": name, "day": d + 1, "trial": t + 1, "platform_x": x, "platform_y": y,
+                         "moves": ep.moves, "success": ep.success} for t, ep in enumerate(eps)]
+    order = {name: k for k, name in enumerate(navs)}
+    records.sort(key=lambda r: order[r["navigator"]])  # navigator by navigator, as the CSV lists them
+    return {"records": records, "places": places}, episodes
+
+
+def _new(added: dict, own: tuple[str, ...]) -> dict:
+    """The added navigators, named ``NAME (added)`` where the protocol runs one of that name itself."""
+    return {(f"{k} (added)" if k in own else k): v for k, v in added.items()}
+
+
+def _rec(name: str, phase: str, i: int, e) -> dict:
+    return {"navigator": name, "phase": phase, "episode": i + 1, "moves": e.moves, "success": e.success}
+
+
+def _slug(name: str) -> str:
+    return name.replace(" (", "-").replace(")", "").replace(" + ", "+").replace(" ", "-")
