@@ -171,8 +171,8 @@ def hull_area(points: np.ndarray) -> float:
 def table1_rows(maps: dict, poses: np.ndarray, vectors: np.ndarray, progress: bool = False,
                 walk: tuple[np.ndarray, np.ndarray] | None = None) -> list[dict]:
     """One Table I row (a dict keyed by ``reports/table1.py``'s ``COLUMNS``) per map of ``maps``, in its order. ``walk``:
-    the vectors before and after random-walk moves (:func:`watermaze_mj.experiments.coverage.walk_vectors`) for the self-transition
-    column (the share of moves that stay in their node; the paper: "about half")."""
+    the vectors before and after random-walk moves (:func:`watermaze_mj.experiments.coverage.walk_vectors`) for
+    the self-transition column (the share of moves that stay in their node; the paper: "about half")."""
     rows = []
     for (r, c), som in tqdm(list(maps.items()), desc="node coverage", unit="map", disable=not progress):
         stay = float((som.winner(walk[0]) == som.winner(walk[1])).mean()) if walk is not None else float("nan")
