@@ -23,6 +23,8 @@ LAYERS = [
     ("perception", "navigation"),
     ("watermaze_mj._gl", "watermaze_mj.errors", "watermaze_mj.config", "watermaze_mj.io", "watermaze_mj.seeds",
      "watermaze_mj.fingerprint", "watermaze_mj.resources", "watermaze_mj.methods", "watermaze_mj.registration"),
+    ("watermaze_mj.infra",),
+    ("watermaze_mj.analysis",),
     ("watermaze_mj.world",),
     ("watermaze_mj.robot", "watermaze_mj.analytic", "watermaze_mj.cameras"),
     ("watermaze_mj.task", "watermaze_mj.maze", "watermaze_mj.steps"),
@@ -128,6 +130,55 @@ def test_package_does_not_import_the_simulator(package):
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == ""
 
+
+
+SIMULATOR = ("mujoco", "watermaze_mj.world", "watermaze_mj.robot", "watermaze_mj.cameras", "watermaze_mj.analytic",
+             "watermaze_mj.maze", "watermaze_mj.task", "watermaze_mj.steps", "watermaze_mj.frames",
+             "watermaze_mj.gym_env", "watermaze_mj.experiments")
+"""What the layers from ``world`` up bring in: the simulator and everything that runs episodes."""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("package", ["watermaze_mj.infra", "watermaze_mj.analysis"])
+def test_infra_and_analysis_never_import_the_maze(package):
+    """Every module of infra/ and analysis/ and every project module they reach, at any depth and
+    counting the imports inside functions, imported in a fresh process, leaves no module of the
+    simulator or of the episode layers in ``sys.modules``."""
+    graph = nx.DiGraph((a, b) for a, b, _, _ in _imports() if a != b)
+    modules = {m for m in MODULES if m == package or m.startswith(package + ".")}
+    reached = sorted(modules.union(*(nx.descendants(graph, m) for m in modules if m in graph)))
+    code = (
+        "import importlib, sys\n"
+        f"for name in {reached!r}: importlib.import_module(name)\n"
+        f"bad = sorted(m for m in sys.modules if any(m == s or m.startswith(s + '.') for s in {SIMULATOR!r}))\n"
+        "print(','.join(bad))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == ""
+
+
+COMMAND_MAY_NOT_IMPORT = ("watermaze_mj.experiments", "watermaze_mj.analysis", "watermaze_mj.reports")
+"""A command parses arguments, chooses the backends and calls a pipeline: the work is the pipelines'."""
+
+
+def test_commands_call_pipelines_and_import_no_experiment_analysis_or_report():
+    bad = [(a, b, line) for a, b, line, _ in _imports() if a.startswith("watermaze_mj.commands")
+           and any(b == m or b.startswith(m + ".") for m in COMMAND_MAY_NOT_IMPORT)]
+    assert bad == []
+
+
+def test_no_command_module_imports_another_command_modules_private_names():
+    private = []
+    for module, path in MODULES.items():
+        if not module.startswith("watermaze_mj.commands"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                source = _targets(module, node, path.name == "__init__.py")
+                private += [(module, node.lineno, a.name) for a in node.names if a.name.startswith("_")
+                            and any(s.startswith("watermaze_mj.commands") and s != module for s in source)]
+    assert private == []
 
 def test_the_leaf_imports_no_module_of_the_project_and_only_numpy_outside_the_standard_library():
     """watermaze_common is the floor: the artifact format and the choice check, for every layer."""

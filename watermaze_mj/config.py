@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import tomllib
 import typing
 from dataclasses import dataclass
@@ -254,6 +255,32 @@ MAX_MAP_SIDE = 100
 """The most rows or columns of a SOFM (10,000 nodes; the paper's largest is 20 x 20)."""
 MAX_INT = 10_000_000
 """The largest count of the deep-RL settings and of the run-level sizes."""
+_SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``"20x20"`` -> ``(20, 20)``; a ValueError names the allowed form ``ROWSxCOLS``."""
+    m = _SIZE_RE.match(text)
+    if not m or int(m[1]) < 1 or int(m[2]) < 1:
+        raise InputError(f"expected ROWSxCOLS with positive integers (e.g. 20x20), got {text!r}")
+    if max(int(m[1]), int(m[2])) > MAX_MAP_SIDE:
+        raise InputError(f"expected ROWSxCOLS of at most {MAX_MAP_SIDE} each (10,000 nodes), got {text!r}")
+    return int(m[1]), int(m[2])
+
+
+def parse_sizes(text: str) -> list[tuple[int, int]]:
+    """``"4x4,8x8"`` -> ``[(4, 4), (8, 8)]``, in the given order, each size once."""
+    try:
+        sizes = [parse_size(part) for part in text.split(",")]
+    except ValueError as exc:
+        if "at most" in str(exc):  # a size too large: say that, not that the list is malformed
+            raise
+        raise InputError("expected a comma-separated list of ROWSxCOLS with positive integers "
+                         f"(e.g. 4x4,8x8), got {text!r}") from None
+    if len(set(sizes)) != len(sizes):
+        raise InputError(f"expected each ROWSxCOLS once, got {text!r}")
+    return sizes
+
 
 @dataclass(frozen=True)
 class RoomConfig:
@@ -543,7 +570,7 @@ class Grid:
         return d
 
 
-# --------------------------------------------------------------------------- the analysis (experiments/metrics.py)
+# --------------------------------------------------------------------------- the analysis (analysis/metrics.py)
 
 
 def _m(doc: str) -> Spec:
@@ -552,7 +579,7 @@ def _m(doc: str) -> Spec:
 
 @dataclass(frozen=True)
 class MetricSettings:
-    """The water-maze measures of a track: ``[metrics]`` (experiments/metrics.py)."""
+    """The water-maze measures of a track: ``[metrics]`` (analysis/metrics.py)."""
 
     dt: Annotated[float, Spec("resampling step for time shares", "s", gt=0)] = 0.05
     heading_distance: Annotated[float, _m("the initial heading is taken this far from the start (a move: 0.5 m)")] = 0.45
@@ -576,7 +603,7 @@ def _r(doc: str) -> Spec:
 
 @dataclass(frozen=True)
 class StrategyRules:
-    """Thresholds of the robot-scaled search-strategy rules: ``[strategy]`` (experiments/metrics.py
+    """Thresholds of the robot-scaled search-strategy rules: ``[strategy]`` (analysis/metrics.py
     ``classify``); lengths in units of the arena's R."""
 
     direct_cse: Annotated[float, Spec("direct path: cumulative search error <=, of R^2 / drive speed", ge=0)] = 0.2
@@ -617,7 +644,7 @@ def _units(doc: str) -> Spec:
 
 @dataclass(frozen=True)
 class PathfinderRules:
-    """jsl-pathfinder 1.5.0's ``defaultParams``: ``[pathfinder]`` (experiments/pathfinder.py); lengths in tool
+    """jsl-pathfinder 1.5.0's ``defaultParams``: ``[pathfinder]`` (analysis/pathfinder.py); lengths in tool
     units, ``*_pct`` in percent (of the radius, of the points or of the lattice cells), angles in degrees."""
 
     ipe_max: Annotated[float, _units("direct path: IPE <=")] = 125.0

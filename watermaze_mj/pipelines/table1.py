@@ -4,7 +4,7 @@ behind ``watermaze table1`` and the table1 stage of ``watermaze reproduce``.
 Steps: the vectors of ``vectors`` random poses (cached as a samples file in the cache folder,
 ``experiments/coverage.py``); one map per size, all trained on one seeded subset of ``train`` of them
 (``experiments/maps.py``); the coverage statistics of each map and the self-transitions of a random
-walk (``experiments/coverage.py``); ``table1.csv`` and ``table1.md`` (``reports/table1.py``); the
+walk (``analysis/coverage.py``); ``table1.csv`` and ``table1.md`` (``reports/table1.py``); the
 figures of the :data:`FIGURE_MAPS` (trained like the others if not among the sizes;
 ``reports/sofm_figures.py``); last ``table1.json``, the record of :func:`inputs` and the rows.
 
@@ -26,12 +26,13 @@ from perception.sofm import FORMAT_VERSION as SOFM_VERSION
 from .. import io
 from ..config import Config
 from ..errors import warn
-from ..experiments.coverage import WALK_MOVES, cached_samples, table1_rows, walk_vectors
+from ..analysis.coverage import falls_with_size, table1_rows
+from ..experiments.coverage import WALK_MOVES, cached_samples, walk_vectors
 from ..experiments.maps import train_maps
 from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
 from ..fingerprint import digest, first_difference, world
 from ..reports.sofm_figures import table1_figures
-from ..reports.table1 import write_table1
+from ..reports.table1 import table1_markdown, write_table1
 
 RECORD = "table1.json"
 FORMAT, VERSION = "watermaze-mj table1", 1
@@ -70,6 +71,15 @@ class Table1:
     reused: bool
     vectors_file: Path | None = None  # the cached samples file (None when reused)
     seconds: dict[str, float] = field(default_factory=dict)  # vectors, training, coverage, figures
+
+    @property
+    def markdown(self) -> str:
+        """The table as ``table1.md`` holds it."""
+        return table1_markdown(self.rows)
+
+    def falls(self, key: str) -> bool:
+        """Whether ``key`` strictly falls from each map to the next larger one (the paper's claim)."""
+        return falls_with_size(self.rows, key)
 
 
 def inputs(cfg: Config, st: Table1Settings) -> dict:
