@@ -32,8 +32,8 @@ def tiny_cfg():
 
 
 def run_tiny(out, **kw):
-    return reproduce(tiny_cfg(), TINY, out, seeds=2, backends=FAST, workers=2, progress=False,
-                     **{"video": False, "table1": False, **kw})
+    return reproduce(tiny_cfg(), TINY, out, backends=FAST, workers=2, progress=False,
+                     **{"seeds": 2, "video": False, "table1": False, **kw})
 
 
 @pytest.fixture(scope="session")
@@ -114,9 +114,13 @@ def test_a_run_interrupted_by_sigint_and_then_by_sigkill_resumes_to_the_same_csv
 
 @pytest.mark.slow
 def test_ray_gives_the_same_results_as_the_local_pool(clean, tmp_path, ray_cluster):
+    """Seed 0 alone on Ray gives the clean two-seed local run's seed-0 rows, byte for byte: the same
+    results on Ray, and a seed's results independent of how many seeds run (each has its own streams)."""
     out = tmp_path / "ray"
-    run_tiny(out, executor="ray")
-    assert (out / "fig6.csv").read_text() == (clean / "fig6.csv").read_text()
+    run_tiny(out, executor="ray", seeds=1)
+    lines = (clean / "fig6.csv").read_text().splitlines()
+    seed0 = [lines[0]] + [r for r in lines[1:] if r.split(",")[2] == "0"]
+    assert len(seed0) > 10 and (out / "fig6.csv").read_text().splitlines() == seed0
 
 
 def test_bad_choices_name_the_argument(tmp_path):
