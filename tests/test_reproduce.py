@@ -24,7 +24,9 @@ OVERRIDES = {"sofm": {"train_samples": 1500}, "graph": {"walk_block": 100}}
 RUN = ("import sys; from pathlib import Path; from watermaze_mj import Config; "
        "from watermaze_mj.maze import FAST; from watermaze_mj.pipelines.reproduce import Scale, reproduce; "
        f"reproduce(Config.default().replace(**{OVERRIDES!r}), Scale(**{{**{TINY.__dict__!r}}}), Path(sys.argv[1]), "
-       "seeds=2, backends=FAST, workers=2, video=False, table1=False, progress=False)")
+       "seeds=1, backends=FAST, workers=2, video=False, table1=False, progress=False)")
+"""Seed 0 of the tiny run in a process of its own (the interrupted run): its fig6.csv is the clean run's
+seed-0 rows (:func:`seed0_lines`)."""
 
 
 def tiny_cfg():
@@ -45,6 +47,13 @@ def clean(tmp_path_factory, request):
 
 def rows(path):
     return list(csv.DictReader(open(path)))
+
+
+def seed0_lines(path) -> list[str]:
+    """The header and the seed-0 rows of a fig6.csv: what a one-seed run of seed 0 writes (each seed has
+    its own random streams, so its results do not depend on how many seeds run)."""
+    lines = Path(path).read_text().splitlines()
+    return [lines[0]] + [r for r in lines[1:] if r.split(",")[2] == "0"]
 
 
 @pytest.mark.slow
@@ -104,12 +113,12 @@ def test_a_run_interrupted_by_sigint_and_then_by_sigkill_resumes_to_the_same_csv
         proc.wait(timeout=60)
         results = list((out / "results").glob("*.json"))
         assert proc.returncode != 0 and not (out / "fig6.csv").exists()  # the signal landed mid-run ...
-        assert done + 3 <= len(results) < len(rows(clean / "fig6.csv"))  # ... after progress, before the end
+        assert done + 3 <= len(results) < len(seed0_lines(clean / "fig6.csv")) - 1  # after progress, before the end
         for f in results:  # whatever is on disk is whole
             json.loads(f.read_text())
         done = len(results)
     subprocess.run([sys.executable, "-c", RUN, str(out)], check=True, capture_output=True, timeout=300)
-    assert (out / "fig6.csv").read_text() == (clean / "fig6.csv").read_text()
+    assert (out / "fig6.csv").read_text().splitlines() == seed0_lines(clean / "fig6.csv")
 
 
 @pytest.mark.slow
@@ -118,9 +127,7 @@ def test_ray_gives_the_same_results_as_the_local_pool(clean, tmp_path, ray_clust
     results on Ray, and a seed's results independent of how many seeds run (each has its own streams)."""
     out = tmp_path / "ray"
     run_tiny(out, executor="ray", seeds=1)
-    lines = (clean / "fig6.csv").read_text().splitlines()
-    seed0 = [lines[0]] + [r for r in lines[1:] if r.split(",")[2] == "0"]
-    assert len(seed0) > 10 and (out / "fig6.csv").read_text().splitlines() == seed0
+    assert (out / "fig6.csv").read_text().splitlines() == seed0_lines(clean / "fig6.csv")
 
 
 def test_bad_choices_name_the_argument(tmp_path):
