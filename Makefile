@@ -5,23 +5,28 @@ PY := $(VENV)/bin/python
 OUT ?= out
 BASE := $(VENV)/.installed-base
 FULL := $(VENV)/.installed-full
+PY_ENV := env -u PYTHONDONTWRITEBYTECODE
 
 .PHONY: run test test-fast bench bench-all setup system-deps clean
 
 # `make run` needs the package alone; `make test` and `make bench` add the dev, bench, ray and rl extras
 # (rl: Stable-Baselines3 and torch, for the deep-RL baselines). Each is one pip call (one resolution, one
-# build of the editable package); the full install holds the base, so it marks both done. (Not
-# --no-compile: where PYTHONDONTWRITEBYTECODE is set, every process would compile what it imports.)
+# build of the editable package); the full install holds the base, so it marks both done. --no-compile:
+# pip does not compile the ~20,000 modules it installs (torch's most of them; the full install 88 s ->
+# 40 s), Python compiles and caches each module on its first import instead: `make run` and `make test`
+# let it write its caches (PY_ENV: PYTHONDONTWRITEBYTECODE unset, where a machine sets it), else every
+# process would compile what it imports, and tests/conftest.py compiles what the tests import once
+# before the workers start.
 $(BASE): pyproject.toml
 	@$(MAKE) --no-print-directory system-deps
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet -e .
+	$(PY) -m pip install --quiet --no-compile -e .
 	touch $(BASE)
 
 $(FULL): pyproject.toml
 	@$(MAKE) --no-print-directory system-deps
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet -e '.[dev,bench,ray,rl]'
+	$(PY) -m pip install --quiet --no-compile -e '.[dev,bench,ray,rl]'
 	touch $(BASE) $(FULL)
 
 setup: $(FULL)
@@ -36,27 +41,24 @@ system-deps:
 	fi
 
 run: $(BASE)
-	$(VENV)/bin/watermaze reproduce --scale quick --out $(OUT)
+	$(PY_ENV) $(VENV)/bin/watermaze reproduce --scale quick --out $(OUT)
 
 # `make test`: every test, on two xdist workers (tests/conftest.py compiles the numba kernels before they
-# start); `make test-fast`: the edit loop, without the tests marked slow (pyproject.toml). Both let Python
-# cache what it compiles (PYTHONDONTWRITEBYTECODE unset, where a machine sets it): else each worker and
-# each of the ~30 subprocesses of the suite compiles the project again, and pytest rewrites every test
-# module again (collection 9.1 s -> 4.5 s a process; docs/speed.md).
-TEST_ENV := env -u PYTHONDONTWRITEBYTECODE
-
+# start); `make test-fast`: the edit loop, without the tests marked slow (pyproject.toml). With the
+# caches written, pytest also rewrites each test module once, not once per worker and run (collection
+# 9.1 s -> 4.5 s a process).
 test: $(FULL)
-	$(TEST_ENV) $(PY) -m pytest -n 2 --dist loadgroup tests
+	$(PY_ENV) $(PY) -m pytest -n 2 --dist loadgroup tests
 
 test-fast: $(FULL)
-	$(TEST_ENV) $(PY) -m pytest -n 2 --dist loadgroup -m "not slow" tests
+	$(PY_ENV) $(PY) -m pytest -n 2 --dist loadgroup -m "not slow" tests
 
 # `make bench`: the table of every stage beside its limit (docs/benchmarks.md); `make bench-all`: every benchmark.
 bench: $(FULL)
-	$(PY) benchmarks/bench_table.py
+	$(PY_ENV) $(PY) benchmarks/bench_table.py
 
 bench-all: $(FULL)
-	for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+	for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY_ENV) $(PY) $$b || exit 1; done
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache

@@ -8,6 +8,8 @@ each) when both first call them together. Tests that take more than about a seco
 ``@pytest.mark.slow``: ``make test-fast`` leaves them out, ``make test`` runs them all."""
 
 import fcntl
+import importlib
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -50,8 +52,39 @@ def compile_kernels(part: str) -> None:
         x, y, h = (np.ascontiguousarray(poses[:, i]) for i in range(3))
         moves.ranges(x, y, h)
         moves.ranges_fast(x, y, h)
+    elif part == "imports":
+        import pkgutil
+
+        for name in HEAVY_IMPORTS:
+            importlib.import_module(name)
+        for package in PROJECT:  # and every module of the project's own packages
+            root = importlib.import_module(package)
+            for info in pkgutil.walk_packages(root.__path__, f"{package}."):
+                importlib.import_module(info.name)
     else:
-        raise ValueError(f"unknown part {part!r}; choose from 'camera', 'drive'")
+        raise ValueError(f"unknown part {part!r}; choose from 'camera', 'drive', 'imports'")
+
+
+HEAVY_IMPORTS = ("numpy", "scipy.stats", "scipy.spatial", "numba", "mujoco", "cv2", "networkx", "gymnasium",
+                 "matplotlib.pyplot", "imageio", "hypothesis", "torch", "stable_baselines3", "ray")
+"""The third-party packages the tests import that take longest to compile: ``make`` installs with
+``pip --no-compile`` (less than half the install's time: torch alone holds thousands of modules), so
+each module is compiled on its first import; once, here, rather than by both workers and the test
+subprocesses at the same time."""
+PROJECT = ("watermaze_common", "perception", "navigation", "watermaze_mj")
+
+
+def _uncompiled() -> bool:
+    """Whether a package of :data:`HEAVY_IMPORTS` has no bytecode cached yet (the first run after an
+    install; nothing to do where bytecode is not written)."""
+    if sys.dont_write_bytecode:
+        return False
+    for name in HEAVY_IMPORTS:
+        spec = importlib.util.find_spec(name.partition(".")[0])
+        if spec is not None and spec.origin and spec.origin.endswith(".py"):
+            if not Path(importlib.util.cache_from_source(spec.origin)).exists():
+                return True
+    return False
 
 
 def pytest_configure(config):
@@ -67,7 +100,7 @@ def pytest_configure(config):
     code = "import sys; sys.path.insert(0, sys.argv[1]); import conftest; conftest.compile_kernels(sys.argv[2])"
     procs = [subprocess.Popen([sys.executable, "-c", code, str(Path(__file__).parent), part], env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-             for part in ("camera", "drive")]
+             for part in ("camera", "drive", *(("imports",) if _uncompiled() else ()))]
     for proc in procs:
         _, err = proc.communicate(timeout=600)
         if proc.returncode != 0:
