@@ -18,6 +18,8 @@ from watermaze_mj.maze import FAST
 from watermaze_mj.pipelines.reproduce import Scale, reproduce
 from watermaze_mj.reports.fig6 import read_fig6_csv
 
+from conftest import made_once
+
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "least_tried"
 CFG = Config.default().replace(sofm={"rows": 4, "cols": 4, "train_samples": 300}, graph={"walk_block": 50})
@@ -25,18 +27,21 @@ TINY = Scale(sizes=(0, 60), episodes=4, table1_vectors=200, table1_sizes=((3, 3)
 FAST_ARGS = ["--sim", "kinematic", "--camera", "analytic"]
 
 
-@pytest.fixture(scope="module")
-def everything(tmp_path_factory):
-    """One tiny reproduction of every registered learner (the deep-RL ones included)."""
-    out = tmp_path_factory.mktemp("every-method")
-    summary = reproduce(CFG, TINY, out, backends=FAST, workers=1, video=False, table1=False, progress=False,
-                        methods=registry.names(learners=True))
-    return out, summary
+def _reproduce_every_method(out: Path) -> None:
+    reproduce(CFG, TINY, out, backends=FAST, workers=1, video=False, table1=False, progress=False,
+              methods=registry.names(learners=True))
+
+
+@pytest.fixture(scope="session")
+def everything(tmp_path_factory, request):
+    """One tiny reproduction of every registered learner (the deep-RL ones included), made once for
+    both xdist workers (conftest.made_once); the tests read it and write elsewhere."""
+    return made_once(tmp_path_factory, request, "every-method", _reproduce_every_method)
 
 
 @pytest.mark.slow
 def test_every_registered_method_has_a_fig6_point_a_report_row_and_a_figure_label(everything):
-    out, _ = everything
+    out = everything
     rows = read_fig6_csv(out / "fig6.csv")
     learners = registry.names(learners=True)
     assert {(r["method"], r["training_size"]) for r in rows} == \
@@ -51,7 +56,7 @@ def test_every_registered_method_has_a_fig6_point_a_report_row_and_a_figure_labe
 @pytest.mark.slow
 @pytest.mark.parametrize("name", registry.names())
 def test_evaluate_and_video_run_every_registered_method_from_the_files_it_needs(name, everything, tmp_path, capsys):
-    out, _ = everything
+    out = everything
     seed_dir, m = out / "seed-0", registry.get(name)
     files = {"transitions": ["--transitions", str(seed_dir / "transitions.npz")],
              "td": ["--load", str(seed_dir / "td" / "td-60.npz")],
