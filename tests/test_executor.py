@@ -75,5 +75,7 @@ def test_a_failed_task_ends_the_running_ones_at_once(tmp_path):
     t0 = time.perf_counter()
     with pytest.raises(FileNotFoundError):
         run_tasks(tasks, executor="local", workers=2, progress=False)
+    while mp.active_children() and time.perf_counter() - t0 < 30:  # a terminated worker may take a moment
+        time.sleep(0.05)  # to exit on a loaded machine; the 60 s task is what must not be waited for
     assert mp.active_children() == [] and time.perf_counter() - t0 < 30
     assert not Path(slow).exists()
