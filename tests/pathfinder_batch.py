@@ -13,10 +13,23 @@ import io
 import json
 import shutil
 import sys
+import types
+
+
+def stand_in_for_pkg_resources() -> None:
+    """jsl-pathfinder 1.5.0's ``appTrial.py`` imports ``pkg_resources`` and never uses it; setuptools 81
+    removed ``pkg_resources``, and torch (the ``[rl]`` extra: ``setuptools>=77.0.3``) pulls in the newest
+    setuptools when that extra is installed after ``[dev]``. Where the import fails, an empty module
+    stands in, so that the extras install in any order (tests/test_pathfinder.py)."""
+    try:
+        import pkg_resources  # noqa: F401
+    except ImportError:
+        sys.modules["pkg_resources"] = types.ModuleType("pkg_resources")
 
 
 def main(tracks: str, sidecar: str, out: str) -> None:
     enter = json.load(open(sidecar))["enter"]
+    stand_in_for_pkg_resources()
     with contextlib.redirect_stdout(io.StringIO()):
         import SearchStrategyAnalysis.Pathfinder as pf
     pf.open_file = lambda filename: None  # it would call xdg-open on the results

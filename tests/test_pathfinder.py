@@ -369,3 +369,17 @@ def test_the_pathfinder_rule_set_agrees_with_jsl_pathfinder_on_300_exported_epis
     agree = sum(a == b for a, b in pairs) / len(pairs)
     assert agree >= 0.9, table
     assert not off[:5], off[:5]  # every measure as the tool rounds it (2 decimals)
+
+
+@pytest.mark.slow
+def test_pathfinder_imports_where_setuptools_has_no_pkg_resources():
+    """setuptools 81 removed pkg_resources, which jsl-pathfinder imports (unused); the harness's stand-in
+    lets it import all the same, whatever setuptools the extras' install order left (tests/pathfinder_batch.py)."""
+    if importlib.util.find_spec("SearchStrategyAnalysis") is None:
+        pytest.skip("jsl-pathfinder==1.5.0 (the dev extra) is not installed")
+    code = ("import sys; sys.modules['pkg_resources'] = None; sys.path.insert(0, sys.argv[1]); "  # None: the import fails
+            "import pathfinder_batch; pathfinder_batch.stand_in_for_pkg_resources(); "
+            "import SearchStrategyAnalysis.appTrial; print('imported')")
+    r = subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "imported", r.stderr[-2000:]
