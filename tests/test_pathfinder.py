@@ -144,13 +144,16 @@ def test_the_rtrack_export_writes_raw_csv_tracks_an_arena_and_an_experiment_shee
     rows = _rows(tmp_path / "tracks" / "episode-0000.csv")
     assert list(rows[0]) == ["Time", "X", "Y"]
     assert [float(r["Time"]) for r in rows] == (np.arange(13) / 10.0).tolist()
-    assert (tmp_path / "arena.txt").read_text().splitlines() == [
-        "type = mwm", "time.units = s", "trial.length = 2", "arena.bounds = circle 0 0 150.0",
-        "goal = circle 74.31 59.45 23.78"]
+    t, X, Y = tool_track(ep, CFG)  # Rtrack's tracks are the same path in cm (tests/test_hostile_exports.py)
+    np.testing.assert_allclose([float(r["X"]) for r in rows], X / S * 100, atol=1e-9)
+    np.testing.assert_allclose([float(r["Y"]) for r in rows], Y / S * 100, atol=1e-9)
+    assert (tmp_path / "arena.txt").read_text().splitlines() == [  # the circle through the corners, cm
+        "type = mwm", "time.units = s", "trial.length = 2", "arena.bounds = circle 0 0 643.0",
+        "goal = circle 250.0 200.0 80.0"]
     assert _rows(tmp_path / "experiment.csv") == [
         {"_TrackID": "episode-0000", "_TargetID": "robot", "_Day": "1", "_Trial": "1", "_Arena": "arena.txt",
          "_TrackFile": "tracks/episode-0000.csv", "_TrackFileFormat": "raw.csv"}]
-    assert side["goal"] == [74.31, 59.45] and side["trial_length_s"] == 2
+    assert side["goal"] == [250.0, 200.0] and side["trial_length_s"] == 2 and side["units"] == "cm"
     with pytest.raises(ValueError, match="unknown export format 'ethovision'; choose from 'pathfinder', 'rtrack'"):
         export([ep], CFG, "ethovision", tmp_path)
 

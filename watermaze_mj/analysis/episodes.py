@@ -120,7 +120,12 @@ def read_episodes_csv(path: Path) -> dict[str, np.ndarray]:
 
 def episodes_from_csv(path: Path, max_moves: int = 50) -> list[Episode]:
     """The episodes of a trajectory CSV (``truncated`` is not stored: False)."""
-    a = read_episodes_csv(path)
+    return episodes_from_columns(read_episodes_csv(path), max_moves)
+
+
+def episodes_from_columns(a: dict[str, np.ndarray], max_moves: int = 50) -> list[Episode]:
+    """The episodes of a trajectory CSV's columns (:func:`read_episodes_csv`), in the order of their
+    ``episode`` values (``np.unique``), each's rows in the order of ``step``."""
     out = []
     for e in np.unique(a["episode"]):
         rows = np.flatnonzero(a["episode"] == e)
