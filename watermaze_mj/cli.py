@@ -25,6 +25,7 @@ from typing import Callable, Sequence
 
 from navigation.errors import NavigatorError
 from perception.errors import PerceptionError
+from watermaze_common.checks import QUOTE_CHARS, listed, shown
 
 from ._gl import GLError
 from .commands import COMMANDS, UsageError, common_arguments
@@ -61,6 +62,18 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # one line, not usage + error
         raise UsageError(f"{self.prog}: {message}")
+
+    def parse_args(self, args=None, namespace=None):  # argparse's, quoting at most ~80 characters of the rest
+        parsed, rest = self.parse_known_args(args, namespace)
+        if rest:
+            words = " ".join(rest)
+            self.error(f"unrecognized arguments: {words if len(words) <= QUOTE_CHARS else shown(words)}")
+        return parsed
+
+    def _check_value(self, action, value):  # argparse's check, quoting at most ~80 characters of the value
+        if action.choices is not None and value not in action.choices:
+            raise argparse.ArgumentError(action, f"invalid choice: {shown(value)} "
+                                                 f"(choose from {listed(action.choices)})")
 
 
 class _Version(argparse.Action):
@@ -112,8 +125,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
+MAX_LINE = 1000
+"""The longest error line printed: every message quotes at most ~80 characters of a value
+(``watermaze_common.checks.shown``); this bounds one that does not (argparse's own)."""
+
+
 def _say(message) -> None:
     text = str(message).splitlines()[0] if str(message) else type(message).__name__
+    if len(text) > MAX_LINE:
+        text = f"{text[:MAX_LINE]}... ({len(text):,} characters)"
     print(text if text.startswith("watermaze") else f"watermaze: error: {text}", file=sys.stderr)
 
 

@@ -23,7 +23,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-import tomllib
 import typing
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,7 +32,7 @@ DEFAULT_PATH = Path(__file__).with_name("default.toml")
 
 from perception.blobs import SegmentParams  # the [segment] section (its fields' metadata read here)
 from perception.colours import BINS_PER_COLOUR  # the most panels a colour may have
-from watermaze_common import checks
+from watermaze_common import checks, limits
 from . import methods as registry
 from .errors import InputError
 
@@ -126,7 +125,7 @@ def _error(message: str, key: str, problem: str = "") -> ConfigError:
 
 
 def _fail(key: str, problem: str) -> typing.NoReturn:
-    raise _error(f"config key {key!r} {problem}", key, problem)
+    raise _error(f"config key {checks.shown(key)} {problem}", key, problem)
 
 
 def _split(hint: Any) -> tuple[Any, Spec | None]:
@@ -148,14 +147,14 @@ def check(spec: Spec, value: Any, key: str, integer: bool) -> None:
         n = len(value)
         if ((spec.length is not None and n != spec.length) or (spec.min_len is not None and n < spec.min_len)
                 or (spec.max_len is not None and n > spec.max_len)):
-            _fail(key, f"must list {spec.count()}{_why(spec)}, got {_plain(value)}")
+            _fail(key, f"must list {spec.count()}{_why(spec)}, got {checks.shown(_plain(value))}")
         for i, v in enumerate(value):
             check(dataclasses.replace(spec, length=None, min_len=None, max_len=None), v, f"{key}[{i}]", integer)
         return
     if spec.choices and value not in spec.choices:
-        _fail(key, f"is {value!r}; choose from {checks.listed(spec.choices)}")
+        _fail(key, f"is {checks.shown(value)}; choose from {checks.listed(spec.choices)}")
     if isinstance(value, (int, float)) and not isinstance(value, bool) and spec.outside(value):
-        _fail(key, f"must be {spec.allowed(integer)}{_why(spec)}, got {value!r}")
+        _fail(key, f"must be {spec.allowed(integer)}{_why(spec)}, got {checks.shown(value)}")
 
 
 def check_fields(obj: Any, where: str) -> None:
@@ -177,12 +176,12 @@ def _build(cls: type, data: Any, where: str) -> Any:
     """``cls`` from a table: every key known, each converted and checked; a field with a default may be
     left out (a dataclass field's default is merged under what the table gives)."""
     if not isinstance(data, Mapping):
-        raise _error(f"[{where}] must be a table, got {data!r}", where)
+        raise _error(f"[{where}] must be a table, got {checks.shown(data)}", where)
     fields = {f.name: f for f in dataclasses.fields(cls)}
     for key in data:
         if key not in fields:
-            raise _error(f"unknown config key {_join(where, key)!r}; allowed keys here: {', '.join(fields)}",
-                         _join(where, key))
+            raise _error(f"unknown config key {checks.shown(_join(where, key))}; allowed keys here: "
+                         f"{', '.join(fields)}", _join(where, key))
     values = {}
     for name, f in fields.items():
         key, hint = _join(where, name), _hints(cls)[name]
@@ -192,7 +191,7 @@ def _build(cls: type, data: Any, where: str) -> Any:
                 value = deep_merge(to_dict(f.default), value)
             values[name] = _convert(hint, value, key)
         elif f.default is dataclasses.MISSING:
-            raise _error(f"missing config key {key!r}", key)
+            raise _error(f"missing config key {checks.shown(key)}", key)
     return cls(**values)
 
 
@@ -204,9 +203,9 @@ def _convert(hint: Any, value: Any, key: str) -> Any:
     if typing.get_origin(base) is tuple:
         args = typing.get_args(base)
         if not isinstance(value, (list, tuple)):
-            _fail(key, f"must be a list, got {value!r}")
+            _fail(key, f"must be a list, got {checks.shown(value)}")
         if Ellipsis not in args and len(value) != len(args):
-            _fail(key, f"must list {len(args)} values, got {_plain(value)}")
+            _fail(key, f"must list {len(args)} values, got {checks.shown(_plain(value))}")
         out = tuple(_convert(args[0], v, f"{key}[{i}]") for i, v in enumerate(value))
     else:
         out = _scalar(base, value, key)
@@ -218,19 +217,19 @@ def _convert(hint: Any, value: Any, key: str) -> Any:
 def _scalar(hint: type, value: Any, key: str) -> Any:
     if hint is bool:
         if not isinstance(value, bool):
-            _fail(key, f"must be true or false, got {value!r}")
+            _fail(key, f"must be true or false, got {checks.shown(value)}")
         return value
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            _fail(key, f"must be a finite number, got {value!r}")
+            _fail(key, f"must be a finite number, got {checks.shown(value)}")
         return float(value)
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            _fail(key, f"must be an integer, got {value!r}")
+            _fail(key, f"must be an integer, got {checks.shown(value)}")
         return value
     if hint is str:
         if not isinstance(value, str):
-            _fail(key, f"must be a string, got {value!r}")
+            _fail(key, f"must be a string, got {checks.shown(value)}")
         return value
     raise TypeError(f"unsupported config type {hint}")
 
@@ -262,9 +261,9 @@ def parse_size(text: str) -> tuple[int, int]:
     """``"20x20"`` -> ``(20, 20)``; a ValueError names the allowed form ``ROWSxCOLS``."""
     m = _SIZE_RE.match(text)
     if not m or int(m[1]) < 1 or int(m[2]) < 1:
-        raise InputError(f"expected ROWSxCOLS with positive integers (e.g. 20x20), got {text!r}")
+        raise InputError(f"expected ROWSxCOLS with positive integers (e.g. 20x20), got {checks.shown(text)}")
     if max(int(m[1]), int(m[2])) > MAX_MAP_SIDE:
-        raise InputError(f"expected ROWSxCOLS of at most {MAX_MAP_SIDE} each (10,000 nodes), got {text!r}")
+        raise InputError(f"expected ROWSxCOLS of at most {MAX_MAP_SIDE} each (10,000 nodes), got {checks.shown(text)}")
     return int(m[1]), int(m[2])
 
 
@@ -276,9 +275,9 @@ def parse_sizes(text: str) -> list[tuple[int, int]]:
         if "at most" in str(exc):  # a size too large: say that, not that the list is malformed
             raise
         raise InputError("expected a comma-separated list of ROWSxCOLS with positive integers "
-                         f"(e.g. 4x4,8x8), got {text!r}") from None
+                         f"(e.g. 4x4,8x8), got {checks.shown(text)}") from None
     if len(set(sizes)) != len(sizes):
-        raise InputError(f"expected each ROWSxCOLS once, got {text!r}")
+        raise InputError(f"expected each ROWSxCOLS once, got {checks.shown(text)}")
     return sizes
 
 
@@ -744,19 +743,31 @@ def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | N
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
+    """The TOML file ``path``, read whole only if it is at most ``limits.MAX_TOML_BYTES`` and parsed only if
+    it nests at most ``limits.MAX_TOML_DEPTH`` deep (watermaze_common/limits.py); else one ConfigError."""
+    what = f"config file {str(path)!r}"
     try:
         with open(path, "rb") as fh:
-            return tomllib.load(fh)
+            raw = fh.read(limits.MAX_TOML_BYTES + 1)
     except FileNotFoundError:
-        raise ConfigError(f"config file {str(path)!r} does not exist") from None
+        raise ConfigError(f"{what} does not exist") from None
     except IsADirectoryError:
-        raise ConfigError(f"config file {str(path)!r} is a folder, not a TOML file") from None
+        raise ConfigError(f"{what} is a folder, not a TOML file") from None
     except OSError as exc:
-        raise ConfigError(f"config file {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+        raise ConfigError(f"{what} cannot be read: {exc.strerror or exc}") from None
+    if len(raw) > limits.MAX_TOML_BYTES:
+        raise ConfigError(f"{what} is larger than {limits.MAX_TOML_BYTES:,} bytes (1 MiB), the most a config "
+                          "file may be")
+    try:
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
-        raise ConfigError(f"config file {str(path)!r} is not text (TOML is UTF-8)") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {' '.join(str(exc).split())}") from None
+        raise ConfigError(f"{what} is not text (TOML is UTF-8)") from None
+    try:
+        return limits.parse_toml(text, what, ConfigError)
+    except ConfigError:
+        raise
+    except ValueError as exc:  # TOMLDecodeError, or an integer too long to convert
+        raise ConfigError(f"{what} is not valid TOML: {' '.join(str(exc).split())}") from None
 
 
 def deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:

@@ -17,10 +17,12 @@ import argparse
 import importlib
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
+
+from watermaze_common import limits
+from watermaze_common.checks import shown
 
 from ..errors import InputError
 
@@ -110,7 +112,7 @@ def _int_from(low: int, words: str):
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {words}, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"expected {words}, got {shown(text)}") from None
         if value < low:
             raise argparse.ArgumentTypeError(f"expected {words}, got {value}")
         return value
@@ -126,9 +128,9 @@ def finite(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected a number, got {shown(text)}") from None
     if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {shown(text)}")
     return value
 
 
@@ -150,7 +152,7 @@ def positive(text: str) -> float:
     """argparse type: a finite number > 0."""
     value = finite(text)
     if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {shown(text)}")
     return value
 
 
@@ -172,10 +174,10 @@ def setting(text: str) -> tuple[str, object]:
     key, sep, raw = text.partition("=")
     key = key.strip()
     if not sep or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)+", key):
-        raise argparse.ArgumentTypeError(f"expected SECTION.KEY=VALUE (e.g. td.lam=0), got {text!r}")
-    try:
-        value = tomllib.loads(f"v = {raw.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
+        raise argparse.ArgumentTypeError(f"expected SECTION.KEY=VALUE (e.g. td.lam=0), got {shown(text)}")
+    try:  # bounded as a config file is (watermaze_common/limits.py): no RecursionError, no huge value
+        value = limits.parse_toml(f"v = {raw.strip()}", f"the value of {shown(key)}", argparse.ArgumentTypeError)["v"]
+    except ValueError:  # not TOML (or an integer too long to convert): a string
         value = raw.strip()
     return key, value
 
@@ -191,7 +193,7 @@ def load_cfg(args) -> Config:
         for part in path:
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
-                raise UsageError(f"--set {key}: {part!r} is set as a value and as a table")
+                raise UsageError(f"--set {shown(key)}: {shown(part)} is set as a value and as a table")
         node[last] = value
     return load_config(args.config, overrides or None)
 
