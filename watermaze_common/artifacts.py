@@ -18,7 +18,9 @@ Artifacts
 
     :func:`read_artifact` does every check of a file in one place: that it exists, is a
     file, can be read, is an npz, has a well-formed header of the expected format and
-    version, and holds the arrays named, each of the shape, dtype and range its
+    version within the bounds of :mod:`watermaze_common.limits` (its size read from the
+    archive's directory before it is loaded, its depth before it is parsed), and holds the
+    arrays named, each of the shape, dtype and range its
     :class:`Array` says (shapes may name the header's integers: ``("n", 3)``). Every
     problem is one line of the caller's error class naming the file.
 
@@ -36,6 +38,8 @@ from pathlib import Path
 from typing import IO, Any, Callable, Mapping
 
 import numpy as np
+
+from watermaze_common import limits
 
 HEADER_KEY = "meta"
 """The npz entry that holds the JSON header."""
@@ -135,6 +139,7 @@ def _open(name: str, what: str, error: type[Exception], keys: Callable[[list[str
     """The entries ``keys(files)`` of the npz ``name``, as arrays; one ``error`` line if it cannot be read."""
     if os.path.isdir(name):
         raise error(f"{what} {name!r} is a folder, not a file")
+    problem = None
     try:
         with open(name, "rb") as fh:  # ours to close, whatever np.load raises
             loaded = np.load(fh, allow_pickle=False)
@@ -142,7 +147,9 @@ def _open(name: str, what: str, error: type[Exception], keys: Callable[[list[str
                 loaded = None  # a plain .npy
             else:
                 with loaded:
-                    data = {k: loaded[k] for k in keys(list(loaded.files))}
+                    files = list(loaded.files)
+                    problem = _header_size_problem(name, what, loaded, _header_key(files))
+                    data = {} if problem else {k: loaded[k] for k in keys(files)}
     except FileNotFoundError:
         raise error(f"{what} {name!r} does not exist") from None
     except PermissionError:
@@ -152,11 +159,33 @@ def _open(name: str, what: str, error: type[Exception], keys: Callable[[list[str
                     f"({_one_line(exc)})") from None
     if loaded is None:
         raise error(f"{name!r} is not a {what}: not an .npz archive")
+    if problem:
+        raise error(problem)
     return data
 
 
 def _header_key(files: list[str]) -> str | None:
     return next((k for k in (HEADER_KEY, *LEGACY_HEADER_KEYS) if k in files), None)
+
+
+_NPY_OVERHEAD = 4096
+"""More than the bytes of an .npy file's own header (its magic, dtype and shape): what a header entry may
+hold beyond its characters."""
+
+
+def _header_size_problem(name: str, what: str, loaded: np.lib.npyio.NpzFile, key: str | None) -> str | None:
+    """Why the header entry ``key`` of the open npz ``loaded`` is too large to load (None: it is not):
+    over ``limits.MAX_HEADER_CHARS`` characters (4 bytes each), read from the archive's directory before
+    the entry is loaded. That is the size the zip member gives when read (``zipfile`` never gives more),
+    not what it takes on disk (a string of 50 M equal characters compresses to 200 kB)."""
+    if key is None:
+        return None
+    member = key if key in loaded.zip.namelist() else f"{key}.npy"
+    size = loaded.zip.getinfo(member).file_size
+    if size <= 4 * limits.MAX_HEADER_CHARS + _NPY_OVERHEAD:
+        return None
+    return (f"{what} {name!r} has a header of {size:,} bytes (about {size // 4:,} characters); at most "
+            f"{limits.MAX_HEADER_CHARS:,} characters are allowed: a damaged or foreign file")
 
 
 def _parse_header(name: str, what: str, raw: np.ndarray | None, error: type[Exception]) -> dict:
@@ -166,7 +195,7 @@ def _parse_header(name: str, what: str, raw: np.ndarray | None, error: type[Exce
     if raw.shape != () or raw.dtype.kind != "U":
         raise error(f"{what} {name!r} has a malformed header: not a 0-d unicode array holding JSON")
     try:
-        header = json.loads(str(raw))
+        header = limits.parse_json(str(raw), f"{what} {name!r}: its header", error)
     except json.JSONDecodeError as exc:
         raise error(f"{what} {name!r} has a corrupt header ({exc})") from None
     if not isinstance(header, dict):
