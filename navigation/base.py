@@ -37,6 +37,10 @@ N_ACTIONS: int = 5
 
 ACTION_NAMES: tuple[str, ...] = ("hard left", "left", "forward", "right", "hard right")
 
+UNLISTED = Array(finite=True)
+"""What a saved array that a navigator's ``ARRAYS`` does not describe must be: no NaN or inf (its
+shape is checked as every array's is)."""
+
 ACTION_TURNS: tuple[float, ...] = tuple(math.radians(d) for d in (30.0, 15.0, 0.0, -15.0, -30.0))
 """Turn of each action, radians, counter-clockwise (left) positive, before the step."""
 
@@ -206,7 +210,8 @@ class Navigator(abc.ABC):
 
     ARRAYS: ClassVar[dict[str, Array]] = {}
     """What each array of ``_arrays()`` must be in a file (dtype, values); its shape is the one
-    of a navigator made from the file's header."""
+    of a navigator made from the file's header. An array not listed must hold finite values
+    (:data:`UNLISTED`): a file of NaN weights is refused, not acted on."""
 
     @classmethod
     def load(cls, path: str | os.PathLike, expect_nodes: int | None = None) -> "Navigator":
@@ -216,7 +221,7 @@ class Navigator(abc.ABC):
         header, arrays = storage.read_navigator(name, cls.kind, expect_nodes)
         nav = cls._from_header(name, header)
         for key, live in nav._arrays().items():
-            spec = dataclasses.replace(cls.ARRAYS.get(key, Array()), shape=live.shape)
+            spec = dataclasses.replace(cls.ARRAYS.get(key, UNLISTED), shape=live.shape)
             live[...] = storage.check_array(name, arrays, key, spec)
         nav.provenance = header.get("provenance")
         return nav

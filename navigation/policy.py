@@ -73,6 +73,8 @@ class PolicyNavigator(Navigator):
         for k, (w, b) in enumerate(zip(self.weights, self.biases)):
             if w.ndim != 2 or w.shape[1] != width or b.shape != (w.shape[0],):
                 raise NavigatorError(f"layer {k}: weights {w.shape} and biases {b.shape} do not take {width} inputs")
+            if not (np.isfinite(w).all() and np.isfinite(b).all()):  # NaN weights would give action 0 always
+                raise NavigatorError(f"layer {k}: the weights or biases hold NaN or inf")
             width = w.shape[0]
         if width != N_ACTIONS:
             raise NavigatorError(f"the last layer gives {width} outputs; a policy needs {N_ACTIONS} (the actions)")
