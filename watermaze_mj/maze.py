@@ -310,8 +310,11 @@ class BatchedMaze:
         inside = (p[:, 0] >= r) & (p[:, 0] <= room.width - r) & (p[:, 1] >= r) & (p[:, 1] <= room.depth - r)
         if not inside.all():
             bad = tuple(p[np.argmin(inside)].tolist())
-            raise InputError(f"pose {bad!r} is outside the room: allowed {r:g} <= x <= {room.width - r:g}, "
-                             f"{r:g} <= y <= {room.depth - r:g} (m; the robot's radius is {r:g} m)")
+            allowed = (f"allowed {r:g} <= x <= {room.width - r:g}, {r:g} <= y <= {room.depth - r:g} "
+                       f"(m; the robot's radius is {r:g} m)")
+            err = InputError(f"pose {bad!r} is outside the room: {allowed}")
+            err.allowed = allowed  # for a caller that words the pose otherwise (`render --pose`, in degrees)
+            raise err
         p[:, 2] = (p[:, 2] + math.pi) % (2 * math.pi) - math.pi
         return p
 

@@ -6,10 +6,11 @@ import argparse
 import math
 from pathlib import Path
 
+from ..errors import InputError
 from ..pipelines.demo import render_pose, run_demo
 from ..pipelines.sampling import run_sample
 from ..resources import BYTES_PER_EPISODE, BYTES_PER_POSE, check_memory
-from . import backend_arguments, finite, load_cfg, out_dir, out_file, pos_int
+from . import UsageError, backend_arguments, finite, load_cfg, out_dir, out_file, pos_int
 
 
 def _configure_render(p: argparse.ArgumentParser) -> None:
@@ -19,10 +20,17 @@ def _configure_render(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_render(args) -> None:
+    """The images are made before --out is created: a pose outside the room leaves nothing behind."""
     cfg = load_cfg(args)
     x, y, heading = args.pose
-    out = out_dir(args.out)
-    for path in render_pose(cfg, (x, y, math.radians(heading)), out):
+    try:
+        paths = render_pose(cfg, (x, y, math.radians(heading)), lambda: out_dir(args.out))
+    except InputError as exc:
+        if not hasattr(exc, "allowed"):  # the maze's pose outside the room says the heading in radians
+            raise
+        raise UsageError(f"--pose {x:g} {y:g} {heading:g} (x m, y m, heading degrees) is outside the room: "
+                         f"{exc.allowed}") from None
+    for path in paths:
         print(path)
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 from tqdm import tqdm
@@ -27,9 +28,12 @@ def pose_images(cfg: Config, pose: tuple[float, float, float]) -> tuple[np.ndarr
         return obs.images, render_overhead(maze.model, maze.data)
 
 
-def render_pose(cfg: Config, pose: tuple[float, float, float], out: Path) -> list[Path]:
-    """The PNGs of :func:`pose_images` at ``pose`` in ``out`` (``reports/images.py``); their paths."""
-    return write_pose_images(*pose_images(cfg, pose), out)
+def render_pose(cfg: Config, pose: tuple[float, float, float], out: Path | Callable[[], Path]) -> list[Path]:
+    """The PNGs of :func:`pose_images` at ``pose`` in ``out`` (``reports/images.py``); their paths.
+    ``out``: the folder, or a function that makes it, called once the images are made (a pose outside
+    the room then leaves no folder behind)."""
+    images = pose_images(cfg, pose)
+    return write_pose_images(*images, out() if callable(out) else out)
 
 
 def run_demo(cfg: Config, out: Path, episodes: int = 5, seed: int = 0) -> None:
