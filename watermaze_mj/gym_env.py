@@ -59,7 +59,7 @@ from .config import Config, check_choice
 from .frames import Caption, FrameMaker
 from .maze import Backends, BatchedMaze, camera_backend
 from .steps import Steps
-from .task import Task, random_start, random_starts
+from .task import Task, random_start
 from .errors import InputError
 from .registration import ENV_ID, FAST_ENV_ID, register  # noqa: F401  (the ids, registered by watermaze_mj)
 
@@ -110,10 +110,69 @@ def env_parts(cfg: Config, n: int, backends: Backends, observation: str, som=Non
     return som, maze, task, Observer(maze, observation, som), Steps(maze, task)
 
 
-def _start_pose(options: dict | None):
-    """The ``pose`` of reset options (any sequence of three numbers), or None."""
-    pose = (options or {}).get("pose")
-    return None if pose is None else tuple(float(v) for v in np.asarray(pose, np.float64).reshape(3))
+POSE_ALLOWED = "3 numbers x, y, heading (m, m, rad) inside the room"
+
+
+def _quote(value) -> str:
+    """``repr(value)``, at most about 80 characters of it."""
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _pose_of(value, maze: BatchedMaze, name: str) -> tuple[float, float, float]:
+    """``value`` as a start pose: 3 finite real numbers (x, y, heading) with the robot inside the
+    room; else a one-line InputError naming ``name`` (``options['pose']``), the value and what is allowed."""
+    pose = None
+    if not isinstance(value, (str, bytes, dict)):
+        try:
+            a = np.asarray(value)
+        except (TypeError, ValueError):  # ragged
+            a = None
+        if a is not None and a.shape == (3,) and a.dtype.kind in "iuf" and np.isfinite(a).all():
+            pose = tuple(float(v) for v in a.tolist())
+    room, r = maze.config.room, maze.radius
+    if pose is None or not (r <= pose[0] <= room.width - r and r <= pose[1] <= room.depth - r):
+        raise InputError(f"{name} must be {POSE_ALLOWED} ({r:g} <= x <= {room.width - r:g}, "
+                         f"{r:g} <= y <= {room.depth - r:g}), got {_quote(value)}")
+    return pose
+
+
+def _options(options, allowed: tuple[str, ...]) -> dict:
+    """The reset ``options`` as a dict, every key one of ``allowed`` (none is silently ignored)."""
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise InputError(f"reset(options=...) must be a dict, got {_quote(options)}")
+    unknown = [k for k in options if k not in allowed]
+    if unknown:
+        raise InputError(f"unknown reset option {_quote(unknown[0])}; choose from "
+                         + ", ".join(repr(k) for k in allowed))
+    return dict(options)
+
+
+def _start_pose(options: dict, maze: BatchedMaze):
+    """The ``pose`` of the single environment's reset options, checked, or None."""
+    pose = options.get("pose")
+    return None if pose is None else _pose_of(pose, maze, "options['pose']")
+
+
+def _start_poses(options: dict, maze: BatchedMaze) -> list | None:
+    """The vector environment's ``options['pose']``: one pose for every robot (as ``SyncVectorEnv``
+    hands the same options to each of its environments), or one per robot (an (n, 3) array or a
+    sequence of n poses, None where the robot draws its random start); each checked. None: no pose."""
+    value, n = options.get("pose"), maze.n
+    if value is None:
+        return None
+    if isinstance(value, (list, tuple, np.ndarray)) and len(value) == n and all(
+            v is None or isinstance(v, (list, tuple, np.ndarray)) for v in value):
+        return [None if v is None else _pose_of(v, maze, f"options['pose'][{i}]") for i, v in enumerate(value)]
+    try:
+        return [_pose_of(value, maze, "options['pose']")] * n
+    except InputError:
+        room, r = maze.config.room, maze.radius
+        raise InputError(f"options['pose'] must be {POSE_ALLOWED} ({r:g} <= x <= {room.width - r:g}, "
+                         f"{r:g} <= y <= {room.depth - r:g}) for every robot, or {n} such poses (None: a random "
+                         f"start), one per robot, got {_quote(value)}") from None
 
 
 def _action(action) -> int:
@@ -172,8 +231,9 @@ class WaterMazeEnv(gym.Env):
         self._frames: FrameMaker | None = None
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        pose = _start_pose(_options(options, ("pose",)), self.maze)  # checked before anything changes
         super().reset(seed=seed)
-        pose = _start_pose(options) or random_start(self.cfg, self.np_random)
+        pose = pose or random_start(self.cfg, self.np_random)
         self._steps.begin(_ONE, [pose])
         self._last = None
         self._episodes += 1
@@ -220,45 +280,81 @@ class WaterMazeEnv(gym.Env):
         return info
 
 
+AUTORESET_MODES = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP,
+                   "disabled": AutoresetMode.DISABLED}
+"""The vector environment's autoreset modes by name (its ``autoreset_mode``; module docstring)."""
+
+
+def check_autoreset_mode(mode) -> AutoresetMode:
+    """``mode`` as Gymnasium's :class:`~gymnasium.vector.AutoresetMode`: the enum, its value
+    (``"NextStep"``, as ``SyncVectorEnv`` takes it) or a name of :data:`AUTORESET_MODES`."""
+    if isinstance(mode, AutoresetMode):
+        return mode
+    for m in AutoresetMode:
+        if isinstance(mode, str) and mode in (m.value, m.name.lower()):
+            return m
+    raise InputError(f"unknown autoreset_mode {_quote(mode)}; choose from "
+                     + ", ".join(repr(k) for k in AUTORESET_MODES) + " (or a gymnasium.vector.AutoresetMode)")
+
+
 class WaterMazeVectorEnv(VectorEnv):
     """``num_envs`` robots of one :class:`~watermaze_mj.maze.BatchedMaze` (module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int = 1, config: Config | None = None, observation: str = "vector",
-                 sim: str = "physics", camera: str = "rendered", render_mode: str | None = None, som=None):
+                 sim: str = "physics", camera: str = "rendered", render_mode: str | None = None, som=None,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP):
         backends = Backends(sim, camera)
+        self.autoreset_mode = check_autoreset_mode(autoreset_mode)
         self.cfg = config or Config.default()
         self.som, self.maze, self.task, self._observe, self._steps = env_parts(self.cfg, num_envs, backends,
                                                                               observation, som, render_mode)
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         self.num_envs, self.render_mode = self.maze.n, render_mode
         self.single_observation_space = observation_space_of(self.cfg, observation, self.som)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.single_action_space = spaces.Discrete(5)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._rngs: list[np.random.Generator] = []
+        self._rngs: list[np.random.Generator] | None = None  # each robot's, made by the first reset
         self._last = np.full(self.num_envs, -1, np.int64)  # the last action of each robot (-1: none yet)
         self._episodes = np.full(self.num_envs, -1, np.int64)
         self._frames: list[FrameMaker] | None = None
 
-    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
+        """Start new episodes, as ``SyncVectorEnv.reset``: ``seed`` an int (robot ``i`` seeded
+        ``seed + i``), a list of one seed or None per robot, or None; a robot given no seed goes on
+        with its generator (seeded from OS entropy at the first reset). ``options``: ``"pose"`` (one
+        pose for all, or one per robot, :func:`_start_poses`) and ``"reset_mask"`` (a bool array:
+        reset only those robots; the infos hold only theirs). Checked before anything changes."""
+        options = _options(options, ("pose", "reset_mask"))
+        mask = self._reset_mask(options.get("reset_mask"))
+        seeds = self._seeds(seed)
+        poses = _start_poses(options, self.maze)
+        if self._rngs is None and not mask.all():
+            raise InputError("the first reset() starts every robot: options['reset_mask'] must wait for a later one")
         super().reset(seed=seed if isinstance(seed, int) else None)
-        seeds = [None] * self.num_envs if seed is None else \
-            [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
-        if len(seeds) != self.num_envs:
-            raise InputError(f"reset(seed=...) needs one seed per environment ({self.num_envs}), got {len(seeds)}")
-        self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        self._start(np.arange(self.num_envs))
-        return self._observe(), self._infos(np.zeros(self.num_envs, bool))
+        if self._rngs is None:
+            self._rngs = [None] * self.num_envs
+        robots = np.flatnonzero(mask)
+        for i in robots.tolist():
+            if seeds[i] is not None or self._rngs[i] is None:  # unseeded: the stream goes on (SyncVectorEnv)
+                self._rngs[i] = seeding.np_random(seeds[i])[0]
+        self._start(robots, poses)
+        return self._observe(), self._infos(np.zeros(self.num_envs, bool), robots)
 
     def step(self, actions):
-        if not self._rngs:
+        if self._rngs is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(actions)
         if a.shape != (self.num_envs,) or a.dtype.kind not in "iu" or a.min() < 0 or a.max() > 4:
-            raise InputError(f"actions must be {self.num_envs} integers in 0..4, got {actions!r}")
-        restart = np.flatnonzero(self._steps.ended)  # ended at the last step: reset now, the action ignored
-        going = np.flatnonzero(~self._steps.ended)
+            raise InputError(f"actions must be {self.num_envs} integers in 0..4, got {_quote(actions)}")
+        mode, ended = self.autoreset_mode, self._steps.ended
+        if mode is AutoresetMode.DISABLED and ended.any():
+            raise RuntimeError(f"robots {np.flatnonzero(ended).tolist()} have ended their episodes (autoreset_mode "
+                               "'disabled'): reset them with reset(options={'reset_mask': ...}) before step()")
+        restart = np.flatnonzero(ended)  # next-step: ended at the last step, reset now, the action ignored
+        going = np.flatnonzero(~ended)
         reward = np.zeros(self.num_envs, np.float64)
         terminated = np.zeros(self.num_envs, bool)
         truncated = np.zeros(self.num_envs, bool)
@@ -270,7 +366,33 @@ class WaterMazeVectorEnv(VectorEnv):
             avoided[going] = s.moves.avoided
         if len(restart):
             self._start(restart)
-        return self._observe(), reward, terminated, truncated, self._infos(avoided)
+        obs = self._observe()
+        over = np.flatnonzero(terminated | truncated)
+        if mode is not AutoresetMode.SAME_STEP or not len(over):
+            return obs, reward, terminated, truncated, self._infos(avoided)
+        # same-step: the ended robots' last observations and infos go into final_obs / final_info, and
+        # they start again at once (as SyncVectorEnv: the infos are those of the new episodes' resets)
+        final_obs = np.full(self.num_envs, None, dtype=object)
+        for i in over.tolist():
+            final_obs[i] = {k: v[i].copy() for k, v in obs.items()} if isinstance(obs, dict) else obs[i].copy()
+        final_info = self._infos(avoided, over)
+        nodes = self._observe.nodes
+        self._start(over)
+        fresh = self._observe(over)
+        if isinstance(obs, dict):
+            for k in obs:
+                obs[k][over] = fresh[k]
+        else:
+            obs[over] = fresh
+        if nodes is not None:
+            nodes[over] = self._observe.nodes
+            self._observe.nodes = nodes
+        avoided[over] = False
+        mask = np.zeros(self.num_envs, bool)
+        mask[over] = True
+        infos = {"final_obs": final_obs, "_final_obs": mask, "final_info": final_info, "_final_info": mask.copy(),
+                 **self._infos(avoided)}
+        return obs, reward, terminated, truncated, infos
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -293,15 +415,54 @@ class WaterMazeVectorEnv(VectorEnv):
         self._frames = None
         self.maze.close()
 
-    def _start(self, robots: np.ndarray) -> None:
-        self._steps.begin(robots, random_starts(self.cfg, self._rngs, robots))
+    def _seeds(self, seed) -> list:
+        """One seed (or None) per robot, as ``SyncVectorEnv`` spreads ``reset(seed=...)``."""
+        n = self.num_envs
+        if seed is None:
+            return [None] * n
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+            return [int(seed) + i for i in range(n)]
+        if isinstance(seed, (list, tuple)) and len(seed) == n and all(
+                s is None or (isinstance(s, (int, np.integer)) and not isinstance(s, (bool, np.bool_))) for s in seed):
+            return [None if s is None else int(s) for s in seed]
+        raise InputError(f"reset(seed=...) must be an integer, None, or {n} integers or None (one per robot), "
+                         f"got {_quote(seed)}")
+
+    def _reset_mask(self, mask) -> np.ndarray:
+        """``options['reset_mask']`` (the robots to reset), checked as ``SyncVectorEnv`` checks it; all: none given."""
+        n = self.num_envs
+        if mask is None:
+            return np.ones(n, bool)
+        if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (n,) or not mask.any():
+            raise InputError(f"options['reset_mask'] must be a numpy bool array of shape ({n},) with a True, "
+                             f"got {_quote(mask)}")
+        return mask.copy()
+
+    def _start(self, robots: np.ndarray, poses: list | None = None) -> None:
+        """Begin episodes on ``robots``: at ``poses[i]`` where given, else at random starts drawn
+        from each robot's generator (as a single environment's reset draws them)."""
+        starts = [poses[i] if poses is not None and poses[i] is not None else random_start(self.cfg, self._rngs[i])
+                  for i in robots.tolist()]
+        self._steps.begin(robots, np.array(starts, np.float64).reshape(len(starts), 3))
         self._last[robots] = -1
         self._episodes[robots] += 1
         for i in robots.tolist() if self._frames else ():
             self._frames[i].new_episode()
 
-    def _infos(self, avoided: np.ndarray) -> dict:
-        info = {"pose": self.maze.poses, "avoided": avoided.copy(), "moves": self._steps.moves.copy()}
+    def _infos(self, avoided: np.ndarray, robots: np.ndarray | None = None) -> dict:
+        """The infos of ``robots`` (default all) as ``SyncVectorEnv`` gathers those of its environments:
+        each key an array over all robots (zeros where a robot gives none) and its ``_key`` mask."""
+        values = {"pose": self.maze.poses, "avoided": avoided, "moves": self._steps.moves}
         if self._observe.nodes is not None:
-            info["node"] = self._observe.nodes.copy()
+            values["node"] = self._observe.nodes
+        if robots is None:
+            mask = np.ones(self.num_envs, bool)
+        else:
+            mask = np.zeros(self.num_envs, bool)
+            mask[robots] = True
+        info = {}
+        for key, value in values.items():
+            array = np.zeros_like(value)
+            array[mask] = value[mask]
+            info[key], info[f"_{key}"] = array, mask.copy()
         return info

@@ -206,6 +206,11 @@ class BatchedMaze:
         """(n, 3) the robots' poses (a copy)."""
         return np.array(self.locomotion.poses(self._all), np.float64)
 
+    @property
+    def radius(self) -> float:
+        """The robot's radius (m): a pose keeps the robot inside the room (:meth:`checked_poses`)."""
+        return self._radius
+
     def pose(self, robot: int = 0) -> tuple[float, float, float]:
         """One robot's pose as a tuple of floats."""
         one = self._all[robot : robot + 1] if type(robot) is int and 0 <= robot < self.n else self._robots([robot])
