@@ -39,6 +39,7 @@ from typing import Callable, NamedTuple, Sequence
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode
 from tqdm import tqdm
 
 from navigation import PolicyNavigator
@@ -158,6 +159,99 @@ class _MazeVecEnv:
         return [False for _ in self._get_indices(indices)]
 
 
+def _split(infos: dict, n: int) -> list[dict]:
+    """A Gymnasium vector env's infos (each key an array over the environments and its ``_key``
+    mask) as one dict per environment, as SB3 takes them: the keys whose mask is set, numpy
+    scalars as Python numbers."""
+    out: list[dict] = [{} for _ in range(n)]
+    for key, value in infos.items():
+        if key.startswith("_") or f"_{key}" not in infos:
+            continue
+        mask = infos[f"_{key}"]
+        parts = _split(value, n) if isinstance(value, dict) else None
+        for i in np.flatnonzero(mask).tolist():
+            v = parts[i] if parts is not None else value[i]
+            out[i][key] = v.item() if isinstance(v, np.generic) else v
+    return out
+
+
+class _SB3VecEnv:
+    """SB3's ``VecEnv`` over a Gymnasium vector environment of same-step autoreset, such as
+    ``gym.make_vec("WaterMaze-v0", vectorization_mode="vector_entry_point", autoreset_mode="same_step")``
+    (any ``gymnasium.vector.VectorEnv`` in that mode: ``SyncVectorEnv`` too).
+
+    As SB3's ``DummyVecEnv`` of the single environments: rewards float32, ``dones`` = terminated or
+    truncated, each info holds ``TimeLimit.truncated`` and a done environment's (its last
+    step's) ``terminal_observation``, the observation is its new episode's first, and ``reset_infos`` the
+    infos of the resets. ``seed(s)`` seeds environment ``i`` with ``s + i`` at the next reset,
+    and ``set_options`` hands each its reset options (``"pose"``). SB3's ``VecMonitor`` adds the
+    episode statistics. Next-step autoreset is refused: SB3 needs the new episode's observation in
+    the step that ended the last one.
+    """
+
+    def __init__(self, envs):
+        mode = envs.metadata.get("autoreset_mode")
+        if mode != AutoresetMode.SAME_STEP:
+            raise InputError("Stable-Baselines3 restarts an ended episode in the step that ended it: make the "
+                             f"vector env with autoreset_mode='same_step' (AutoresetMode.SAME_STEP), got {mode}")
+        self.envs = envs
+        super().__init__(envs.num_envs, envs.single_observation_space, envs.single_action_space)
+        self._actions: np.ndarray | None = None
+
+    def reset(self):
+        seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
+        keys = sorted({k for o in self._options for k in o})
+        options = {k: [o.get(k) for o in self._options] for k in keys} or None
+        obs, infos = self.envs.reset(seed=seeds, options=options)
+        self.reset_infos = _split(infos, self.num_envs)
+        self._reset_seeds()
+        self._reset_options()
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions).reshape(self.num_envs)
+
+    def step_wait(self):
+        obs, reward, terminated, truncated, infos = self.envs.step(self._actions)
+        dones = terminated | truncated
+        out = _split({k: v for k, v in infos.items() if k.lstrip("_") not in ("final_obs", "final_info")},
+                     self.num_envs)
+        final = _split(infos["final_info"], self.num_envs) if dones.any() else None
+        for i in range(self.num_envs):
+            if dones[i]:
+                self.reset_infos[i] = out[i]
+                out[i] = {**final[i], "terminal_observation": infos["final_obs"][i]}
+            out[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        return obs, np.asarray(reward, np.float32), dones, out
+
+    def close(self) -> None:
+        self.envs.close()
+
+    def get_images(self) -> list:
+        return list(self.envs.render()) if self.envs.render_mode == "rgb_array" else [None] * self.num_envs
+
+    def get_attr(self, attr_name: str, indices=None) -> list:
+        return [getattr(self.envs, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value, indices=None) -> None:
+        setattr(self.envs, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list:
+        return [getattr(self.envs, method_name)(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+
+@functools.cache
+def _sb3_adapter() -> type:
+    """``SB3VecEnv``: :class:`_SB3VecEnv` on SB3's ``VecEnv``, made when first used (no torch before)."""
+    cls = type("SB3VecEnv", (_SB3VecEnv, require_sb3().VecEnv), {"__doc__": _SB3VecEnv.__doc__,
+                                                                  "__module__": __name__})
+    cls.__qualname__ = "SB3VecEnv"
+    return cls
+
+
 @functools.cache
 def _sb3_classes() -> tuple[type, type]:
     """(MazeVecEnv, the checkpoint callback): the classes above on SB3's ``VecEnv`` and
@@ -176,9 +270,12 @@ def _sb3_classes() -> tuple[type, type]:
 
 
 def __getattr__(name: str):
-    """``MazeVecEnv``, the SB3 class, made on first use (:func:`_sb3_classes`; PEP 562)."""
+    """``MazeVecEnv`` and ``SB3VecEnv``, the SB3 classes, made on first use (:func:`_sb3_classes`,
+    :func:`_sb3_adapter`; PEP 562)."""
     if name == "MazeVecEnv":
         return _sb3_classes()[0]
+    if name == "SB3VecEnv":
+        return _sb3_adapter()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
