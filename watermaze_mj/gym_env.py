@@ -35,12 +35,28 @@ the node). ``sim`` and ``camera`` choose the backends as elsewhere (``camera="an
 gives vectors only). ``info`` holds the pose (x m, y m, heading rad), ``avoided``,
 ``moves`` and, with a SOFM, ``node``.
 
+``reset(options=...)`` takes ``"pose"``: 3 numbers x, y, heading (m, m, rad) with the robot
+inside the room; a bad pose or an unknown option is a one-line error, never ignored.
+
 The vector environment (:class:`WaterMazeVectorEnv`) moves all its robots in
-one call and follows Gymnasium 1.x's next-step autoreset: the step after an
-episode ended resets that robot (its action is ignored; reward 0, neither
-terminated nor truncated). Seeded with ``reset(seed=s)``, robot ``i`` draws
-its starts as a single environment reset with seed ``s + i`` does, so both
-give the same episodes (``tests/test_gym_env.py``).
+one call and keeps the contract of Gymnasium 1.x's ``SyncVectorEnv`` of single
+environments, output for output (``tests/test_vector_env.py``):
+
+- ``autoreset_mode`` (a kwarg of ``gym.make_vec``; ``metadata["autoreset_mode"]``):
+  ``"next_step"`` (Gymnasium's default: the step after an episode ended resets that
+  robot, its action ignored, reward 0, neither terminated nor truncated),
+  ``"same_step"`` (the ended robot restarts in the step that ended it; its last
+  observation and info are in ``infos["final_obs"]`` and ``infos["final_info"]``:
+  what Stable-Baselines3 expects, ``experiments/rl.SB3VecEnv``), or ``"disabled"``
+  (an ended robot waits for ``reset(options={"reset_mask": mask})``);
+- infos: each key an array over the robots with its ``_key`` bool mask;
+- seeding: ``reset(seed=s)`` seeds robot ``i`` with ``s + i`` (its starts are those of a
+  single environment reset with seed ``s + i``), a list seeds each robot (None: its
+  stream goes on), and a reset without a seed, like the autoresets, goes on with the
+  seeded streams;
+- options: ``"pose"`` (one pose for every robot, as ``SyncVectorEnv`` hands its options to
+  each, or one per robot: an (n, 3) array or n poses, None for a random start) and
+  ``"reset_mask"`` (reset those robots only); anything else is refused.
 """
 
 from __future__ import annotations
