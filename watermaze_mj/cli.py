@@ -7,9 +7,12 @@ Every command takes ``--config FILE.toml`` and ``--seed N``. Exit codes:
   that cannot be read or written (``InputError``, ``NavigatorError``,
   ``PerceptionError``, and ``OSError`` on a named file): one line on stderr
   saying what and why, nothing already computed lost;
-- 1: the environment failed (no usable OpenGL, an unstable simulation): one line;
+- 1: the environment failed (no usable OpenGL, an unstable simulation, a Ray cluster that does not
+  answer): one line;
   or a bug: any other exception, with its traceback;
-- 130: interrupted (Ctrl-C); what was written so far is kept and a rerun resumes.
+- 130: interrupted (Ctrl-C); what was written so far is kept and a rerun resumes;
+- 143: terminated (SIGTERM, e.g. ``kill PID`` or a scheduler's stop), handled as Ctrl-C is: one line,
+  the workers ended, what was written so far is kept and a rerun resumes.
 
 The commands themselves live in :mod:`watermaze_mj.commands`, one module per group, listed
 in its registry (``COMMANDS``) by name: a command's module, and what it imports (the simulator,
@@ -20,6 +23,8 @@ import neither (``tests/test_imports.py``). The errors caught below come from le
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
 from typing import Callable, Sequence
 
@@ -28,9 +33,38 @@ from perception.errors import PerceptionError
 
 from ._gl import GLError
 from .commands import COMMANDS, UsageError, common_arguments
-from .errors import InputError, SimulationError
+from .errors import ClusterError, InputError, SimulationError
 
 EXIT_USAGE = 2
+EXIT_TERMINATED = 128 + signal.SIGTERM
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like Ctrl-C's KeyboardInterrupt, so that the same cleanup runs
+    (pending tasks cancelled, running workers ended, temporary files removed, the run folder's lock
+    released; ``infra/pool.py``, ``infra/runfolder.py``)."""
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """While a command runs, SIGTERM raises :class:`Terminated`; yields a list that holds the signal once
+    received (a worker ended by the same signal may make the pool fail first: that is a termination too)."""
+    got: list[int] = []
+
+    def handler(signum, frame):
+        if not got:
+            got.append(signum)
+            raise Terminated()
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread: leave SIGTERM as it is
+        yield got
+        return
+    try:
+        yield got
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -88,6 +122,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    with _sigterm_as_interrupt() as got:
+        try:
+            return _main(argv)
+        except BaseException:
+            if got:  # a worker ended by the same SIGTERM broke the pool before the handler ran
+                return _terminated()
+            raise
+
+
+def _terminated() -> int:
+    print("watermaze: terminated (SIGTERM); results written so far are kept and a rerun resumes", file=sys.stderr)
+    return EXIT_TERMINATED
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -103,9 +152,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         _say(f"{exc.filename!r}: {exc.strerror or exc}")
         return EXIT_USAGE
-    except (GLError, SimulationError) as exc:
+    except (GLError, SimulationError, ClusterError) as exc:
         _say(exc)
         return 1
+    except Terminated:
+        return _terminated()
     except KeyboardInterrupt:
         print("watermaze: interrupted; results written so far are kept", file=sys.stderr)
         return 130

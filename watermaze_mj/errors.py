@@ -25,6 +25,11 @@ class SimulationError(RuntimeError):
     """MuJoCo reported an instability (a warning counter went up); raised by ``watermaze_mj.robot``."""
 
 
+class ClusterError(RuntimeError):
+    """A Ray cluster that cannot be reached (``--ray-address``): one line, exit code 1 (the environment
+    failed, not the input)."""
+
+
 def warn(message: str) -> None:
     """One warning line on stderr (a file remade, a stray file ignored); the run goes on."""
     print(f"watermaze: warning: {message}", file=sys.stderr)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from .. import methods as registry
 from ..errors import InputError
+from ..infra.executor import check_ray, connected
 from ..pipelines.navigation import run_video
 from ..pipelines.reproduce import method_refs, reproduce
 from ..resources import BYTES_PER_EPISODE, check_memory
@@ -34,7 +35,9 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
     backend_arguments(p)
     p.add_argument("--executor", choices=("local", "ray"), default="local",
                    help="local process pool (default) or a Ray cluster")
-    p.add_argument("--ray-address", default=None, metavar="ADDR", help="Ray cluster address (default: a local Ray)")
+    p.add_argument("--ray-address", default=None, metavar="ADDR",
+                   help="with --executor ray: the cluster, host:port or ray://host:port (default: a local Ray); "
+                        "one that does not answer within 5 s is an error (exit 1)")
     p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
     p.add_argument("--no-video", action="store_true", help="skip trial.mp4")
     p.add_argument("--no-table1", action="store_true", help="skip Table I and Figs. 3, 4, 7")
@@ -48,12 +51,18 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_reproduce(args) -> None:
-    cfg, out = load_cfg(args), out_dir(args.out)
+    if args.ray_address is not None and args.executor != "ray":
+        raise UsageError(f"--ray-address goes with --executor ray, not --executor {args.executor}")
+    if args.executor == "ray":
+        check_ray(args.ray_address)  # before anything is read or computed: one line, within seconds
+    cfg = load_cfg(args)
     t0 = time.perf_counter()
-    summary = reproduce(cfg, args.scale, out, seeds=args.seeds, seed=args.seed, backends=backends_of(args),
-                        executor=args.executor, ray_address=args.ray_address, workers=args.workers,
-                        video=not args.no_video, table1=not args.no_table1, restart=args.restart,
-                        methods=args.methods)
+    with connected(args.executor, args.ray_address, args.workers):  # a cluster that is not there: one line now
+        out = out_dir(args.out)
+        summary = reproduce(cfg, args.scale, out, seeds=args.seeds, seed=args.seed, backends=backends_of(args),
+                            executor=args.executor, ray_address=args.ray_address, workers=args.workers,
+                            video=not args.no_video, table1=not args.no_table1, restart=args.restart,
+                            methods=args.methods)
     print(f"wrote {out}: fig6.csv, fig6.png, report.md, run.json"
           + ("" if args.no_table1 else ", table1.csv, fig3.png, fig4.png, fig7.png, umatrix.png")
           + ("" if args.no_video else ", trial.mp4") + f"; {time.perf_counter() - t0:.0f} s")

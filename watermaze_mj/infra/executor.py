@@ -20,21 +20,49 @@ training runs go on). Tasks start in list order among those ready.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
+import importlib.util
 import os
+import socket
+import sys
+import tempfile
 from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Iterator
 
 from tqdm import tqdm
 
 from ..config import check_choice
 from ..fingerprint import of_file, recorded
 from .pool import one_blas_thread_per_worker, process_pool, stop_now
-from ..errors import InputError, warn
+from ..errors import ClusterError, InputError, warn
 
 EXECUTORS = ("local", "ray")
+PROBE_SECONDS = 5.0  # how long a --ray-address is given to accept a connection
+
+
+def check_ray(address: str | None = None) -> None:
+    """Before anything is computed: Ray is installed, and a cluster ``address`` (``host:port`` or
+    ``ray://host:port``) accepts a TCP connection within :data:`PROBE_SECONDS`. Else one line:
+    :class:`InputError` without Ray, :class:`ClusterError` (exit code 1) for a cluster that is not
+    there (``ray.init`` would retry for minutes). ``auto`` and other forms are left to ``ray.init``."""
+    if importlib.util.find_spec("ray") is None:
+        raise InputError("executor 'ray' needs Ray: pip install 'watermaze-mj[ray]'")
+    if not address:
+        return
+    target = address.split("://", 1)[-1].rstrip("/")
+    host, sep, port = target.rpartition(":")
+    if not sep or not port.isdigit():
+        return
+    host = host.strip("[]") or "127.0.0.1"
+    try:
+        socket.create_connection((host, int(port)), timeout=PROBE_SECONDS).close()
+    except OSError as exc:
+        reason = f"no answer within {PROBE_SECONDS:g} s" if isinstance(exc, TimeoutError) else (exc.strerror or exc)
+        raise ClusterError(f"--ray-address {address[:80]!r}: no Ray cluster at {host}:{port} ({reason}); start "
+                           "one (ray start --head), or leave out --ray-address for a local Ray") from None
 
 
 @dataclass(frozen=True)
@@ -152,16 +180,65 @@ def _run_local(todo: list[Task], workers: int, bar) -> None:
     pool.shutdown()
 
 
+@contextlib.contextmanager
+def connected(executor: str, address: str | None = None, workers: int | None = None) -> Iterator[None]:
+    """For ``executor`` "ray": Ray connected (or started) for the block, so that a cluster that is not
+    there is one line before anything is computed (``watermaze reproduce``); :func:`run_tasks` uses it."""
+    if executor != "ray":
+        yield
+        return
+    check_ray(address)  # Ray installed, before it is imported
+    import ray  # optional (the [ray] extra): imported only when asked for
+
+    started = _init_ray(ray, address, workers or os.cpu_count() or 1)
+    try:
+        yield
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _init_ray(ray, address: str | None, workers: int) -> bool:
+    """``ray.init`` unless Ray is initialised already; whether it was started here. A cluster that does not
+    connect is one :class:`ClusterError` line: Ray's client logs a warning line for each retry (its C++ core
+    writes to file descriptor 2), so stderr is held aside while it connects."""
+    if ray.is_initialized():
+        return False
+    check_ray(address)
+    kwargs = {"address": address} if address else {"num_cpus": workers}
+    try:
+        with _stderr_aside():
+            ray.init(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True,
+                     runtime_env={"env_vars": one_blas_thread_per_worker()}, **kwargs)
+    except ConnectionError as exc:  # no GCS at the address (it may still accept TCP), or "auto" and none running
+        text = " ".join(str(exc).split())[:200]
+        raise ClusterError(f"--ray-address {str(address)[:80]!r}: {text}; start a cluster (ray start --head), "
+                           "or leave out --ray-address for a local Ray") from None
+    return True
+
+
+@contextlib.contextmanager
+def _stderr_aside() -> Iterator[None]:
+    """File descriptor 2 to a temporary file for the block (what is written there is dropped)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with tempfile.TemporaryFile() as aside:
+            os.dup2(aside.fileno(), 2)
+            try:
+                yield
+            finally:
+                os.dup2(saved, 2)
+    finally:
+        os.close(saved)
+
+
 def _run_ray(todo: list[Task], workers: int, address: str | None, bar) -> None:
     try:
         import ray  # optional (the [ray] extra): imported only when asked for
     except ImportError:
         raise InputError("executor 'ray' needs Ray: pip install 'watermaze-mj[ray]'") from None
-    started = not ray.is_initialized()
-    if started:
-        kwargs = {"address": address} if address else {"num_cpus": workers}
-        ray.init(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True,
-                 runtime_env={"env_vars": one_blas_thread_per_worker()}, **kwargs)
+    started = _init_ray(ray, address, workers)
     pending: list = []
     try:
         remote = ray.remote(num_cpus=1)(call)

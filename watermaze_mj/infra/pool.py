@@ -7,6 +7,10 @@ Ctrl-C to the parent (which cancels what is pending), and die with their
 parent: on Linux each worker asks the kernel for SIGKILL when its parent
 dies (``PR_SET_PDEATHSIG``), so that a ``kill -9`` of the main process
 leaves no worker running (and so no orphaned resource tracker either).
+A worker's progress bars lock with a thread lock, not tqdm's default
+multiprocessing one: a worker ended by :func:`stop_now` (SIGTERM) runs no
+cleanup, and the semaphore of such a lock would be left to the resource
+tracker ("leaked semaphore objects" at exit).
 
 :func:`run_ordered` maps a function over tasks in order, either here or in
 a pool whose workers each build one *context* (a maze, a camera, ...) once.
@@ -20,8 +24,11 @@ import multiprocessing as mp
 import os
 import signal
 import sys
+import threading
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, Callable, Sequence
+
+from tqdm import tqdm
 
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
@@ -55,6 +62,7 @@ def die_with_parent(parent: int) -> None:
 
 def _init_worker(parent: int, factory: Callable | None, args: tuple) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it cancels pending tasks
+    tqdm.set_lock(threading.RLock())  # not tqdm's default, a multiprocessing lock: its semaphore (module docstring)
     die_with_parent(parent)
     if factory is not None:
         _CONTEXT["ctx"] = factory(*args)

@@ -22,7 +22,7 @@ from ..config import Config, ProtocolSettings, check_choice, from_dict, to_dict
 from ..experiments.protocols import PROTOCOLS, protocol_episodes
 from ..fingerprint import digest, of_file
 from ..infra.executor import Task as PipelineTask, run_tasks
-from ..infra.runfolder import claim
+from ..infra.runfolder import claim, holds_lock
 from ..maze import Backends
 from ..reports.protocols import write_protocol_outputs
 from ..reports.report import git_commit, versions
@@ -68,6 +68,7 @@ def derived(name: str) -> tuple[str, ...]:
     return ("seed-*", f"{name}.csv", f"{name}.png", "reacquisition.csv", "report.md", "run.json")
 
 
+@holds_lock
 def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 0, backends: Backends = Backends(),
                  settings: ProtocolSettings = ProtocolSettings(), workers: int | None = None,
                  executor: str = "local", progress: bool = True, restart: bool = False) -> dict:

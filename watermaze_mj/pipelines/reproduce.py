@@ -43,7 +43,7 @@ from ..analysis.diagnostics import diagnostics
 from ..analysis.episodes import summarise
 from ..errors import InputError, warn
 from ..infra.executor import Task, run_tasks
-from ..infra.runfolder import claim
+from ..infra.runfolder import claim, holds_lock
 from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
 from ..experiments.maps import load_sofm, save_sofm, train_sofm
 from ..analysis.metrics import STRATEGIES, episode_metrics
@@ -235,6 +235,7 @@ def method_refs(methods) -> tuple[str, ...]:
     return tuple(m.entry_point if m.origin == "named on the command line" else m.name for m in records)
 
 
+@holds_lock
 def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed: int = 0,
               backends: Backends = Backends(), executor: str = "local", ray_address: str | None = None,
               workers: int | None = None, video: bool = True, table1: bool = True, progress: bool = True,

@@ -26,7 +26,7 @@ from pathlib import Path
 from .. import io
 from ..config import Config, Grid, to_dict
 from ..infra.executor import Task, run_tasks
-from ..infra.runfolder import claim
+from ..infra.runfolder import claim, holds_lock
 from ..fingerprint import digest
 from ..maze import FAST, Backends
 from ..reports.fig6 import CLAIM_RULES, aggregate, claims, write_fig6_csv
@@ -130,6 +130,7 @@ def _tasks(cfg: Config, out: Path, seeds: list[int], grid: Grid, backends: Backe
 DERIVED = ("results", "seed-*", "fig6.csv", "sensitivity.png", "claims.csv", "report.md", "run.json")
 
 
+@holds_lock
 def run_sensitivity(cfg: Config, out: Path, seeds: int = 10, seed: int = 0, backends: Backends = FAST,
                     grid: Grid = Grid(), workers: int | None = None, executor: str = "local", progress: bool = True,
                     restart: bool = False) -> dict:

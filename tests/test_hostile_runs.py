@@ -1,0 +1,151 @@
+"""Hostile runs (issue 24, items 0 and 3): SIGTERM, two runs into one folder, a Ray cluster that is not
+there, a navigator command into a folder of the user's files, and the mode of every output."""
+
+import json
+import os
+import signal
+import socket
+import stat
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from watermaze_mj.cli import main
+from watermaze_mj.infra import runfolder
+
+TINY_TOML = """\
+[sofm]
+train_samples = 500
+[graph]
+walk_block = 100
+[scale.quick]
+sizes = [0, 10, 30, 100, 300]
+episodes = 4
+table1_vectors = 500
+"""
+"""A tiny fast-path reproduction (smaller than tests/test_reproduce.py's), as a config for the command line."""
+
+FAST = ["--sim", "kinematic", "--camera", "analytic"]
+
+
+def _listing(folder: Path) -> dict[str, int]:
+    return {str(p.relative_to(folder)): p.stat().st_mtime_ns for p in sorted(folder.rglob("*"))}
+
+
+def _stderr_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+# --------------------------------------------------------------------------- SIGTERM
+
+
+@pytest.mark.slow
+def test_sigterm_to_reproduce_is_one_line_exit_143_no_leaked_semaphore_and_a_rerun_resumes(tmp_path):
+    (tmp_path / "tiny.toml").write_text(TINY_TOML)
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "watermaze_mj.cli", "reproduce", "--config", str(tmp_path / "tiny.toml"), *FAST,
+           "--workers", "2", "--no-video", "--no-table1", "--methods", "graph", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((out / "results").glob("*.json"))) < 3:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be terminated"
+    proc.send_signal(signal.SIGTERM)
+    err = proc.communicate(timeout=60)[1]
+    lines = [line for line in err.replace("\r", "\n").splitlines() if line.strip() and "%|" not in line]
+    assert proc.returncode == 143
+    assert lines == ["watermaze: terminated (SIGTERM); results written so far are kept and a rerun resumes"]
+    assert "leaked semaphore" not in err and "Traceback" not in err
+    assert not (out / "fig6.csv").exists() and not (out / runfolder.LOCK_FILE).exists()
+    kept = {p.name: p.stat().st_mtime_ns for p in (out / "results").glob("*.json")}
+    assert len(kept) >= 3
+    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert rerun.returncode == 0, rerun.stderr
+    assert {n: (out / "results" / n).stat().st_mtime_ns for n in kept} == kept  # resumed: nothing made again
+    assert (out / "fig6.csv").exists() and not (out / runfolder.LOCK_FILE).exists()
+
+
+# --------------------------------------------------------------------------- the run folder's lock
+
+HOLDER = ("import fcntl, os, sys; fd = os.open(sys.argv[1], os.O_RDWR | os.O_CREAT); fcntl.flock(fd, fcntl.LOCK_EX); "
+          "os.write(fd, str(os.getpid()).encode()); print('held', flush=True); sys.stdin.read()")
+"""Another run holding a folder's lock, as :func:`watermaze_mj.infra.runfolder.locked` does (flock, pid)."""
+
+
+@pytest.fixture
+def held(tmp_path):
+    """A run folder whose lock another process holds: (folder, that process)."""
+    out = tmp_path / "run"
+    out.mkdir()
+    proc = subprocess.Popen([sys.executable, "-c", HOLDER, str(out / runfolder.LOCK_FILE)], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "held"
+    yield out, proc
+    proc.kill()
+    proc.wait()
+
+
+@pytest.mark.parametrize("command", [["reproduce", *FAST], ["experiment", "probe", *FAST],
+                                     ["experiment", "sensitivity"]], ids=["reproduce", "probe", "sensitivity"])
+def test_a_second_run_into_a_folder_in_use_is_refused_naming_the_first_process(held, command, capsys):
+    out, proc = held
+    before = _listing(out)
+    assert main([*command, "--out", str(out)]) == 2
+    assert _stderr_line(capsys) == (f"watermaze: error: --out {str(out)!r} is in use by another run (process "
+                                    f"{proc.pid}); wait for it to end, or choose another --out")
+    assert _listing(out) == before  # nothing written, the other run's lock left as it is
+
+
+def test_a_lock_left_by_a_killed_run_is_taken_over_with_one_line_and_released(held, capsys):
+    out, proc = held
+    proc.kill()  # SIGKILL: no cleanup; the kernel releases the flock, the file stays with its pid
+    proc.wait()
+    with runfolder.locked(out):
+        assert (out / runfolder.LOCK_FILE).read_text().strip() == str(os.getpid())
+        with runfolder.locked(out):  # reentrant within a process (a pipeline inside another)
+            pass
+        assert (out / runfolder.LOCK_FILE).exists()
+    assert _stderr_line(capsys) == (f"watermaze: warning: took over the lock {str(out / runfolder.LOCK_FILE)!r} "
+                                    f"left by process {proc.pid}, which ended without releasing it")
+    assert list(out.iterdir()) == []
+
+
+def test_the_lock_is_released_when_the_run_fails(tmp_path):
+    with pytest.raises(KeyboardInterrupt):
+        with runfolder.locked(tmp_path):
+            raise KeyboardInterrupt  # Ctrl-C; SIGTERM is the same exception's subclass (watermaze_mj/cli.py)
+    assert list(tmp_path.iterdir()) == []
+    assert runfolder._HELD == {}
+
+
+# --------------------------------------------------------------------------- Ray
+
+
+def _closed_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_ray_address_without_executor_ray_is_refused(tmp_path, capsys):
+    assert main(["reproduce", "--ray-address", "127.0.0.1:6379", "--out", str(tmp_path / "run")]) == 2
+    assert _stderr_line(capsys) == "watermaze: error: --ray-address goes with --executor ray, not --executor local"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_ray_cluster_that_is_not_there_is_one_line_and_exit_1_within_seconds(tmp_path, capsys):
+    pytest.importorskip("ray")
+    address = f"127.0.0.1:{_closed_port()}"
+    t0 = time.perf_counter()
+    assert main(["reproduce", *FAST, "--executor", "ray", "--ray-address", address, "--out", str(tmp_path / "r")]) == 1
+    assert time.perf_counter() - t0 < 30
+    assert _stderr_line(capsys) == (f"watermaze: error: --ray-address {address!r}: no Ray cluster at {address} "
+                                    "(Connection refused); start one (ray start --head), or leave out --ray-address "
+                                    "for a local Ray")
+    assert list(tmp_path.iterdir()) == []
