@@ -6,10 +6,18 @@ Each takes a :class:`Run` (the output folder, the seed, the backends, the SOFM f
 its SOFM (:func:`som_for`: the given file, or a new ``[sofm]`` map saved as ``som.npz`` in the folder),
 computes with ``experiments/``, writes its artifacts and a tidy CSV of episodes (one row per pose) and
 prints a line per file it wrote. See docs/experiments.md.
+
+Nothing the user made is replaced (docs/cli.md, "Files a command replaces"): before anything is computed,
+a pipeline refuses with one line a file it would write that exists and is not an output of the same
+command in the same folder, that is, one its JSON record there (written last: ``command`` and ``files``)
+names; the video file is never replaced. An existing ``som.npz`` is reused where it records exactly the
+map that would be trained (the same vector sections, camera, seed and sample count: the same map), else
+refused.
 """
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +28,7 @@ from .. import io
 from .. import methods as registry
 from ..analysis.episodes import summarise, write_episodes_csv
 from ..config import Config, to_dict
+from ..errors import InputError
 from ..experiments.maps import check_sofm_file, load_sofm, sofm_provenance, train_sofm
 from ..experiments.navigators import Sources, navigator
 from ..experiments.rl import OBSERVATION, RL_ALGOS, policy_provenance, require_sb3, train_rl
@@ -72,12 +81,53 @@ def som_for(cfg: Config, run: Run, needed: bool = True):
         som = load_sofm(run.som)
         check_sofm_file(str(run.som), som, cfg)
         return som
-    camera = run.backends.camera
+    camera, path = run.backends.camera, run.out / "som.npz"
+    made = sofm_provenance(cfg, camera, seed=run.seed, samples=cfg.sofm.train_samples)
+    if path.exists() or path.is_symlink():
+        som = _same_map(path, made, cfg)
+        if som is None:
+            raise InputError(f"{str(path)!r} exists and is not the map this command would train (it records other "
+                             f"settings, or none); pass --som {str(path)!r} to use it, or choose another --out")
+        print(f"reused {path}: the {som.rows}x{som.cols} SOFM of these settings, camera and seed, made earlier")
+        return som
     som = train_sofm(cfg, run.seed, camera, workers=run.workers, progress=True)
-    som.save(run.out / "som.npz", provenance=sofm_provenance(cfg, camera, seed=run.seed))
-    print(f"wrote {run.out / 'som.npz'}: a {som.rows}x{som.cols} SOFM from {cfg.sofm.train_samples} "
+    som.save(path, provenance=made)
+    print(f"wrote {path}: a {som.rows}x{som.cols} SOFM from {cfg.sofm.train_samples} "
           f"{camera} vectors (seed {run.seed})")
     return som
+
+
+def _same_map(path: Path, made: dict, cfg: Config):
+    """The map at ``path`` if it records exactly the provenance ``made`` and has ``cfg``'s size (so it is
+    the map that training would give again), else None."""
+    try:
+        som = load_sofm(path)
+    except (InputError, ValueError):
+        return None
+    same = som.provenance == json.loads(json.dumps(made)) and (som.rows, som.cols) == (cfg.sofm.rows, cfg.sofm.cols)
+    return som if same else None
+
+
+def check_outputs(out: Path, command: str, record: str, names: list[str]) -> None:
+    """Refuse (one line) where a file ``out / name`` that ``command`` would write exists and is not its own:
+    named by its ``record`` (a JSON file in ``out`` written by ``command``, with ``files``)."""
+    recorded = _recorded_files(out / record, command)
+    ours = {record, *recorded} if recorded else set()
+    for name in [*names, record]:
+        path = out / name
+        if (path.exists() or path.is_symlink()) and name not in ours:
+            raise InputError(f"{str(path)!r} exists and is not an output of `watermaze {command}` in this folder "
+                             f"(no {record} of it names the file); move it away, or choose another --out")
+
+
+def _recorded_files(path: Path, command: str) -> list[str]:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return []
+    if not isinstance(data, dict) or data.get("command") != command or not isinstance(data.get("files"), list):
+        return []
+    return [f for f in data["files"] if isinstance(f, str)]
 
 
 def navigator_for(cfg: Config, som, method: registry.Method, seed: int, transitions: Path | None = None,
@@ -105,8 +155,10 @@ def _workers(run: Run) -> int:
     return run.workers or default_workers()
 
 
-def _write_json(path: Path, data: dict) -> None:
-    io.write_json(path, data)
+def _write_record(path: Path, command: str, files: list[str], data: dict) -> None:
+    """A command's JSON record, written last: ``data`` plus ``command`` and ``files``, the outputs it wrote
+    (what a rerun of the command into this folder may replace: :func:`check_outputs`)."""
+    io.write_json(path, {**data, "command": command, "files": sorted(files)})
     print(f"wrote {path}")
 
 
@@ -114,6 +166,8 @@ def run_collect(cfg: Config, run: Run, transitions: int) -> None:
     """``transitions`` random-walk transitions: ``transitions.npz``, the graph navigator of them all
     (``graph.npz``), the walks (``walks.csv``) and ``collect.json``."""
     out = run.out
+    files = ["transitions.npz", "graph.npz", "walks.csv"]
+    check_outputs(out, "collect", "collect.json", files)
     som = som_for(cfg, run)
     t0 = time.perf_counter()
     tr = collect_transitions(cfg, som, transitions, run.seed, run.backends, _workers(run), progress=True)
@@ -125,7 +179,7 @@ def run_collect(cfg: Config, run: Run, transitions: int) -> None:
     print(f"wrote {out / 'graph.npz'}: the graph navigator of all {len(tr)} transitions")
     write_episodes_csv(out / "walks.csv", tr.segments())
     print(f"wrote {out / 'walks.csv'}")
-    _write_json(out / "collect.json", {
+    _write_record(out / "collect.json", "collect", files, {
         "transitions": len(tr), "platform_hits": int(tr.on_platform.sum()),
         "self_transitions": float((tr.nodes == tr.next_nodes).mean()), "avoided": float(tr.avoided.mean()),
         "reachable_fraction": graph.reachable_fraction(), **run.info(cfg, seconds)})
@@ -135,6 +189,7 @@ def run_train_td(cfg: Config, run: Run, moves: int, checkpoints: list[int]) -> N
     """TD on its own episodes for ``moves`` moves: ``td-N.npz`` after each of ``checkpoints`` and at the
     end, the training episodes (``training.csv``) and ``train-td.json``."""
     out = run.out
+    check_outputs(out, "train-td", "train-td.json", [f"td-{n}.npz" for n in {*checkpoints, moves}] + ["training.csv"])
     som = som_for(cfg, run)
     episodes, t0 = [], time.perf_counter()
     snaps = train_td(cfg, som, moves, run.seed, run.backends, checkpoints, on_episode=episodes.append,
@@ -147,7 +202,7 @@ def run_train_td(cfg: Config, run: Run, moves: int, checkpoints: list[int]) -> N
         print(f"wrote {out / files[n]}: TD after {n} training moves")
     write_episodes_csv(out / "training.csv", episodes)
     print(f"wrote {out / 'training.csv'}: {len(episodes)} training episodes in {seconds:.1f} s")
-    _write_json(out / "train-td.json", {
+    _write_record(out / "train-td.json", "train-td", [*files.values(), "training.csv"], {
         "moves": moves, "checkpoints": files, "episodes": len(episodes),
         "platform_reached": int(sum(e.success for e in episodes)), **run.info(cfg, seconds)})
 
@@ -156,6 +211,7 @@ def run_train_rl(cfg: Config, run: Run, algo: str, steps: int, checkpoints: list
     """The deep-RL agent ``algo`` for ``steps`` environment steps: ``ALGO-N.npz`` (a numpy policy) after
     each of ``checkpoints`` and at the end, and ``train-rl.json``; a SOFM only where it observes the node."""
     out = run.out
+    check_outputs(out, "train-rl", "train-rl.json", [f"{algo}-{n}.npz" for n in {*checkpoints, steps}])
     som = som_for(cfg, run, needed=observes_node(algo))
     t0 = time.perf_counter()
     snaps = train_rl(cfg, som, algo, steps, run.seed, run.backends, checkpoints, progress=True)
@@ -167,7 +223,7 @@ def run_train_rl(cfg: Config, run: Run, algo: str, steps: int, checkpoints: list
                                          "training": nav.training})
         files[n] = name
         print(f"wrote {out / name}: the {algo} policy that took step {n}")
-    _write_json(out / "train-rl.json", {"algo": algo, "steps": steps, "checkpoints": files,
+    _write_record(out / "train-rl.json", "train-rl", list(files.values()), {"algo": algo, "steps": steps, "checkpoints": files,
                                         "observation": OBSERVATION[algo], **run.info(cfg, seconds),
                                         "som": str(run.som) if som is not None and run.som else
                                         ("som.npz" if som is not None else None)})
@@ -177,20 +233,20 @@ def run_evaluate(cfg: Config, run: Run, method: registry.Method, episodes: int |
                  transitions: Path | None = None, size: int | None = None, load: Path | None = None) -> None:
     """``episodes`` test episodes (default ``[evaluation] episodes``) of ``method``'s navigator, learning
     off, from uniformly random starts: ``episodes-METHOD.csv``, ``evaluate-METHOD.json`` and a summary line."""
-    out = run.out
+    out, kind = run.out, method.name
+    check_outputs(out, "evaluate", f"evaluate-{kind}.json", [f"episodes-{kind}.csv"])
     som = som_for(cfg, run, needed=method.reads_node)
     nav, size = navigator_for(cfg, som, method, run.seed, transitions, size, load)
     n = episodes or cfg.evaluation.episodes
     t0 = time.perf_counter()
     eps = evaluate(cfg, som, nav, n, run.seed, run.backends, _workers(run), progress=True)
     seconds = time.perf_counter() - t0
-    kind = method.name
     write_episodes_csv(out / f"episodes-{kind}.csv", eps)
     print(f"wrote {out / f'episodes-{kind}.csv'}")
     s = summarise(eps)
-    _write_json(out / f"evaluate-{kind}.json", {"navigator": kind, "training_size": size,
-                                               **s, **run.info(cfg, seconds),
-                                               "som": str(run.som) if run.som else ("som.npz" if som else None)})
+    _write_record(out / f"evaluate-{kind}.json", "evaluate", [f"episodes-{kind}.csv"], {
+        "navigator": kind, "training_size": size, **s, **run.info(cfg, seconds),
+        "som": str(run.som) if run.som else ("som.npz" if som else None)})
     ci = "" if s["ci_low"] is None else f" (95% CI {s['ci_low']:.2f}..{s['ci_high']:.2f})"
     print(f"{kind}: {n} episodes, mean moves {s['mean_moves']:.2f}{ci}, "
           f"{s['success_rate']:.1%} reached the platform; {seconds:.1f} s")
@@ -199,7 +255,10 @@ def run_evaluate(cfg: Config, run: Run, method: registry.Method, episodes: int |
 def run_video(cfg: Config, run: Run, method: registry.Method, episodes: int, path: Path, fps: float,
               transitions: Path | None = None, size: int | None = None, load: Path | None = None) -> None:
     """A video (``path``, .mp4 or .gif) of test episodes ``0 .. episodes - 1`` of ``method``'s navigator,
-    one frame per pose (``pipelines/video.py``); a new SOFM, where one is needed, goes to ``run.out``."""
+    one frame per pose (``pipelines/video.py``); a new SOFM, where one is needed, goes to ``run.out``. An
+    existing ``path`` is refused (nothing records that a video is this command's)."""
+    if path.exists() or path.is_symlink():
+        raise InputError(f"--out {str(path)!r} exists; move it away, or give another file name")
     som = som_for(cfg, run, needed=method.reads_node)
     nav, size = navigator_for(cfg, som, method, run.seed, transitions, size, load)
     label = method.name + (f", {size:,} {'steps' if 'sb3' in method.needs else 'transitions'}" if size else "")
