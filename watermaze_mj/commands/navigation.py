@@ -2,8 +2,9 @@
 
 Each takes ``--sim physics|kinematic`` (default physics) and ``--camera
 rendered|analytic`` (default rendered), ``--som FILE.npz`` (a saved SOFM; when
-absent a ``[sofm]`` map is trained from ``--seed`` and saved as ``DIR/som.npz``)
-and ``--out DIR``; each checks its arguments and calls its pipeline
+absent a ``[sofm]`` map is trained from ``--seed`` and saved as ``DIR/som.npz``; an existing
+``DIR/som.npz`` is reused only where it is that map, else refused) and ``--out DIR``, into which no
+file of the user's is written over (docs/cli.md); each checks its arguments and calls its pipeline
 (``pipelines/navigation.py``), which shows a progress bar and writes the
 artifacts and a tidy CSV of episodes (one row per pose). See docs/experiments.md.
 """
@@ -26,7 +27,8 @@ def run_arguments(p: argparse.ArgumentParser) -> None:
     """``--out``, ``--som``, the backends and ``--workers``: what every navigator command takes (:class:`Run`)."""
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the outputs (created)")
     p.add_argument("--som", type=Path, default=None, metavar="FILE.npz",
-                   help="a saved SOFM (default: train a [sofm] map from --seed and save DIR/som.npz)")
+                   help="a saved SOFM (default: train a [sofm] map from --seed and save DIR/som.npz; an existing "
+                        "DIR/som.npz is reused where it records that map, else refused)")
     backend_arguments(p)
     p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
 

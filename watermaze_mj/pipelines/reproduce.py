@@ -245,7 +245,7 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
     ``scale``: "quick" or "paper" (``cfg.scale.quick``, ``cfg.scale.paper``), or a :class:`Scale` (tests use
     tiny ones). ``methods``: the learners of Fig. 6, registered names or ``module:Class`` (watermaze_mj/methods.py; default: the registry's
     defaults); the baselines (random, oracle) always run. A folder that holds a run of other settings is
-    refused unless ``restart`` (``infra/runfolder.py``)."""
+    refused unless ``restart``, and one that another run is using is refused (``infra/runfolder.py``)."""
     methods = method_refs(registry.default_methods() if methods is None else methods)
     sc = scale if isinstance(scale, Scale) else getattr(cfg.scale, check_choice("scale", scale, SCALES))
     scale = scale if isinstance(scale, str) else "custom"
