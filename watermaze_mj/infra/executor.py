@@ -201,19 +201,21 @@ def connected(executor: str, address: str | None = None, workers: int | None = N
 def _init_ray(ray, address: str | None, workers: int) -> bool:
     """``ray.init`` unless Ray is initialised already; whether it was started here. A cluster that does not
     connect is one :class:`ClusterError` line: Ray's client logs a warning line for each retry (its C++ core
-    writes to file descriptor 2), so stderr is held aside while it connects."""
+    writes to file descriptor 2), so stderr is held aside while it connects to an ``address`` (not while it
+    starts a local Ray, whose processes would inherit the file)."""
     if ray.is_initialized():
         return False
     check_ray(address)
     kwargs = {"address": address} if address else {"num_cpus": workers}
     try:
-        with _stderr_aside():
+        with _stderr_aside() if address else contextlib.nullcontext():
             ray.init(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True,
                      runtime_env={"env_vars": one_blas_thread_per_worker()}, **kwargs)
     except ConnectionError as exc:  # no GCS at the address (it may still accept TCP), or "auto" and none running
         text = " ".join(str(exc).split())[:200]
-        raise ClusterError(f"--ray-address {str(address)[:80]!r}: {text}; start a cluster (ray start --head), "
-                           "or leave out --ray-address for a local Ray") from None
+        where = f"--ray-address {address[:80]!r}" if address else "a local Ray"
+        raise ClusterError(f"{where}: {text}; start a cluster (ray start --head), or leave out --ray-address "
+                           "for a local Ray") from None
     return True
 
 
