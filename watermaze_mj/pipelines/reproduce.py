@@ -43,7 +43,7 @@ from ..analysis.diagnostics import diagnostics
 from ..analysis.episodes import summarise
 from ..errors import InputError, warn
 from ..infra.executor import Task, run_tasks
-from ..infra.runfolder import claim
+from ..infra.runfolder import claim, holds_lock
 from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
 from ..experiments.maps import load_sofm, save_sofm, train_sofm
 from ..analysis.metrics import STRATEGIES, episode_metrics
@@ -235,6 +235,7 @@ def method_refs(methods) -> tuple[str, ...]:
     return tuple(m.entry_point if m.origin == "named on the command line" else m.name for m in records)
 
 
+@holds_lock
 def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed: int = 0,
               backends: Backends = Backends(), executor: str = "local", ray_address: str | None = None,
               workers: int | None = None, video: bool = True, table1: bool = True, progress: bool = True,
@@ -244,7 +245,7 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
     ``scale``: "quick" or "paper" (``cfg.scale.quick``, ``cfg.scale.paper``), or a :class:`Scale` (tests use
     tiny ones). ``methods``: the learners of Fig. 6, registered names or ``module:Class`` (watermaze_mj/methods.py; default: the registry's
     defaults); the baselines (random, oracle) always run. A folder that holds a run of other settings is
-    refused unless ``restart`` (``infra/runfolder.py``)."""
+    refused unless ``restart``, and one that another run is using is refused (``infra/runfolder.py``)."""
     methods = method_refs(registry.default_methods() if methods is None else methods)
     sc = scale if isinstance(scale, Scale) else getattr(cfg.scale, check_choice("scale", scale, SCALES))
     scale = scale if isinstance(scale, str) else "custom"
