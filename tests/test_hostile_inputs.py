@@ -173,6 +173,20 @@ def test_an_npz_header_nested_100000_deep_is_one_line_naming_the_file(tmp_path, 
     assert tree(tmp_path) == before
 
 
+@pytest.mark.parametrize("command", ["evaluate", "video"])
+@pytest.mark.parametrize("flag,navigator", [("--load", "td"), ("--transitions", "graph")])
+def test_a_hostile_input_file_is_refused_before_a_folder_or_a_map_is_made(tmp_path, capsys, command, flag, navigator):
+    """Without --som a map would be trained into --out (20 s on the default path): the input files' headers
+    are read first, so a damaged one leaves neither the folder nor a som.npz."""
+    deep = _npz(tmp_path / "deep.npz", DEEP)
+    out = tmp_path / ("out" if command == "evaluate" else "t.gif")
+    argv = [command, "--navigator", navigator, flag, str(deep), "--out", str(out), "--episodes", "1",
+            "--sim", "kinematic", "--camera", "analytic"]
+    before = tree(tmp_path)
+    refused(capsys, argv, "its header nests objects and arrays 100001 deep")
+    assert tree(tmp_path) == before
+
+
 def test_the_header_bounds_hold_for_the_header_alone_and_in_any_reader(tmp_path):
     deep = _npz(tmp_path / "deep.npz", DEEP)
     with pytest.raises(ArtifactError, match="its header nests objects and arrays 100001 deep"):

@@ -169,12 +169,14 @@ def _a_map(side: int):
 
 @pytest.fixture
 def users_map(tmp_path):
-    """A folder holding the user's own 8 x 8 map as som.npz, and a file that is no navigator (``--load``:
-    the refusal comes before it is read)."""
+    """A folder holding the user's own 8 x 8 map as som.npz, and a TD navigator file for ``--load`` (its
+    header is read before anything is made; the refusal comes before the navigator itself is loaded)."""
+    from navigation import TDNavigator
+
     out = tmp_path / "out"
     out.mkdir()
     _a_map(8).save(out / "som.npz")
-    (tmp_path / "nav.npz").write_bytes(b"not read")
+    TDNavigator(64).save(str(tmp_path / "nav.npz"))
     return out
 
 

@@ -16,8 +16,8 @@ from pathlib import Path
 
 from .. import methods as registry
 from ..errors import InputError
-from ..pipelines.navigation import (RL_ALGOS, Run, check_rl_extra, observes_node, run_collect, run_evaluate,
-                                    run_train_rl, run_train_td)
+from ..pipelines.navigation import (RL_ALGOS, Run, check_headers, check_rl_extra, observes_node, run_collect,
+                                    run_evaluate, run_train_rl, run_train_td)
 from ..resources import BYTES_PER_EPISODE, BYTES_PER_TRANSITION, check_memory
 from . import (UsageError, backend_arguments, backends_of, input_file, load_cfg, nonneg_int, out_dir,
                pos_int)
@@ -33,12 +33,17 @@ def run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=pos_int, default=None, metavar="K", help="processes (default: all cores)")
 
 
-def _start(args) -> Path:
-    """The output folder, once the input files are known to exist (named before anything is computed)."""
+def _inputs(args) -> None:
+    """``--som``, ``--transitions`` and ``--load``, where given as files, exist and can be read."""
     for flag in ("som", "transitions", "load"):
         path = getattr(args, flag, None)
-        if isinstance(path, Path):
+        if isinstance(path, Path):  # (collect's --transitions is a count)
             input_file(flag, path)
+
+
+def _start(args) -> Path:
+    """The output folder, once the input files are known to exist (named before anything is computed)."""
+    _inputs(args)
     return out_dir(args.out)
 
 
@@ -149,8 +154,15 @@ _FILES = {"transitions": "--transitions FILE.npz (from `watermaze collect`)",
 
 def check_files(args) -> registry.Method:
     """``--navigator``'s method, once its files are known to be the ones it is built from (its record's
-    ``needs``: --transitions for random-walk transitions, --load for a checkpoint): checked before any
-    map is trained."""
+    ``needs``: --transitions for random-walk transitions, --load for a checkpoint) and their headers to
+    be sound (``pipelines.navigation.check_headers``): checked before a folder is made or a map trained."""
+    _inputs(args)
+    m = _needs(args)
+    check_headers(args.som, args.transitions, args.load)
+    return m
+
+
+def _needs(args) -> registry.Method:
     m = registry.get(args.navigator)
     if m.name == "graph" and args.load is not None:  # a saved graph navigator instead of its transitions
         if args.transitions is not None:
@@ -176,5 +188,6 @@ def check_files(args) -> registry.Method:
 def cmd_evaluate(args) -> None:
     if args.episodes is not None:
         check_memory(f"evaluate --episodes {args.episodes}", args.episodes * BYTES_PER_EPISODE)
-    cfg, out = load_cfg(args), _start(args)
-    run_evaluate(cfg, run_of(args, out), check_files(args), args.episodes, args.transitions, args.size, args.load)
+    cfg = load_cfg(args)
+    method = check_files(args)
+    run_evaluate(cfg, run_of(args, _start(args)), method, args.episodes, args.transitions, args.size, args.load)

@@ -12,7 +12,7 @@ from ..infra.executor import check_ray, connected
 from ..pipelines.navigation import run_video
 from ..pipelines.reproduce import method_refs, reproduce
 from ..resources import BYTES_PER_EPISODE, check_memory
-from . import (UsageError, backend_arguments, backends_of, input_file, load_cfg, nonneg_int, out_dir,
+from . import (UsageError, backend_arguments, backends_of, load_cfg, nonneg_int, out_dir,
                pos_int, positive)
 from .navigation import check_files, navigator_arg, navigator_help, run_arguments, run_of
 
@@ -89,11 +89,8 @@ def cmd_video(args) -> None:
     check_memory(f"video --episodes {args.episodes}", args.episodes * BYTES_PER_EPISODE)
     if args.out.suffix not in (".mp4", ".gif"):
         raise UsageError(f"--out {str(args.out)!r} must end in .mp4 or .gif")
-    folder = out_dir(args.out.parent if str(args.out.parent) else Path("."))
-    for flag in ("som", "transitions", "load"):
-        path = getattr(args, flag, None)
-        if isinstance(path, Path):
-            input_file(flag, path)
     cfg = load_cfg(args)
-    run_video(cfg, run_of(args, folder), check_files(args), args.episodes, args.out, args.fps, args.transitions,
+    method = check_files(args)
+    folder = out_dir(args.out.parent if str(args.out.parent) else Path("."))
+    run_video(cfg, run_of(args, folder), method, args.episodes, args.out, args.fps, args.transitions,
               args.size, args.load)

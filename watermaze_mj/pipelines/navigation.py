@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from navigation import GraphNavigator, load_navigator
+from watermaze_common import artifacts
 
 from .. import io
 from .. import methods as registry
@@ -149,6 +150,15 @@ def navigator_for(cfg: Config, som, method: registry.Method, seed: int, transiti
     if "sb3" in method.needs:
         size = (nav.provenance or {}).get("rl", {}).get("steps")
     return nav, size
+
+
+def check_headers(som: Path | None, transitions: Path | None, load: Path | None) -> None:
+    """The headers of the input files read (bounded and checked: watermaze_common/artifacts.py) before
+    anything is computed or written: a damaged or hostile ``--som``, ``--transitions`` or ``--load`` file
+    is refused in one line before a folder is made or a map trained for it."""
+    for path, what in ((som, "SOFM file"), (transitions, "transitions file"), (load, "navigator file")):
+        if path is not None:
+            artifacts.read_header(path, what, InputError)
 
 
 def _workers(run: Run) -> int:
