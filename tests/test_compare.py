@@ -32,6 +32,7 @@ def test_each_point_of_the_seed_beside_the_same_seed_and_the_seeds_interval():
     assert (g["b_seeds_low"], g["b_seeds_high"]) == pytest.approx((30 - half, 30 + half))
     assert g["inside"] is True and g["n_seeds"] == 3
 
+@pytest.mark.slow
 def test_overlap_is_false_when_the_intervals_are_apart_and_inside_needs_two_seeds():
     t = {(r["method"], r["training_size"]): r for r in compare(A, B, seed=0)}["td", 1000]
     assert t["overlap"] is False  # [19, 21] against [21.1, 22.0]

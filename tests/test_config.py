@@ -237,6 +237,7 @@ TINY_SETS = ("--set", "sofm.rows=4", "--set", "sofm.cols=4", "--set", "sofm.trai
              "--set", "graph.walk_block=100", "--sim", "kinematic", "--camera", "analytic", "--workers", "1")
 
 
+@pytest.mark.slow
 def test_reproduce_takes_its_scale_from_the_config(tmp_path):
     from watermaze_mj.cli import main
 
@@ -251,6 +252,7 @@ def test_reproduce_takes_its_scale_from_the_config(tmp_path):
     assert {r["training_size"] for r in rows if r["method"] == "graph"} == {0, 40}
 
 
+@pytest.mark.slow
 def test_protocols_take_their_settings_from_the_config_and_flags_override_it(tmp_path, monkeypatch):
     from watermaze_mj.cli import main
     from watermaze_mj.commands import experiment

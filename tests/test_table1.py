@@ -29,6 +29,7 @@ def _quick_figures(cfg, small, large, poses, vectors, out, *a):
     return tuple(io.write_text(out / name, "figure") for name in FILES[2:])
 
 
+@pytest.mark.slow
 def test_table1_is_reused_when_its_inputs_match_and_made_again_when_not(tmp_path, monkeypatch, capsys):
     cfg = Config.default()
     monkeypatch.setattr(t1, "table1_figures", _quick_figures)
@@ -58,6 +59,7 @@ def test_table1_is_reused_when_its_inputs_match_and_made_again_when_not(tmp_path
 TINY = rp.Scale(sizes=(0, 30), episodes=4, table1_vectors=600, table1_sizes=((4, 4), (12, 12)), video_episodes=1)
 
 
+@pytest.mark.slow
 def test_a_run_states_its_own_settings_and_resumes_without_recomputing_table1(tmp_path, monkeypatch):
     cfg = Config.default().replace(episode={"max_moves": 60}, sofm={"rows": 12, "cols": 12, "train_samples": 600},
                                    graph={"walk_block": 100})
