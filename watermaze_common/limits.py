@@ -26,7 +26,7 @@ import json
 import re
 import tomllib
 from itertools import accumulate
-from typing import Any
+from typing import Any, Callable
 
 MAX_TOML_BYTES = 1 << 20
 """The largest config file (and ``--set`` value) read: 1 MiB."""
@@ -76,23 +76,33 @@ def _too_deep(what: str, depth: int, limit: int, items: str) -> str:
     return f"{what} nests {items} {depth if depth else 'too'} deep; at most {limit} levels are allowed"
 
 
+def _parse_bounded(text: str, what: str, error: type[Exception], loads: Callable[[str], Any], skipped: re.Pattern,
+                   max_chars: int, chars_words: str, max_depth: int, items: str) -> Any:
+    """``loads(text)`` once ``text`` is at most ``max_chars`` long and its brackets outside ``skipped``
+    (strings, comments) nest at most ``max_depth`` deep; else one ``error`` line naming ``what``. A
+    ``RecursionError`` of ``loads`` (brackets the scan did not see, in a malformed string) is as deep."""
+    if len(text) > max_chars:
+        raise error(f"{what} is {len(text):,} characters long; at most {max_chars:,}{chars_words} are allowed")
+    depth = bracket_depth(skipped.sub("", text))
+    if depth > max_depth:
+        raise error(_too_deep(what, depth, max_depth, items))
+    try:
+        return loads(text)
+    except RecursionError:
+        raise error(_too_deep(what, 0, max_depth, items)) from None
+
+
 def parse_toml(text: str, what: str, error: type[Exception]) -> dict[str, Any]:
     """``tomllib.loads(text)``, or one ``error`` line naming ``what`` (``config file 'x.toml'``) if
     ``text`` is longer than :data:`MAX_TOML_BYTES` characters or nests deeper than
     :data:`MAX_TOML_DEPTH`. Text that is not TOML raises ``ValueError`` (``TOMLDecodeError``, or an
     integer of over 4300 digits) for the caller to word."""
-    if len(text) > MAX_TOML_BYTES:
-        raise error(f"{what} is {len(text):,} characters long; at most {MAX_TOML_BYTES:,} (1 MiB) are allowed")
-    depth = bracket_depth(_TOML_SKIPPED.sub("", text))
-    if depth > MAX_TOML_DEPTH:
-        raise error(_too_deep(what, depth, MAX_TOML_DEPTH, "tables and arrays"))
-    try:
-        data = tomllib.loads(text)
-    except RecursionError:  # brackets the scan did not see (in a malformed string): as deep
-        raise error(_too_deep(what, 0, MAX_TOML_DEPTH, "tables and arrays")) from None
+    items = "tables and arrays"
+    data = _parse_bounded(text, what, error, tomllib.loads, _TOML_SKIPPED, MAX_TOML_BYTES, " (1 MiB)",
+                          MAX_TOML_DEPTH, items)
     depth = nesting_depth(data) - 1  # the document's own table is not a level
     if depth > MAX_TOML_DEPTH:  # dotted keys (a.b.c = 1, [a.b.c]) nest without brackets
-        raise error(_too_deep(what, depth, MAX_TOML_DEPTH, "tables and arrays"))
+        raise error(_too_deep(what, depth, MAX_TOML_DEPTH, items))
     return data
 
 
@@ -100,12 +110,5 @@ def parse_json(text: str, what: str, error: type[Exception]) -> Any:
     """``json.loads(text)``, or one ``error`` line naming ``what`` if ``text`` is longer than
     :data:`MAX_HEADER_CHARS` or nests deeper than :data:`MAX_HEADER_DEPTH`. Text that is not JSON
     raises ``json.JSONDecodeError`` for the caller to word."""
-    if len(text) > MAX_HEADER_CHARS:
-        raise error(f"{what} is {len(text):,} characters long; at most {MAX_HEADER_CHARS:,} are allowed")
-    depth = bracket_depth(_JSON_STRINGS.sub("", text))
-    if depth > MAX_HEADER_DEPTH:
-        raise error(_too_deep(what, depth, MAX_HEADER_DEPTH, "objects and arrays"))
-    try:
-        return json.loads(text)
-    except RecursionError:
-        raise error(_too_deep(what, 0, MAX_HEADER_DEPTH, "objects and arrays")) from None
+    return _parse_bounded(text, what, error, json.loads, _JSON_STRINGS, MAX_HEADER_CHARS, "", MAX_HEADER_DEPTH,
+                          "objects and arrays")

@@ -88,13 +88,13 @@ def check_values(x, y, heading, move_time, cfg: Config, where: Callable[[str, in
     """Poses (x, y m, heading rad) finite and inside the room within :data:`POSE_TOLERANCE`, move times finite,
     >= 0 and at most :func:`longest_move`; else one InputError line: ``where(kind, index)`` (kind "pose" or
     "move") names the place, then the column, the value and what is allowed."""
-    w, d, tol = cfg.room.width, cfg.room.depth, POSE_TOLERANCE
+    w, d, tol, longest = cfg.room.width, cfg.room.depth, POSE_TOLERANCE, longest_move(cfg)
     for kind, col, values, low, high, allowed in (
             ("pose", "x", x, -tol, w + tol, f"a finite number inside the room (0 to {w:g} m, within {tol:g} m)"),
             ("pose", "y", y, -tol, d + tol, f"a finite number inside the room (0 to {d:g} m, within {tol:g} m)"),
             ("pose", "heading", heading, None, None, "a finite number (rad)"),
-            ("move", "move_time", move_time, 0.0, longest_move(cfg),
-             f"a finite number of seconds from 0 to {longest_move(cfg):g} (twice the longest move "
+            ("move", "move_time", move_time, 0.0, longest,
+             f"a finite number of seconds from 0 to {longest:g} (twice the longest move "
              f"the config allows: motion.max_move_time {cfg.motion.max_move_time:g} s)")):
         j = _first_bad(values, low, high)
         if j is not None:
@@ -156,8 +156,14 @@ def rtrack_arena_radius(width: float, depth: float, arena: str = "circumscribed"
     return float(math.ceil(RTRACK_UNITS_PER_M * (math.hypot(width / 2, depth / 2) + 2 * POSE_TOLERANCE)))
 
 
+def track_id(index: int) -> str:
+    """The id of the export's track ``index`` (``episode-0003``): its file's stem, the sidecar's key and
+    Rtrack's ``_TrackID``."""
+    return f"episode-{index:04d}"
+
+
 def track_name(index: int) -> str:
-    return f"episode-{index:04d}.csv"
+    return f"{track_id(index)}.csv"
 
 
 def _own_sidecar(out: Path, fmt: str) -> bool:
@@ -295,7 +301,7 @@ def _write(episodes: Sequence[Episode], cfg: Config, fmt: str, out: Path, source
     room = {"width_m": arena.width, "depth_m": arena.depth, "centre_m": list(arena.centre),
             "equal_area_radius_m": arena.radius}
     common = {"format": fmt, "source": source, "episodes": len(episodes), "tracks": f"{TRACKS}/{track_name(0)}, ...",
-              "episode_of_track": {track_name(i)[:-4]: e for i, e in enumerate(ids)},
+              "episode_of_track": {track_id(i): e for i, e in enumerate(ids)},
               "frame_rate_hz": rate, "axes": "x east, y north, origin at the room's centre"}
     if fmt == "pathfinder":
         geo = pool_geometry(arena.width, arena.depth, arena.goal, pool_diameter)
@@ -330,7 +336,7 @@ def _write(episodes: Sequence[Episode], cfg: Config, fmt: str, out: Path, source
             f"arena.bounds = circle 0 0 {radius!r}", f"goal = circle {gx!r} {gy!r} {gr!r}", ""]))
         io.write_csv(out / "experiment.csv",
                      ("_TrackID", "_TargetID", "_Day", "_Trial", "_Arena", "_TrackFile", "_TrackFileFormat"),
-                     ([f"episode-{i:04d}", "robot", 1, i + 1, "arena.txt", f"{TRACKS}/{track_name(i)}", "raw.csv"]
+                     ([track_id(i), "robot", 1, i + 1, "arena.txt", f"{TRACKS}/{track_name(i)}", "raw.csv"]
                       for i in range(len(episodes))))
     io.write_json(out / EXPORT_FILES[fmt][0], sidecar)
     return sidecar
