@@ -70,6 +70,7 @@ from gymnasium.vector.utils import batch_space
 
 from perception import perceive
 from perception.sofm import SOFM
+from watermaze_common.checks import listed
 
 from .config import Config, check_choice
 from .frames import Caption, FrameMaker
@@ -159,10 +160,8 @@ def _options(options, allowed: tuple[str, ...]) -> dict:
         return {}
     if not isinstance(options, dict):
         raise InputError(f"reset(options=...) must be a dict, got {_quote(options)}")
-    unknown = [k for k in options if k not in allowed]
-    if unknown:
-        raise InputError(f"unknown reset option {_quote(unknown[0])}; choose from "
-                         + ", ".join(repr(k) for k in allowed))
+    for key in options:
+        check_choice("reset option", key, allowed)
     return dict(options)
 
 
@@ -309,8 +308,8 @@ def check_autoreset_mode(mode) -> AutoresetMode:
     for m in AutoresetMode:
         if isinstance(mode, str) and mode in (m.value, m.name.lower()):
             return m
-    raise InputError(f"unknown autoreset_mode {_quote(mode)}; choose from "
-                     + ", ".join(repr(k) for k in AUTORESET_MODES) + " (or a gymnasium.vector.AutoresetMode)")
+    raise InputError(f"unknown autoreset_mode {_quote(mode)}; choose from {listed(AUTORESET_MODES)} "
+                     "(or a gymnasium.vector.AutoresetMode)")
 
 
 class WaterMazeVectorEnv(VectorEnv):
