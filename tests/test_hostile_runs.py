@@ -1,10 +1,10 @@
-"""Hostile runs (issue 24, items 0 and 3): SIGTERM, two runs into one folder, a Ray cluster that is not
-there, a navigator command into a folder of the user's files, and the mode of every output."""
+"""Hostile runs (issue 24, items 0 and 3): two runs into one folder, a Ray cluster that is not
+there, a navigator command into a folder of the user's files, and the mode of every output. SIGTERM to a
+run: tests/test_reproduce.py, where one run is stopped by SIGINT, SIGTERM and SIGKILL and resumed."""
 
 import importlib.util
 import json
 import os
-import signal
 import socket
 import stat
 import subprocess
@@ -17,18 +17,6 @@ import pytest
 from watermaze_mj.cli import main
 from watermaze_mj.infra import runfolder
 
-TINY_TOML = """\
-[sofm]
-train_samples = 500
-[graph]
-walk_block = 100
-[scale.quick]
-sizes = [0, 10, 30, 100, 300]
-episodes = 4
-table1_vectors = 500
-"""
-"""A tiny fast-path reproduction (smaller than tests/test_reproduce.py's), as a config for the command line."""
-
 FAST = ["--sim", "kinematic", "--camera", "analytic"]
 
 
@@ -40,36 +28,6 @@ def _stderr_line(capsys) -> str:
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
     return err[0]
-
-
-# --------------------------------------------------------------------------- SIGTERM
-
-
-@pytest.mark.slow
-def test_sigterm_to_reproduce_is_one_line_exit_143_no_leaked_semaphore_and_a_rerun_resumes(tmp_path):
-    (tmp_path / "tiny.toml").write_text(TINY_TOML)
-    out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "watermaze_mj.cli", "reproduce", "--config", str(tmp_path / "tiny.toml"), *FAST,
-           "--workers", "2", "--no-video", "--no-table1", "--methods", "graph", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list((out / "results").glob("*.json"))) < 3:
-        time.sleep(0.05)
-    assert proc.poll() is None, "the run ended before it could be terminated"
-    proc.send_signal(signal.SIGTERM)
-    err = proc.communicate(timeout=60)[1]
-    lines = [line for line in err.replace("\r", "\n").splitlines() if line.strip() and "%|" not in line]
-    assert proc.returncode == 143
-    assert lines == ["watermaze: terminated (SIGTERM); results written so far are kept and a rerun resumes"]
-    assert "leaked semaphore" not in err and "Traceback" not in err
-    assert not (out / "fig6.csv").exists() and not (out / runfolder.LOCK_FILE).exists()
-    kept = {p.name: p.stat().st_mtime_ns for p in (out / "results").glob("*.json")}
-    assert len(kept) >= 3
-    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    assert rerun.returncode == 0, rerun.stderr
-    assert {n: (out / "results" / n).stat().st_mtime_ns for n in kept} == kept  # resumed: nothing made again
-    assert (out / "fig6.csv").exists() and not (out / runfolder.LOCK_FILE).exists()
 
 
 # --------------------------------------------------------------------------- the run folder's lock

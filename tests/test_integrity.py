@@ -6,7 +6,6 @@ import errno
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -323,54 +322,10 @@ def test_intervals_stay_within_what_is_possible_and_are_absent_below_two_samples
 
 # --------------------------------------------------------------------------- workers die with their parent
 
-RUN = ("import sys; from pathlib import Path; from watermaze_mj import Config; from watermaze_mj.maze import FAST; "
-       "from watermaze_mj.pipelines.reproduce import Scale, reproduce; "
-       f"reproduce(Config.default().replace(**{OVERRIDES!r}), Scale(sizes=(0, 20000), episodes=400, "
-       "table1_vectors=1500), Path(sys.argv[1]), seeds=3, backends=FAST, workers=2, video=False, "
-       "table1=False, progress=False)")
-
-
-def _group(pgid: int) -> list[int]:
-    """The processes of process group ``pgid`` (/proc), zombies left out."""
-    out = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            out.append(int(stat.parent.name))
-    return out
-
-
-@pytest.mark.slow
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
-def test_no_process_of_a_run_outlives_a_sigkill_of_its_main_process(tmp_path):
-    proc = subprocess.Popen([sys.executable, "-c", RUN, str(tmp_path / "run")], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, start_new_session=True)
-    deadline = time.time() + 120
-    while time.time() < deadline and len(_group(proc.pid)) < 3:  # the main process and two workers at least
-        time.sleep(0.1)
-    assert proc.poll() is None and len(_group(proc.pid)) >= 3, "the run's workers did not start"
-    time.sleep(1.0)  # a worker is now busy with the seeds' TD training (tens of seconds): in flight
-    assert proc.poll() is None, "the run ended before it could be killed"
-    os.kill(proc.pid, signal.SIGKILL)  # the main process alone: the workers are not signalled
-    proc.wait(timeout=10)
-    deadline = time.time() + 5  # the workers have 5 s to notice and exit
-    while _group(proc.pid) and time.time() < deadline:
-        time.sleep(0.1)
-    left = _group(proc.pid)
-    for pid in left:  # do not leave them running, whatever the verdict
-        try:
-            os.kill(pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-    assert left == []
-
-
 @pytest.mark.slow
 def test_the_pool_asks_the_kernel_to_kill_workers_with_their_parent():
-    """(the mechanism the test above relies on: a worker whose parent is gone exits at once)"""
+    """(the mechanism tests/test_reproduce.py's SIGKILL of a run relies on: a worker whose parent is gone
+    exits at once)"""
     from watermaze_mj.infra.pool import die_with_parent
 
     code = ("import os, sys; sys.path.insert(0, os.getcwd()); from watermaze_mj.infra.pool import "

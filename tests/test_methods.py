@@ -67,8 +67,9 @@ def test_evaluate_and_video_run_every_registered_method_from_the_files_it_needs(
     assert main(["evaluate", "--navigator", name, "--episodes", "3", "--out", str(tmp_path), *common]) == 0
     assert (tmp_path / f"evaluate-{name}.json").exists()
     assert not (tmp_path / "som.npz").exists()  # a map is given, or the method reads none
-    assert main(["video", "--navigator", name, "--episodes", "1", "--out", str(tmp_path / "t.gif"), *common]) == 0
-    assert (tmp_path / "t.gif").stat().st_size > 0
+    # .mp4: a GIF's frames are each quantised to 256 colours (~30 ms a frame); GIFs: tests/test_reports.py
+    assert main(["video", "--navigator", name, "--episodes", "1", "--out", str(tmp_path / "t.mp4"), *common]) == 0
+    assert (tmp_path / "t.mp4").stat().st_size > 0
 
 
 def test_a_method_that_needs_a_file_says_which_and_one_that_needs_none_refuses_one(tmp_path, capsys):
@@ -132,6 +133,21 @@ def test_a_navigator_class_describes_its_own_record():
         registry.from_class(Counter, "a test")
 
 
+PLUGIN_TOML = """\
+[sofm]
+rows = 4
+cols = 4
+train_samples = 300
+[graph]
+walk_block = 50
+[scale.quick]
+sizes = [0, 10, 100]
+episodes = 4
+"""
+"""The quick scale made tiny through the config file, as a user would shrink it: the plug-in's property is
+that it runs in `reproduce` and reaches fig6.csv, the report and the legend, not the budget it runs at."""
+
+
 def _install_example(tmp_path: Path) -> Path:
     """The example navigator built as a package of its own in a temporary folder and installed there."""
     src = tmp_path / "src"
@@ -150,12 +166,14 @@ def test_a_navigator_of_another_package_runs_in_reproduce_without_a_line_of_the_
     site = _install_example(tmp_path)
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
     out = tmp_path / "out"
+    (tmp_path / "tiny.toml").write_text(PLUGIN_TOML)
     proc = subprocess.run([sys.executable, "-m", "watermaze_mj.cli", "reproduce", "--scale", "quick", *FAST_ARGS,
-                           "--methods", "least-tried", "--no-video", "--no-table1", "--out", str(out)],
+                           "--config", str(tmp_path / "tiny.toml"), "--methods", "least-tried", "--no-video",
+                           "--no-table1", "--out", str(out)],
                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
     rows = read_fig6_csv(out / "fig6.csv")
-    assert {r["training_size"] for r in rows if r["method"] == "least-tried"} == {0, 10, 100, 1000, 10_000}
+    assert {r["training_size"] for r in rows if r["method"] == "least-tried"} == {0, 10, 100}
     report = (out / "report.md").read_text()
     assert "least-tried: mean moves [95 % CI]" in report
     assert "| least-tried | the SOFM node (random-walk tries and platform hits per node and action) |" in report

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from watermaze_mj import Config
+from watermaze_mj.infra import runfolder
 from watermaze_mj.maze import FAST, Backends
 from watermaze_mj.pipelines.reproduce import Scale, reproduce
 
@@ -21,12 +22,18 @@ from conftest import made_once
 TINY = Scale(sizes=(0, 30, 300), episodes=8, table1_vectors=1500, table1_sizes=((4, 4), (8, 8), (20, 20)),
              video_episodes=1)
 OVERRIDES = {"sofm": {"train_samples": 1500}, "graph": {"walk_block": 100}}
-RUN = ("import sys; from pathlib import Path; from watermaze_mj import Config; "
-       "from watermaze_mj.maze import FAST; from watermaze_mj.pipelines.reproduce import Scale, reproduce; "
-       f"reproduce(Config.default().replace(**{OVERRIDES!r}), Scale(**{{**{TINY.__dict__!r}}}), Path(sys.argv[1]), "
-       "seeds=1, backends=FAST, workers=2, video=False, table1=False, progress=False)")
-"""Seed 0 of the tiny run in a process of its own (the interrupted run): its fig6.csv is the clean run's
-seed-0 rows (:func:`seed0_lines`)."""
+TINY_TOML = """\
+[sofm]
+train_samples = 1500
+[graph]
+walk_block = 100
+[scale.quick]
+sizes = [0, 30, 300]
+episodes = 8
+"""
+"""The tiny run as a config for the command line (``--scale quick`` shrunk to :data:`TINY`): seed 0 of it,
+interrupted and resumed, writes the clean run's seed-0 rows (:func:`seed0_lines`)."""
+FAST_ARGS = ["--sim", "kinematic", "--camera", "analytic"]
 
 
 def tiny_cfg():
@@ -95,39 +102,94 @@ def _sigint_default() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
+def _group(pgid: int) -> list[int]:
+    """The processes of process group ``pgid`` (/proc), zombies left out."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _start_and_wait(cmd, out, results: int, workers: bool) -> subprocess.Popen:
+    """The run started in a process group of its own, once ``results`` result files are on disk (and, with
+    ``workers``, its two pool workers are up): what the signal will interrupt."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True, preexec_fn=_sigint_default)
+    deadline = time.time() + 120
+    while time.time() < deadline and (len(list((out / "results").glob("*.json"))) < results
+                                      or (workers and len(_group(proc.pid)) < 3)):
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+    return proc
+
+
 @pytest.mark.slow
-def test_a_run_interrupted_by_sigint_and_then_by_sigkill_resumes_to_the_same_csv(clean, tmp_path):
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_run_stopped_by_sigint_sigterm_and_sigkill_resumes_to_the_same_csv(clean, tmp_path):
+    """One command-line run stopped three ways, each time after progress and before the end, then run to
+    its end; its fig6.csv is the clean run's seed-0 rows, and nothing written before the last rerun is
+    made again:
+
+    - SIGINT (Ctrl-C): a non-zero exit, whatever is on disk is whole;
+    - SIGTERM (``kill PID``, a scheduler's stop): exit 143 with one line on stderr, no traceback, no leaked
+      semaphore, the folder's lock released (issue 24);
+    - SIGKILL of the main process alone (the workers are not signalled): no process of the run outlives it
+      by more than 5 s (infra/pool.die_with_parent), and the lock left behind is taken over."""
+    (tmp_path / "tiny.toml").write_text(TINY_TOML)
     out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "watermaze_mj.cli", "reproduce", "--scale", "quick", "--config",
+           str(tmp_path / "tiny.toml"), *FAST_ARGS, "--workers", "2", "--no-video", "--no-table1", "--out", str(out)]
+    total = len(seed0_lines(clean / "fig6.csv")) - 1
     done = 0
-    for sig in (signal.SIGINT, signal.SIGKILL):
-        proc = subprocess.Popen([sys.executable, "-c", RUN, str(out)], stdout=subprocess.DEVNULL,
-                                stderr=subprocess.PIPE, start_new_session=True, preexec_fn=_sigint_default)
-        deadline = time.time() + 120
-        while time.time() < deadline and len(list((out / "results").glob("*.json"))) < done + 3:
-            time.sleep(0.05)
-        assert proc.poll() is None, "the run ended before it could be interrupted"
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        proc = _start_and_wait(cmd, out, done + (2 if sig == signal.SIGKILL else 3), sig == signal.SIGKILL)
+        proc.send_signal(sig)  # the main process alone
+        err = proc.communicate(timeout=60)[1]
+        if sig == signal.SIGTERM:
+            lines = [line for line in err.replace("\r", "\n").splitlines() if line.strip() and "%|" not in line]
+            assert proc.returncode == 143
+            assert lines == ["watermaze: terminated (SIGTERM); results written so far are kept and a rerun resumes"]
+            assert "leaked semaphore" not in err and "Traceback" not in err
+            assert not (out / runfolder.LOCK_FILE).exists()
         if sig == signal.SIGKILL:
-            os.killpg(proc.pid, sig)  # the whole group: no cleanup anywhere
-        else:
-            proc.send_signal(sig)
-        proc.wait(timeout=60)
+            deadline = time.time() + 5  # the workers have 5 s to notice and exit
+            while _group(proc.pid) and time.time() < deadline:
+                time.sleep(0.1)
+            left = _group(proc.pid)
+            for pid in left:  # do not leave them running, whatever the verdict
+                os.kill(pid, signal.SIGKILL)
+            assert left == []
         results = list((out / "results").glob("*.json"))
         assert proc.returncode != 0 and not (out / "fig6.csv").exists()  # the signal landed mid-run ...
-        assert done + 3 <= len(results) < len(seed0_lines(clean / "fig6.csv")) - 1  # after progress, before the end
+        assert done + 2 <= len(results) < total  # ... after progress, before the end
         for f in results:  # whatever is on disk is whole
             json.loads(f.read_text())
         done = len(results)
-    subprocess.run([sys.executable, "-c", RUN, str(out)], check=True, capture_output=True, timeout=300)
+    kept = {p.name: p.stat().st_mtime_ns for p in (out / "results").glob("*.json")}
+    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert rerun.returncode == 0, rerun.stderr[-2000:]
+    assert {n: (out / "results" / n).stat().st_mtime_ns for n in kept} == kept  # resumed: nothing made again
     assert (out / "fig6.csv").read_text().splitlines() == seed0_lines(clean / "fig6.csv")
+    assert not (out / runfolder.LOCK_FILE).exists()
 
 
 @pytest.mark.slow
 def test_ray_gives_the_same_results_as_the_local_pool(clean, tmp_path, ray_cluster):
-    """Seed 0 alone on Ray gives the clean two-seed local run's seed-0 rows, byte for byte: the same
-    results on Ray, and a seed's results independent of how many seeds run (each has its own streams)."""
+    """Seed 0 alone on Ray, with the graph and mdp navigators (the walks, the map and their evaluations go
+    through Ray's tasks; TD's training, the tiny run's longest task, is left out), gives the clean two-seed
+    local run's rows of those methods and the baselines, byte for byte: the same results on Ray, and a
+    seed's results independent of how many seeds and which other methods run (each has its own streams)."""
     out = tmp_path / "ray"
-    run_tiny(out, executor="ray", seeds=1)
-    assert (out / "fig6.csv").read_text().splitlines() == seed0_lines(clean / "fig6.csv")
+    methods = ("graph", "mdp")
+    run_tiny(out, executor="ray", seeds=1, methods=methods)
+    want = [r for r in seed0_lines(clean / "fig6.csv") if r.split(",")[0] in (*methods, "random", "oracle", "method")]
+    assert len(want) == 1 + 2 * len(TINY.sizes) + 2
+    assert (out / "fig6.csv").read_text().splitlines() == want
 
 
 def test_bad_choices_name_the_argument(tmp_path):
