@@ -2,23 +2,27 @@
 policies equal SB3's, checkpoint N is the policy that took step N, seeded runs repeat, files refuse
 another world or SOFM."""
 
+import importlib.util
+
 import numpy as np
 import pytest
 
-sb3 = pytest.importorskip("stable_baselines3", reason="the [rl] extra (make test installs it)")
+if importlib.util.find_spec("stable_baselines3") is None:  # found, not imported: torch is imported by the
+    # worker that runs these tests (their xdist group), not by every worker that collects them (~1.6 s each):
+    # rl.MazeVecEnv, an SB3 VecEnv, is made on first use
+    pytest.skip("the [rl] extra (make test installs it)", allow_module_level=True)
 
-from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
-
-from navigation import PolicyNavigator, load_navigator  # noqa: E402
-from watermaze_mj import Config  # noqa: E402
-from watermaze_mj.errors import InputError  # noqa: E402
-from watermaze_mj.analysis.episodes import summarise  # noqa: E402
-from watermaze_mj.experiments.maps import train_sofm  # noqa: E402
-from watermaze_mj.experiments.rl import (MazeVecEnv, RL_ALGOS, check_algo, make_model, policy_navigator,  # noqa: E402
+from navigation import PolicyNavigator, load_navigator
+from watermaze_mj import Config
+from watermaze_mj.errors import InputError
+from watermaze_mj.analysis.episodes import summarise
+from watermaze_mj.experiments.maps import train_sofm
+from watermaze_mj.experiments import rl
+from watermaze_mj.experiments.rl import (RL_ALGOS, check_algo, make_model, policy_navigator,
                                          train_rl)
-from watermaze_mj.experiments.training import evaluate  # noqa: E402
-from watermaze_mj.gym_env import WaterMazeEnv  # noqa: E402
-from watermaze_mj.maze import FAST  # noqa: E402
+from watermaze_mj.experiments.training import evaluate
+from watermaze_mj.gym_env import WaterMazeEnv
+from watermaze_mj.maze import FAST
 
 pytestmark = pytest.mark.xdist_group("test_rl")  # one worker trains the module's agents, once
 
@@ -42,7 +46,9 @@ def runs(som):
 @pytest.mark.parametrize("observation", ["normalised", "node"])
 def test_the_lock_step_vecenv_equals_dummyvecenv_of_the_gym_env(som, observation):
     n, rng = 3, np.random.default_rng(0)
-    ours = MazeVecEnv(CFG, n, FAST, observation, som)
+    ours = rl.MazeVecEnv(CFG, n, FAST, observation, som)
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
     ref = DummyVecEnv([lambda: WaterMazeEnv(CFG, observation, "kinematic", "analytic", som=som) for _ in range(n)])
     ours.seed(7)
     ref.seed(7)
@@ -68,7 +74,7 @@ def test_the_lock_step_vecenv_equals_dummyvecenv_of_the_gym_env(som, observation
 @pytest.mark.slow
 @pytest.mark.parametrize("algo", RL_ALGOS)
 def test_the_numpy_policy_acts_as_sb3s_deterministic_predict(som, algo):
-    env = MazeVecEnv(CFG, 2, FAST, "node" if algo == "ppo-node" else "normalised", som)
+    env = rl.MazeVecEnv(CFG, 2, FAST, "node" if algo == "ppo-node" else "normalised", som)
     model = make_model(CFG, algo, env, seed=1)
     model.learn(300)
     nav = policy_navigator(model, algo, CFG, som)
