@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from perception.sofm import SOFM
-from watermaze_mj import Config
+from watermaze_mj import Config, io
 from watermaze_mj.config import parse_size
 from watermaze_mj.cli import build_parser, main
 from watermaze_mj.analysis import coverage as cov
@@ -121,11 +121,15 @@ def png_shape(path):
 
 
 @pytest.mark.slow
-def test_table1_writes_the_table_and_figures_and_repeats_with_the_seed(tmp_path, capsys):
+def test_table1_writes_the_table_and_figures_and_repeats_with_the_seed(tmp_path, capsys, monkeypatch):
+    from watermaze_mj.pipelines import table1 as t1
+
     a, b = tmp_path / "a", tmp_path / "b"
     assert main(["table1", *TINY, "--out", str(a), "--seed", "3"]) == 0
     assert "sigma_x falls as the map grows" in capsys.readouterr().out
-    assert main(["table1", *TINY, "--out", str(b), "--cache", str(tmp_path / "cache"), "--seed", "3"]) == 0
+    with monkeypatch.context() as m:  # the repeat is about the table: its figures are left undrawn
+        m.setattr(t1, "table1_figures", lambda *a, **k: tuple(io.write_text(a[5] / f, "figure") for f in t1.FILES[2:]))
+        assert main(["table1", *TINY, "--out", str(b), "--cache", str(tmp_path / "cache"), "--seed", "3"]) == 0
     assert (a / "vectors-analytic-3000-3.npz").exists() and not (b / "vectors-analytic-3000-3.npz").exists()
     csv = (a / "table1.csv").read_text().splitlines()
     assert csv[0] == ",".join(COLUMNS) and [r.split(",")[:2] for r in csv[1:]] == [["4", "4"], ["8", "8"]]

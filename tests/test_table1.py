@@ -11,7 +11,7 @@ from watermaze_mj.pipelines import reproduce as rp
 from watermaze_mj.pipelines import table1 as t1
 from watermaze_mj.pipelines.table1 import FILES, RECORD, Table1Settings, make_table1
 
-ST = Table1Settings(vectors=800, sizes=((4, 4), (8, 8)), train=600, seed=1, camera="analytic")
+ST = Table1Settings(vectors=800, sizes=((4, 4), (8, 8)), train=600, seed=1, camera="analytic", walk_moves=1000)
 
 
 def _no_training(*a, **k):
@@ -71,6 +71,7 @@ def test_a_run_states_its_own_settings_and_resumes_without_recomputing_table1(tm
         return figures[-1]
 
     monkeypatch.setattr(rp, "plot_fig6", spy)
+    monkeypatch.setattr(t1, "table1_figures", _quick_figures)  # (its own sizes checked there)
     rp.reproduce(cfg, TINY, tmp_path, backends=FAST, workers=1, video=False, progress=False)
     report = (tmp_path / "report.md").read_text()
     assert "fails after 60 moves and then counts 60" in report and "SOFM (12 x 12, 600 random poses)" in report

@@ -56,6 +56,7 @@ class Table1Settings:
     fig4_node: int | None = None  # default: the busiest node
     fig7_node: int | None = None
     max_arrows: int = 2000
+    walk_moves: int = WALK_MOVES  # the random walk behind the self-transition column
 
     @property
     def pose_seed(self) -> int:
@@ -87,8 +88,14 @@ def inputs(cfg: Config, st: Table1Settings) -> dict:
     walk; ``sofm`` does not enter, ``train`` says how many vectors each map trains on), the settings,
     the walk's length and the formats of the files it reads and of the code that makes them."""
     return json.loads(json.dumps({
-        "config": world(cfg), "settings": {**dataclasses.asdict(st), "poses_seed": st.pose_seed},
-        "walk_moves": WALK_MOVES, "formats": {"table1": VERSION, "samples": SAMPLES_VERSION, "sofm": SOFM_VERSION}}))
+        "config": world(cfg), "settings": {**_settings(st), "poses_seed": st.pose_seed},
+        "walk_moves": st.walk_moves, "formats": {"table1": VERSION, "samples": SAMPLES_VERSION, "sofm": SOFM_VERSION}}))
+
+
+def _settings(st: Table1Settings) -> dict:
+    """The settings as :func:`inputs` records them: the walk's length apart, as ``walk_moves`` (where it
+    was recorded before it was a setting, so that the records made then still match)."""
+    return {k: v for k, v in dataclasses.asdict(st).items() if k != "walk_moves"}
 
 
 def make_table1(cfg: Config, st: Table1Settings, out: Path, cache: Path | None = None, workers: int | None = None,
@@ -108,7 +115,7 @@ def make_table1(cfg: Config, st: Table1Settings, out: Path, cache: Path | None =
     clock.append(time.perf_counter())
     maps = train_maps(vectors, st.sizes, st.train, st.seed, progress=progress)
     clock.append(time.perf_counter())
-    walk = walk_vectors(cfg, st.camera, st.seed, workers=workers)
+    walk = walk_vectors(cfg, st.camera, st.seed, st.walk_moves, workers=workers)
     rows = table1_rows(maps, poses, vectors, progress=progress, walk=walk)
     written = write_table1(rows, out)
     clock.append(time.perf_counter())
