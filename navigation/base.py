@@ -77,6 +77,20 @@ def check_node(value: object, n_nodes: int | None, name: str = "node") -> int:
     return node
 
 
+def check_nodes(nodes: object, n_nodes: int | None) -> np.ndarray:
+    """Many node ids at once, as int64 (m,): :func:`check_node` of each (the first bad one named)."""
+    arr = np.asarray(nodes)
+    if arr.ndim != 1 or not (arr.dtype.kind in "iu" or arr.size == 0):
+        for i, value in enumerate(np.asarray(nodes, dtype=object).reshape(-1).tolist()):
+            check_node(value, n_nodes, f"nodes[{i}]")
+        raise NavigatorError(f"nodes must be one integer per robot, got shape {arr.shape}")
+    bad = (arr < 0) | (arr >= n_nodes) if n_nodes is not None else arr < 0
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        check_node(int(arr[i]), n_nodes, f"nodes[{i}]")
+    return arr.astype(np.int64, copy=False)
+
+
 def check_next_node(value: object, n_nodes: int | None) -> int:
     """A node id in ``0..n_nodes-1`` or ``GOAL``."""
     node = _as_int("next_node", value)
@@ -159,6 +173,19 @@ class Navigator(abc.ABC):
     @abc.abstractmethod
     def act(self, node: int, rng: np.random.Generator) -> int:
         """The action (``0..4``) to take in ``node``; any randomness comes from ``rng``."""
+
+    def act_many(self, nodes: np.ndarray, rngs: list, **per_robot) -> np.ndarray:
+        """The actions of many robots that this navigator drives at once (lock step), robot ``i`` in
+        ``nodes[i]`` with its own generator ``rngs[i]`` (and ``per_robot`` keyword arrays, e.g.
+        ``moves_left``): ``[act(nodes[i], rngs[i], ...) for i]`` as an int64 array, which is what this
+        default does. A navigator may answer with array operations instead, if it gives the same
+        actions and draws the same numbers from each generator (the runner calls this once per step
+        for the robots of one navigator; a navigator that keeps per-episode state while acting, as a
+        learning one may, is given one robot at a time)."""
+        keys = list(per_robot)
+        cols = [np.asarray(per_robot[k]).tolist() for k in keys]
+        return np.array([self.act(n, r, **dict(zip(keys, vals))) for n, r, *vals in zip(np.asarray(nodes).tolist(), rngs, *cols)]
+                        if keys else [self.act(n, r) for n, r in zip(np.asarray(nodes).tolist(), rngs)], np.int64)
 
     def observe(self, node: int, action: int, next_node: int, reward: float = 0.0) -> None:
         """Report one move: ``node --action--> next_node`` with ``reward``.

@@ -42,6 +42,7 @@ from navigation.base import (
     check_choice,
     check_next_node,
     check_node,
+    check_nodes,
     check_rng,
 )
 from navigation.errors import NavigatorError
@@ -411,6 +412,15 @@ class GraphNavigator(Navigator):
         check_rng(rng)
         action = int(self.table.action[node])
         return action if action >= 0 else int(rng.integers(N_ACTIONS))
+
+    def act_many(self, nodes, rngs, **per_robot) -> np.ndarray:
+        """:meth:`act` of many robots: one look-up in the table, a draw only where there is no path."""
+        if per_robot:
+            return super().act_many(nodes, rngs, **per_robot)
+        out = self.table.action[check_nodes(nodes, self.n_nodes)].astype(np.int64)
+        for i in np.flatnonzero(out < 0).tolist():
+            out[i] = int(check_rng(rngs[i]).integers(N_ACTIONS))
+        return out
 
     def plan(self, node: int) -> Plan:
         """The most probable path from ``node`` by the decision table (the tie rule's path)."""

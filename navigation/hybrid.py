@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from navigation.base import N_ACTIONS, Navigator, check_node, check_rng
+from navigation.base import N_ACTIONS, Navigator, check_node, check_nodes, check_rng
 from navigation.graph import GraphNavigator
 from navigation.td import TDNavigator
 from navigation.errors import NavigatorError
@@ -59,6 +59,22 @@ class HybridNavigator(Navigator):
         if self.learned[node]:
             return self.td.act(node, rng)
         return int(rng.integers(N_ACTIONS))
+
+    def act_many(self, nodes, rngs, **per_robot) -> np.ndarray:
+        """:meth:`act` of many robots: the graph's look-ups in one gather, TD's nodes through its own
+        ``act_many``, a uniform draw for the rest."""
+        if per_robot:
+            return super().act_many(nodes, rngs, **per_robot)
+        nodes = check_nodes(nodes, self.n_nodes)
+        out = self.graph.table.action[nodes].astype(np.int64)
+        graph = self.use_graph[nodes]
+        td = ~graph & self.learned[nodes]
+        if td.any():
+            k = np.flatnonzero(td)
+            out[k] = self.td.act_many(nodes[k], [rngs[i] for i in k.tolist()])
+        for i in np.flatnonzero(~graph & ~td).tolist():
+            out[i] = int(check_rng(rngs[i]).integers(N_ACTIONS))
+        return out
 
     def reset(self) -> None:
         self.td.reset()

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from navigation.base import GOAL, N_ACTIONS, Navigator, check_action, check_next_node, check_node, check_rng
+from navigation.base import GOAL, N_ACTIONS, Navigator, check_action, check_next_node, check_node, check_nodes, check_rng
 from navigation.errors import NavigatorError
 from watermaze_common.artifacts import Array
 
@@ -142,6 +142,22 @@ class MDPNavigator(Navigator):
         q = self.table[k, node]
         best = np.flatnonzero(q <= q.min() + TIE)
         return int(best[0]) if len(best) == 1 else int(best[rng.integers(len(best))])
+
+    def act_many(self, nodes, rngs, moves_left=None, **per_robot) -> np.ndarray:
+        """:meth:`act` of many robots, each at its own ``moves_left``: their rows of the table in one
+        gather, a draw only where actions tie."""
+        if per_robot or moves_left is None:
+            return super().act_many(nodes, rngs, **per_robot, **({} if moves_left is None else {"moves_left": moves_left}))
+        nodes = check_nodes(nodes, self.n_nodes)
+        k = np.clip(np.asarray(moves_left, np.int64), 1, self.horizon)
+        self._moves += len(nodes)
+        q = self.table[k, nodes]  # (m, 5)
+        near = q <= q.min(axis=1, keepdims=True) + TIE
+        out = near.argmax(axis=1).astype(np.int64)
+        for i in np.flatnonzero(near.sum(axis=1) > 1).tolist():
+            best = np.flatnonzero(near[i])
+            out[i] = int(best[check_rng(rngs[i]).integers(len(best))])
+        return out
 
     # persistence
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from navigation.base import N_ACTIONS, NO_NODE, Navigator, check_node, check_rng
+from navigation.base import N_ACTIONS, NO_NODE, Navigator, check_node, check_nodes, check_rng
 
 
 class RandomNavigator(Navigator):
@@ -24,3 +24,9 @@ class RandomNavigator(Navigator):
         if node != NO_NODE:  # NO_NODE: run without a SOFM (it reads no node)
             check_node(node, self.n_nodes)
         return int(check_rng(rng).integers(N_ACTIONS))
+
+    def act_many(self, nodes, rngs, **per_robot) -> np.ndarray:
+        """:meth:`act` of many robots: one uniform draw from each robot's generator."""
+        nodes = np.asarray(nodes)
+        check_nodes(nodes[nodes != NO_NODE], self.n_nodes)
+        return np.array([check_rng(r).integers(N_ACTIONS) for r in rngs], np.int64)

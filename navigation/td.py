@@ -29,6 +29,7 @@ from navigation.base import (
     Navigator,
     check_choice,
     check_node,
+    check_nodes,
     check_rng,
 )
 from navigation.errors import NavigatorError
@@ -75,15 +76,47 @@ def _check_positive(name: str, value: float, allow_zero: bool = False) -> float:
 
 
 def greedy_action(values: np.ndarray, rng: np.random.Generator) -> int:
-    """Index of the largest of ``values`` (5,), ties broken uniformly with ``rng``."""
-    best = np.flatnonzero(values == values.max())
-    return int(best[rng.integers(best.size)])
+    """Index of the largest of ``values`` (5,), ties broken uniformly with ``rng``
+    (``flatnonzero(values == values.max())[rng.integers(size)]``, on Python floats: five values cost
+    less so than through numpy's calls)."""
+    v = values.tolist()
+    top = max(v)
+    best = [i for i, x in enumerate(v) if x == top]
+    return best[int(rng.integers(len(best)))]
 
 
 def softmax_action(values: np.ndarray, temperature: float, rng: np.random.Generator) -> int:
-    """An action drawn with probability proportional to ``exp(values / temperature)``."""
-    z = np.exp((values - values.max()) / temperature)
-    return int(rng.choice(values.size, p=z / z.sum()))
+    """An action drawn with probability proportional to ``exp(values / temperature)``: what
+    ``rng.choice(5, p=z / z.sum())`` draws, bit for bit and from the same one uniform (numpy's
+    ``choice``: ``cdf = p.cumsum(); cdf /= cdf[-1]; cdf.searchsorted(rng.random(), side="right")``),
+    with the sums and the search on Python floats (numpy's calls on five values cost ~4x more;
+    tests/test_navigation.py compares the two). Only the exponentials are numpy's (its own exp)."""
+    z = np.exp((values - values.max()) / temperature).tolist()
+    total = 0.0
+    for x in z:
+        total += x
+    cdf, acc = [], 0.0
+    for x in z:
+        acc += x / total
+        cdf.append(acc)
+    last, u = cdf[-1], rng.random()
+    for i, c in enumerate(cdf):
+        if c / last > u:
+            return i
+    return len(cdf) - 1
+
+
+def softmax_actions(values: np.ndarray, temperature: float, rngs: list) -> np.ndarray:
+    """:func:`softmax_action` of each row of ``values`` (m, 5) with its generator ``rngs[i]``: numpy's
+    exponentials are elementwise, the sums and the cumulative sums along a row of five are the
+    sequential ones :func:`softmax_action` makes, and ``cdf.searchsorted(u, "right")`` is the count of
+    the row's ``cdf <= u``."""
+    z = np.exp((values - values.max(axis=1, keepdims=True)) / temperature)
+    p = z / z.sum(axis=1, keepdims=True)
+    cdf = np.cumsum(p, axis=1)
+    cdf /= cdf[:, -1:]
+    u = np.array([check_rng(r).random() for r in rngs], np.float64)
+    return np.minimum((cdf <= u[:, None]).sum(axis=1), values.shape[1] - 1).astype(np.int64)
 
 
 class TDNavigator(Navigator):
@@ -148,6 +181,15 @@ class TDNavigator(Navigator):
         if rng.random() < self.epsilon:
             return int(rng.integers(N_ACTIONS))
         return greedy_action(values, rng)
+
+    def act_many(self, nodes, rngs, **per_robot) -> np.ndarray:
+        """:meth:`act` of many robots while testing (``learning`` off): the softmax test policy as array
+        operations over the robots' rows of preferences (what :func:`softmax_action` computes for each,
+        the same exponentials, sums and one uniform of each robot's generator), the others robot by
+        robot."""
+        if per_robot or self.learning or self.test_policy != "softmax":
+            return super().act_many(nodes, rngs, **per_robot)
+        return softmax_actions(self.q[check_nodes(nodes, self.n_nodes)], self.test_temperature, rngs)
 
     def _test_action(self, values: np.ndarray, rng: np.random.Generator) -> int:
         if self.test_policy == "softmax":

@@ -54,8 +54,14 @@ about 0.05 % of samples on perceptual data. Float32 input (what
 ``perceive`` returns) is used as is; float64 input is shifted in float64
 before the float32 product, and the re-check always uses the input values.
 
-Only numpy, the standard library and the leaf ``watermaze_common`` (the one artifact
-format and choice check) are imported.
+A few vectors at a time (at most :data:`SMALL_BATCH`, as a lock step of one robot per map asks for)
+go through one compiled brute force instead (``_brute_winners``): the float64 ``sum((x - w)^2)`` of
+every node, summed in the order numpy's ``sum`` over a row sums (its pairwise summation), so the
+same values and the same argmin, at a fraction of the product's fixed cost for one vector
+(tests/test_sofm.py compares the values bit for bit).
+
+Only numpy, numba (the brute force above), the standard library and the leaf ``watermaze_common``
+(the one artifact format and choice check) are imported.
 """
 
 from __future__ import annotations
@@ -64,6 +70,7 @@ import dataclasses
 import os
 from typing import Any
 
+import numba
 import numpy as np
 from perception.errors import PerceptionError
 from watermaze_common import artifacts, checks
@@ -268,6 +275,67 @@ def _argmin_rechecked(
         Xf = X[flagged].astype(np.float64)
         best[flagged] = _brute_force_among(Xf, W, near)
     return best.astype(np.int64, copy=False)
+
+
+SMALL_BATCH = 8
+"""At most this many vectors: ``winner`` by the compiled brute force (module docstring)."""
+_PAIRWISE_BLOCK = 128  # numpy's PW_BLOCKSIZE: rows up to this long are summed without recursion
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _pairwise(a, n):
+    """numpy's pairwise sum of ``a[:n]``, ``n <= 128`` (``DOUBLE_pairwise_sum``: sequential below 8,
+    else eight running sums combined as ``((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))``, then the
+    rest one by one)."""
+    if n < 8:
+        res = -0.0
+        for i in range(n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[i]
+        r1 += a[i + 1]
+        r2 += a[i + 2]
+        r3 += a[i + 3]
+        r4 += a[i + 4]
+        r5 += a[i + 5]
+        r6 += a[i + 6]
+        r7 += a[i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[i]
+        i += 1
+    return res
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _sq_dists(x, W, out):
+    """``out[k] = ((x - W[k]) * (x - W[k])).sum()`` as numpy computes it, for every node k."""
+    d = x.shape[0]
+    sq = np.empty(d)
+    for k in range(W.shape[0]):
+        for j in range(d):
+            t = x[j] - W[k, j]
+            sq[j] = t * t
+        out[k] = _pairwise(sq, d)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _brute_winners(X, W):
+    """(m,) int64: the first node of least :func:`_sq_dists` for each row of X (m, d) float64."""
+    out = np.empty(X.shape[0], np.int64)
+    dist = np.empty(W.shape[0])
+    for i in range(X.shape[0]):
+        _sq_dists(X[i], W, dist)
+        best, arg = dist[0], 0
+        for k in range(1, W.shape[0]):
+            if dist[k] < best:
+                best, arg = dist[k], k
+        out[i] = arg
+    return out
 
 
 class _Lookup:
@@ -638,6 +706,8 @@ class SOFM:
         among exact ties); see the module docstring for how.
         """
         X = self._data(X)
+        if len(X) <= SMALL_BATCH and X.shape[1] <= _PAIRWISE_BLOCK:
+            return _brute_winners(X.astype(np.float64), self._lookup.W)
         return self._lookup.best_two(X, second=False)[0]
 
     def winner_rc(self, X: Any) -> tuple[np.ndarray, np.ndarray]:

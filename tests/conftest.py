@@ -26,7 +26,8 @@ from watermaze_mj.infra.pool import one_blas_thread_per_worker
 def compile_kernels(part: str) -> None:
     """Call numba kernels once with the argument types the code gives them, so that each is compiled
     into its on-disk cache (``cache=True``) or loaded from it: ``part`` "camera" the analytic camera's
-    and perception's run-length labelling, "drive" the kinematic drive's and range finders'."""
+    and perception's run-length labelling and few-vector SOFM winner, "drive" the kinematic drive's, range
+    finders' and wall runs'."""
     import numpy as np
 
     from watermaze_mj import Config
@@ -44,6 +45,9 @@ def compile_kernels(part: str) -> None:
         images[:, 4:9, 5:12] = (255, 0, 0)
         for connectivity in (8, 4):
             label_pose(images, 3, 16, connectivity)
+        from perception.sofm import SOFM  # the few-vector winner's brute force
+
+        SOFM.from_weights(np.arange(24.0).reshape(2, 2, 6)).winner(np.ones((1, 6)))
     elif part == "drive":
         from watermaze_mj.robot.kinematic import KinematicMoves
 

@@ -151,6 +151,9 @@ def test_batched_wall_fits_equal_one_scan_at_a_time():
     assert sum(len(w) for w in batch) > n  # most scans see one wall or two
     for scan, walls in zip(scans, batch):
         assert walls == estimate_walls(scan, km.ray_angles)  # dataclass equality: exact floats
+    from kinematic_reference import reference_walls_many  # the runs found by the Python loop, as before
+
+    assert batch == reference_walls_many(scans, km.ray_angles)
 
 
 def _stops(maze, starts, actions, event_driven):

@@ -718,3 +718,33 @@ def test_td_files_without_a_test_policy_load_as_they_acted(tmp_path):
     nav.save(tmp_path / "t.npz")
     back = TDNavigator.load(tmp_path / "t.npz")
     assert back.test_policy == "greedy-ties"
+
+
+def test_td_action_choices_draw_what_numpys_calls_draw_bit_for_bit():
+    """navigation/td.py's greedy and softmax choices, on Python floats, against the numpy calls they
+    replaced (``flatnonzero(v == v.max())[rng.integers(k)]`` and ``rng.choice(5, p=...)``): the same
+    action and the same generator state after it, over random, tied and near-tied values."""
+    from navigation.td import greedy_action, softmax_action
+
+    def greedy_ref(values, rng):
+        best = np.flatnonzero(values == values.max())
+        return int(best[rng.integers(best.size)])
+
+    def softmax_ref(values, temperature, rng):
+        z = np.exp((values - values.max()) / temperature)
+        return int(rng.choice(values.size, p=z / z.sum()))
+
+    g = np.random.default_rng(0)
+    for t in range(3000):  # (300,000 checked once by hand)
+        v = g.normal(0, [0.001, 0.01, 0.1, 1.0][t % 4], 5)
+        if t % 5 == 0:
+            v[:] = v[0]
+        elif t % 5 == 1:
+            v[g.integers(5)] = v.max()
+        temperature = [0.02, 0.05, 1.0, 1e-4][t % 3]
+        seed = int(g.integers(1 << 31))
+        for ours, ref in ((lambda r: greedy_action(v, r), lambda r: greedy_ref(v, r)),
+                          (lambda r: softmax_action(v, temperature, r), lambda r: softmax_ref(v, temperature, r))):
+            a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+            assert ours(a) == ref(b)
+            assert a.random() == b.random()  # the same draws consumed

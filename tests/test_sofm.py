@@ -117,6 +117,29 @@ def test_winner_equals_brute_force_on_random_data(random_case, dtype: type) -> N
     np.testing.assert_array_equal(SOFM.from_weights(W).winner(X.astype(dtype)), want)
 
 
+def test_a_few_vectors_at_a_time_get_the_winners_of_the_whole_batch(random_case) -> None:
+    """The compiled brute force for at most SMALL_BATCH vectors: numpy's own sums, bit for bit (for
+    rows of 3 to 128 values), and the winners of the batch path, on random, tied, near-tied and
+    float32 data."""
+    rng = np.random.default_rng(7)
+    for d in (3, 8, 9, 54, 128):
+        W, x = rng.normal(0, 10, (50, d)), rng.normal(0, 10, d)
+        got = np.empty(50)
+        sofm_module._sq_dists(x, W, got)
+        assert (got == ((x - W) * (x - W)).sum(axis=-1)).all(), d
+    W, X, want = random_case
+    som = SOFM.from_weights(W)
+    for m in (1, 3, sofm_module.SMALL_BATCH):
+        for dtype in (np.float32, np.float64):
+            got = np.concatenate([som.winner(X[i:i + m].astype(dtype)) for i in range(0, 2000, m)])
+            np.testing.assert_array_equal(got, want[:len(got)])
+    ties = SOFM.from_weights(rng.integers(0, 4, size=(8, 8, 54)).astype(np.float64) + 1e5)
+    Xt = rng.integers(0, 4, size=(400, 54)).astype(np.float64) + 1e5
+    Xt[:64] = ties.weights.reshape(64, 54)
+    batch = ties.winner(Xt)  # (400 rows: the float32 product and its re-check)
+    assert [int(ties.winner(Xt[i:i + 1])[0]) for i in range(400)] == batch.tolist()
+
+
 def test_winner_and_second_best_exact_with_many_ties_and_offset() -> None:
     """Integer data: many exact ties; far from the origin: cancellation."""
     rng = np.random.default_rng(4)
@@ -414,8 +437,9 @@ def test_bad_query_data(square_2x2: SOFM) -> None:
 
 
 def test_module_imports_only_numpy_and_stdlib() -> None:
-    """(and perception.errors, the package's error class, and the leaf watermaze_common, the one
-    artifact format and choice check: no OpenCV, no simulator)"""
+    """(and perception.errors, the package's error class, the leaf watermaze_common, the one
+    artifact format and choice check, and numba, which compiles the few-vector brute force as it does
+    perception/runs.py's labelling: no OpenCV, no simulator)"""
     tree = ast.parse(Path(sofm_module.__file__).read_text())
     names = set()
     for node in ast.walk(tree):
@@ -423,5 +447,5 @@ def test_module_imports_only_numpy_and_stdlib() -> None:
             names |= {a.name.split(".")[0] for a in node.names}
         elif isinstance(node, ast.ImportFrom) and node.module:
             names.add(node.module if node.module == "perception.errors" else node.module.split(".")[0])
-    allowed = {"numpy", "__future__", "dataclasses", "os", "typing", "perception.errors", "watermaze_common"}
+    allowed = {"numpy", "numba", "__future__", "dataclasses", "os", "typing", "perception.errors", "watermaze_common"}
     assert names <= allowed, names - allowed

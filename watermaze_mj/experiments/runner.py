@@ -14,7 +14,8 @@ The loop talks to a navigator through its protocol (docs/navigation.md):
 ``pose=`` the task's privileged pose for a navigator whose ``uses_pose`` is
 set: the oracle; with ``moves_left=`` the moves left in the episode for one whose
 ``uses_moves_left`` is set: the mdp navigator; with ``vector=`` the current 54-vector for one
-whose ``uses_vector`` is true: the deep-RL policies), the move, and -- while it is ``learning`` --
+whose ``uses_vector`` is true: the deep-RL policies; or, for the robots one navigator drives at once,
+one ``act_many(nodes, rngs)`` call, whose default is ``act`` of each), the move, and -- while it is ``learning`` --
 ``observe(node, action, next_node, reward)``, ``next_node`` being ``GOAL``
 on the platform and the reward the task's (:class:`~watermaze_mj.task.Task`);
 ``end_episode(success)`` at the end. Any object with ``act(node, rng)`` works
@@ -136,7 +137,7 @@ def run(maze: BatchedMaze, task: Task, jobs: Iterable[Job], tick: Callable[[int,
         if not busy:
             return jobs
         robots = np.fromiter(busy, np.int64, len(busy))
-        actions = np.array([_act(task, busy[r], maze, r, steps) for r in robots.tolist()], np.int64)
+        actions = _actions(task, busy, robots.tolist(), maze, steps)
         step = steps.step(actions, robots)
         m = step.moves
         next_nodes = _next_nodes(maze, busy, robots, m.on_platform)
@@ -229,6 +230,35 @@ def _next_nodes(maze: BatchedMaze, busy: dict, robots: np.ndarray, on_platform: 
     off = np.flatnonzero(~on_platform)
     if len(off):
         out[off] = _nodes(maze, busy, robots[off])
+    return out
+
+
+def _actions(task: Task, busy: dict, robots: list[int], maze: BatchedMaze, steps: Steps) -> np.ndarray:
+    """(m,) int64 actions of ``robots``: the robots that one navigator drives at once (its test
+    episodes, in lock step) through one ``act_many`` call, the others one ``act`` each."""
+    out = np.empty(len(robots), np.int64)
+    i = 0
+    while i < len(robots):
+        nav = busy[robots[i]].job.navigator
+        j = i + 1
+        while j < len(robots) and busy[robots[j]].job.navigator is nav:
+            j += 1
+        many = getattr(nav, "act_many", None)
+        if j - i == 1 or many is None or getattr(nav, "uses_pose", False) or getattr(nav, "uses_vector", False):
+            for k in range(i, j):
+                out[k] = _act(task, busy[robots[k]], maze, robots[k], steps)
+        else:
+            states = [busy[r] for r in robots[i:j]]
+            nodes = np.array([s.node for s in states], np.int64)
+            rngs = [s.spec.rng for s in states]
+            if getattr(nav, "uses_moves_left", False):
+                left = [steps.moves_left(r) for r in robots[i:j]]
+                got = (nav.act_many(nodes, rngs, moves_left=np.array(left, np.int64)) if None not in left else
+                       [_act(task, busy[r], maze, r, steps) for r in robots[i:j]])
+            else:
+                got = nav.act_many(nodes, rngs)
+            out[i:j] = got
+        i = j
     return out
 
 

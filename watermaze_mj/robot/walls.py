@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 WALL_SEGMENT_RESIDUAL = 0.02  # m: points within this of a fitted line belong to its wall
@@ -40,9 +41,11 @@ def estimate_walls(ranges: np.ndarray, angles: np.ndarray, max_range: float = 3.
     points starts a new run (with the run's last point, the corner). Each run of
     at least 3 points is a wall, fitted by total least squares.
     """
-    ok = ((ranges > 0) & (ranges < max_range)).tolist()
-    pts, runs = _runs((ranges * np.cos(angles)).tolist(), (ranges * np.sin(angles)).tolist(), ok)
-    walls = [_wall_of(pts[r]) for r in runs]
+    ranges = np.asarray(ranges, float)
+    ok = (ranges > 0) & (ranges < max_range)
+    xs, ys = ranges * np.cos(angles), ranges * np.sin(angles)
+    pts = np.column_stack([xs, ys])
+    walls = [_wall_of(pts[r]) for r in _run_indices(xs[None], ys[None], ok[None])[0]]
     return sorted(walls, key=lambda w: w.distance)
 
 
@@ -51,10 +54,10 @@ def estimate_walls_many(scans: np.ndarray, angles: np.ndarray, max_range: float 
     runs of one length go through one batched SVD (numpy's gufunc fits each matrix as a single
     call does; ``tests/test_avoidance.py`` compares the two)."""
     scans = np.asarray(scans, float)
-    oks = ((scans > 0) & (scans < max_range)).tolist()
+    oks = (scans > 0) & (scans < max_range)
     px, py = scans * np.cos(angles), scans * np.sin(angles)  # elementwise: the same bits
-    points = np.stack([px, py], axis=-1)  # (m, n, 2): the values _runs's column_stack would make
-    found = [_run_indices(x, y, ok) for x, y, ok in zip(px.tolist(), py.tolist(), oks)]
+    points = np.stack([px, py], axis=-1)  # (m, n, 2): the values estimate_walls's column_stack makes
+    found = _run_indices(px, py, oks)
     groups: dict[int, tuple[list[int], list[int], list[list[int]]]] = {}
     for i, runs in enumerate(found):
         for j, r in enumerate(runs):
@@ -72,32 +75,50 @@ def estimate_walls_many(scans: np.ndarray, angles: np.ndarray, max_range: float 
     return [sorted(w, key=lambda w: w.distance) for w in walls]
 
 
-def _runs(xs: list, ys: list, ok: list) -> tuple[np.ndarray, list[list[int]]]:
-    """A scan's points (n, 2) and its runs of at least 3 collinear points (estimate_walls)."""
-    return np.column_stack([xs, ys]), _run_indices(xs, ys, ok)
+def _run_indices(xs: np.ndarray, ys: np.ndarray, ok: np.ndarray) -> list[list[list[int]]]:
+    """The runs of at least 3 collinear points of each scan (m, n) (estimate_walls), as lists of point
+    indices: a point further than ``WALL_SEGMENT_RESIDUAL`` from the line through its run's first and
+    last points starts a new run with the run's last point. A run is a range of consecutive points;
+    :func:`_runs_kernel` finds their bounds (tests/kinematic_reference.py holds the Python loop it
+    replaced, and tests/test_avoidance.py compares the two)."""
+    m, n = xs.shape
+    bounds = np.empty((m, n, 2), np.int64)
+    counts = np.zeros(m, np.int64)
+    _runs_kernel(np.ascontiguousarray(xs, np.float64), np.ascontiguousarray(ys, np.float64),
+                 np.ascontiguousarray(ok, np.bool_), WALL_SEGMENT_RESIDUAL, bounds, counts)
+    return [[list(range(a, b)) for a, b in bounds[i, :c].tolist()] for i, c in enumerate(counts.tolist())]
 
 
-def _run_indices(xs: list, ys: list, ok: list) -> list[list[int]]:
-    """The runs of at least 3 collinear points of a scan (estimate_walls): a point further than
-    ``WALL_SEGMENT_RESIDUAL`` from the line through its run's first and last points starts a new run
-    with the run's last point."""
-    runs, run = [], []
-    for i in range(len(xs)):
-        if not ok[i]:
-            runs.append(run)
-            run = []
-        elif len(run) >= 2:
-            a, b = run[0], run[-1]
-            dx, dy = xs[b] - xs[a], ys[b] - ys[a]
-            if abs(dx * (ys[i] - ys[a]) - dy * (xs[i] - xs[a])) / math.hypot(dx, dy) > WALL_SEGMENT_RESIDUAL:
-                runs.append(run)
-                run = [b, i]
+@numba.njit(cache=True, error_model="numpy")
+def _runs_kernel(xs, ys, ok, residual, bounds, counts):
+    """The bounds ``[start, stop)`` of each scan's runs into ``bounds[i, :counts[i]]`` (the Python
+    loop's arithmetic, operation for operation: ``abs(dx * (y - ya) - dy * (x - xa)) / hypot(dx, dy)``)."""
+    for s in range(xs.shape[0]):
+        count, start, length = 0, 0, 0
+        for i in range(xs.shape[1]):
+            if not ok[s, i]:
+                if length >= 3:
+                    bounds[s, count, 0], bounds[s, count, 1] = start, start + length
+                    count += 1
+                length = 0
+            elif length >= 2:
+                a, b = start, start + length - 1
+                dx, dy = xs[s, b] - xs[s, a], ys[s, b] - ys[s, a]
+                if abs(dx * (ys[s, i] - ys[s, a]) - dy * (xs[s, i] - xs[s, a])) / math.hypot(dx, dy) > residual:
+                    if length >= 3:
+                        bounds[s, count, 0], bounds[s, count, 1] = start, start + length
+                        count += 1
+                    start, length = b, 2
+                else:
+                    length += 1
             else:
-                run.append(i)
-        else:
-            run.append(i)
-    runs.append(run)
-    return [r for r in runs if len(r) >= 3]
+                if length == 0:
+                    start = i
+                length += 1
+        if length >= 3:
+            bounds[s, count, 0], bounds[s, count, 1] = start, start + length
+            count += 1
+        counts[s] = count
 
 
 def _wall_of(pts: np.ndarray) -> Wall:

@@ -1,0 +1,158 @@
+"""Whole runs beside their floor: the robot-moves a run makes times the per-move cost of the fast path's
+kernels alone, in a batch, measured in the same process, divided by the cores.
+
+    .venv/bin/python benchmarks/bench_floor.py [--runs quick,paper-5,paper-20,sensitivity] [--keep DIR]
+
+A run (``reproduce`` on the fast path without Table I or video, or the sensitivity study) is made in a
+temporary folder, timed by the wall clock, and its robot-moves counted from what it wrote:
+
+- test moves: ``moves_made`` of every ``results/*.json`` (each evaluation records its own);
+- random walks: the transitions of each ``seed-*/transitions.npz``;
+- TD training: ``max(sizes)`` moves for each ``seed-*/td*/done.json`` (one per seed and lambda).
+
+The kernels' cost per robot-move is one kinematic move (``KinematicMoves.move``), the analytic camera's
+54-vectors (``AnalyticCamera.vectors``) and the SOFM's best-matching unit (``SOFM.winner``) of 2000
+robots in one call each, from random poses, the median of rounds timed before and after the run (so that
+the machine's load falls on both). The floor is moves x that cost / cores: what the run would take if
+every move cost only its kernels and both cores were busy all the time. docs/scaling.md reports the
+ratios and docs/speed.md where the rest goes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from watermaze_mj import Config  # noqa: E402
+from watermaze_mj.analytic import AnalyticCamera  # noqa: E402
+from watermaze_mj.config import SCALES  # noqa: E402
+from watermaze_mj.experiments.maps import train_sofm  # noqa: E402
+from watermaze_mj.experiments.sampling import draw_poses  # noqa: E402
+from watermaze_mj.maze import FAST  # noqa: E402
+from watermaze_mj.robot import KinematicMoves  # noqa: E402
+
+BATCH = 2000
+RUNS = ("quick", "paper-5", "paper-20", "sensitivity")
+"""The runs: ``reproduce --scale quick`` (1 seed), ``--scale paper`` with 5 and with 20 seeds (the default
+methods graph, td, hybrid, mdp; no deep RL), and ``experiment sensitivity`` with 10 seeds."""
+
+
+def kernel_cost(cfg: Config, som, rounds: int = 7) -> float:
+    """Median wall seconds per robot-move of the kernels in a batch of :data:`BATCH` (module docstring)."""
+    moves, camera = KinematicMoves(cfg), AnalyticCamera(cfg)
+    poses = draw_poses(cfg, BATCH, seed=3)
+    actions = np.random.default_rng(3).integers(0, 5, BATCH)
+
+    def once() -> None:
+        new = moves.move(poses, actions)[0]
+        som.winner(camera.vectors(new))
+
+    once()  # compiled, caches warm
+    times = []
+    for _ in range(rounds):
+        t = time.perf_counter()
+        for _ in range(5):
+            once()
+        times.append((time.perf_counter() - t) / (5 * BATCH))
+    return float(np.median(times))
+
+
+def robot_moves(out: Path) -> dict[str, int]:
+    """The robot-moves a run made, from its files (module docstring)."""
+    settings = json.loads((out / "settings.json").read_text())["settings"]
+    sizes = settings.get("scale", settings.get("grid", {})).get("sizes") or [0]
+    top = max(sizes)
+    tests = sum(json.loads(p.read_text())["moves_made"] for p in (out / "results").glob("*.json"))
+    walks = 0
+    for p in out.glob("seed-*/transitions.npz"):
+        with np.load(p, allow_pickle=False) as z:
+            walks += len(z["actions"])
+    td = top * len(list(out.glob("seed-*/td*/done.json")))
+    return {"tests": tests, "walks": walks, "td": td, "total": tests + walks + td}
+
+
+def run_one(name: str, out: Path) -> float:
+    """Make run ``name`` in ``out``; its wall seconds."""
+    cfg = Config.default()
+    t = time.perf_counter()
+    if name == "sensitivity":
+        from watermaze_mj.pipelines.sensitivity import run_sensitivity
+
+        run_sensitivity(cfg, out, seeds=10, backends=FAST, progress=False)
+    else:
+        from watermaze_mj.pipelines.reproduce import reproduce
+
+        scale, seeds = {"quick": ("quick", 1), "paper-5": ("paper", 5), "paper-20": ("paper", 20)}[name]
+        reproduce(cfg, SCALES[scale], out, seeds=seeds, backends=FAST, video=False, table1=False, progress=False)
+    return time.perf_counter() - t
+
+
+def measure(name: str, keep: Path | None = None) -> dict:
+    cfg = Config.default()
+    som = train_sofm(cfg, 0, "analytic")
+    before = kernel_cost(cfg, som)
+    tmp = Path(tempfile.mkdtemp(prefix=f"floor-{name}-"))
+    try:
+        wall = run_one(name, tmp / "run")
+        moves = robot_moves(tmp / "run")
+        timings = json.loads((tmp / "run" / "run.json").read_text()).get("timings_s", {})
+        if keep is not None:
+            shutil.copytree(tmp / "run", keep / name, dirs_exist_ok=True)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    after = kernel_cost(cfg, som)
+    per_move = (before + after) / 2
+    cores = os.cpu_count() or 1
+    floor = moves["total"] * per_move / cores
+    return {"run": name, "wall_s": wall, "moves": moves, "kernel_us": per_move * 1e6, "cores": cores,
+            "floor_s": floor, "ratio": wall / floor, "timings_s": timings,
+            "wall_us_per_move": wall * cores / moves["total"] * 1e6}
+
+
+def table(rows: list[dict]) -> str:
+    lines = ["| run | wall | robot-moves (tests + walks + TD) | kernels per move | floor | wall / floor |"
+             " wall x cores per move |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        m = r["moves"]
+        lines.append(f"| {r['run']} | {r['wall_s']:.1f} s | {m['total'] / 1e6:.2f} M ({m['tests'] / 1e6:.2f} + "
+                     f"{m['walks'] / 1e6:.2f} + {m['td'] / 1e6:.2f}) | {r['kernel_us']:.2f} us | "
+                     f"{r['floor_s']:.1f} s | {r['ratio']:.1f} | {r['wall_us_per_move']:.1f} us |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", default=",".join(RUNS), help=f"comma-separated, of {', '.join(RUNS)}")
+    ap.add_argument("--keep", type=Path, help="copy each run's folder here (for cmp with docs/results)")
+    ap.add_argument("--json", type=Path, help="also write the rows as JSON here")
+    args = ap.parse_args()
+    names = [n.strip() for n in args.runs.split(",") if n.strip()]
+    bad = [n for n in names if n not in RUNS]
+    if bad:
+        ap.error(f"--runs: unknown run {bad[0]!r}; choose from {', '.join(RUNS)}")
+    load = os.getloadavg()[0]
+    rows = []
+    for name in names:
+        rows.append(measure(name, args.keep))
+        print(f"{name}: {rows[-1]['wall_s']:.1f} s wall, floor {rows[-1]['floor_s']:.1f} s, "
+              f"ratio {rows[-1]['ratio']:.1f}", flush=True)
+    print(f"\nload average {load:.2f} at the start, {os.cpu_count()} cores\n")
+    print(table(rows))
+    if args.json is not None:
+        args.json.write_text(json.dumps(rows, indent=1))
+
+
+if __name__ == "__main__":
+    main()
