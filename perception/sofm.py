@@ -55,10 +55,10 @@ about 0.05 % of samples on perceptual data. Float32 input (what
 before the float32 product, and the re-check always uses the input values.
 
 A few vectors at a time (at most :data:`SMALL_BATCH`, as a lock step of one robot per map asks for)
-go through one compiled brute force instead (``_brute_winners``): the float64 ``sum((x - w)^2)`` of
-every node, summed in the order numpy's ``sum`` over a row sums (its pairwise summation), so the
-same values and the same argmin, at a fraction of the product's fixed cost for one vector
-(tests/test_sofm.py compares the values bit for bit).
+go through one compiled kernel instead (``_few_winners``): the same bound, the approximate distances
+in float64, and the float64 ``sum((x - w)^2)`` of the candidates summed in the order numpy's ``sum``
+over a row sums (its pairwise summation), so the same values and the same argmin, at a fraction of
+the product's fixed cost for one vector (tests/test_sofm.py compares them bit for bit).
 
 Only numpy, numba (the brute force above), the standard library and the leaf ``watermaze_common``
 (the one artifact format and choice check) are imported.
@@ -67,6 +67,7 @@ Only numpy, numba (the brute force above), the standard library and the leaf ``w
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from typing import Any
 
@@ -324,16 +325,42 @@ def _sq_dists(x, W, out):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _brute_winners(X, W):
-    """(m,) int64: the first node of least :func:`_sq_dists` for each row of X (m, d) float64."""
-    out = np.empty(X.shape[0], np.int64)
-    dist = np.empty(W.shape[0])
-    for i in range(X.shape[0]):
-        _sq_dists(X[i], W, dist)
-        best, arg = dist[0], 0
-        for k in range(1, W.shape[0]):
-            if dist[k] < best:
-                best, arg = dist[k], k
+def _few_winners(X, W, WcT, half, shift, wmax, tol32, tol64):
+    """(m,) int64: the first node of least :func:`_sq_dists` for each row of X (m, d) float64, as
+    :class:`_Lookup` finds it for many: approximate half distances ``D_k = |w_k - c|^2 / 2 - (x - c).(w_k - c)``
+    (here in float64: an error below the float32 product's, which the bound ``tol`` covers), then the
+    exact sums of the nodes within ``tol`` of the least ``D`` (the winner is among them; ties go to the
+    lowest node id). ``WcT`` (d, K) = (W - c)^T, ``half`` (K,) = |W - c|^2 / 2, ``wmax`` = max |w - c|."""
+    m, d = X.shape
+    K = W.shape[0]
+    out = np.empty(m, np.int64)
+    D = np.empty(K)
+    xc = np.empty(d)
+    dist = np.empty(1)
+    for i in range(m):
+        a2 = 0.0
+        for j in range(d):
+            xc[j] = X[i, j] - shift[j]
+            a2 += xc[j] * xc[j]
+        a = math.sqrt(a2) * 1.001
+        tol = tol32 * wmax * (a + wmax) + tol64 * (a + wmax) ** 2 + 1e-300
+        for k in range(K):
+            D[k] = half[k]
+        for j in range(d):
+            c = xc[j]
+            for k in range(K):
+                D[k] -= c * WcT[j, k]
+        low = np.inf
+        for k in range(K):
+            if D[k] < low:
+                low = D[k]
+        everyone = not math.isfinite(tol) or not math.isfinite(low)
+        best, arg = np.inf, -1
+        for k in range(K):
+            if everyone or D[k] <= low + tol:
+                _sq_dists(X[i], W[k:k + 1], dist)
+                if arg < 0 or dist[0] < best:
+                    best, arg = dist[0], k
         out[i] = arg
     return out
 
@@ -359,6 +386,10 @@ class _Lookup:
             self.G[:d] = -wc.T
             self.G[d] = w_sq / 2.0
         self.w_norm_max = float(np.sqrt(w_sq.max()))
+        wc64 = W - self.shift64  # for _few_winners: the same shift, in float64
+        self.WcT = np.ascontiguousarray(wc64.T)
+        self.half64 = np.einsum("kd,kd->k", wc64, wc64) / 2.0
+        self.wmax64 = float(np.sqrt(2.0 * self.half64.max()))
         self.tol32 = 2.0 * (d + 4) * float(np.finfo(np.float32).eps)
         self.tol64 = 2.0 * (d + 2) * float(np.finfo(np.float64).eps)
         self.chunk = max(1, _CHUNK_ELEMENTS // K)
@@ -707,7 +738,9 @@ class SOFM:
         """
         X = self._data(X)
         if len(X) <= SMALL_BATCH and X.shape[1] <= _PAIRWISE_BLOCK:
-            return _brute_winners(X.astype(np.float64), self._lookup.W)
+            lk = self._lookup
+            return _few_winners(X.astype(np.float64), lk.W, lk.WcT, lk.half64, lk.shift64, lk.wmax64, lk.tol32,
+                                lk.tol64)
         return self._lookup.best_two(X, second=False)[0]
 
     def winner_rc(self, X: Any) -> tuple[np.ndarray, np.ndarray]:

@@ -166,6 +166,7 @@ def test_winner_exact_on_near_ties_that_float32_cannot_split() -> None:
     np.testing.assert_array_equal(best, np.where(side[:, 0] > 0, j, k))  # the set-up
     som = SOFM.from_weights(W)
     np.testing.assert_array_equal(som.winner(X), best)
+    np.testing.assert_array_equal(np.concatenate([som.winner(X[i:i + 1]) for i in range(0, 4000, 4)]), best[::4])
     adjacent = np.abs(best // 4 - second // 4) + np.abs(best % 4 - second % 4) == 1
     assert som.topographic_error(X) == 1.0 - adjacent.mean()
 
@@ -177,6 +178,10 @@ def test_winner_exact_for_values_too_large_for_float32() -> None:
     X[:5] *= 1e15  # |x| ~ 1e40: beyond float32
     want = brute_force_sq(X, W.reshape(9, 4)).argmin(1)
     np.testing.assert_array_equal(SOFM.from_weights(W).winner(X), want)
+    huge = np.vstack([X[:5], rng.random((3, 4)) * 1e200])  # and beyond float64's squares: every node summed
+    with np.errstate(over="ignore"):
+        np.testing.assert_array_equal([int(SOFM.from_weights(W).winner(x[None])[0]) for x in huge],
+                                      brute_force_sq(huge, W.reshape(9, 4)).argmin(1))
 
 
 def test_distances_match_brute_force(square_2x2: SOFM) -> None:
@@ -447,5 +452,5 @@ def test_module_imports_only_numpy_and_stdlib() -> None:
             names |= {a.name.split(".")[0] for a in node.names}
         elif isinstance(node, ast.ImportFrom) and node.module:
             names.add(node.module if node.module == "perception.errors" else node.module.split(".")[0])
-    allowed = {"numpy", "numba", "__future__", "dataclasses", "os", "typing", "perception.errors", "watermaze_common"}
+    allowed = {"numpy", "numba", "__future__", "dataclasses", "math", "os", "typing", "perception.errors", "watermaze_common"}
     assert names <= allowed, names - allowed
