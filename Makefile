@@ -53,9 +53,12 @@ test: $(FULL)
 test-fast: $(FULL)
 	$(PY_ENV) $(PY) -m pytest -n 2 --dist loadgroup -m "not slow" tests
 
-# `make bench`: the table of every stage beside its limit (docs/benchmarks.md); `make bench-all`: every benchmark.
+# `make bench`: the table of every stage beside its limit (docs/benchmarks.md), then whole runs beside their
+# floor (benchmarks/bench_floor.py: quick, paper fast with 5 and 20 seeds, the sensitivity study; about half
+# an hour on two cores); `make bench-all`: every benchmark.
 bench: $(FULL)
 	$(PY_ENV) $(PY) benchmarks/bench_table.py
+	$(PY_ENV) $(PY) benchmarks/bench_floor.py
 
 bench-all: $(FULL)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY_ENV) $(PY) $$b || exit 1; done

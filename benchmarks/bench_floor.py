@@ -16,6 +16,10 @@ robots in one call each, from random poses, the median of rounds timed before an
 the machine's load falls on both). The floor is moves x that cost / cores: what the run would take if
 every move cost only its kernels and both cores were busy all the time. docs/scaling.md reports the
 ratios and docs/speed.md where the rest goes.
+
+First it prints the cost per robot-move of the parts runs are made of (:func:`per_move_costs`): test
+episodes of three navigators in one lock step and TD's training of five seeds in one lock step, each
+beside the kernels.
 """
 
 from __future__ import annotations
@@ -67,6 +71,26 @@ def kernel_cost(cfg: Config, som, rounds: int = 7) -> float:
             once()
         times.append((time.perf_counter() - t) / (5 * BATCH))
     return float(np.median(times))
+
+
+def per_move_costs(cfg: Config, som, seeds: int = 5, td_moves: int = 10_000) -> dict[str, float]:
+    """Wall seconds per robot-move, in this process, of the parts a run is made of: 1000 test episodes in
+    one lock step (the graph and the mdp navigator after 1000 random-walk samples, the untrained TD), and
+    TD's training of ``seeds`` seeds in one lock step (one robot, one map each), beside the kernels."""
+    from watermaze_mj.experiments.training import (collect_transitions, evaluate, graph_of, mdp_of, td_navigator,
+                                                   train_td_seeds)
+
+    tr = collect_transitions(cfg, som, 1000, 0, FAST)
+    out = {"kernels": kernel_cost(cfg, som)}
+    for name, nav in (("graph", graph_of(cfg, tr)), ("mdp", mdp_of(cfg, tr)), ("td", td_navigator(cfg, som.n_nodes, 0))):
+        t = time.perf_counter()
+        eps = evaluate(cfg, som, nav, 1000, 0, FAST)
+        out[f"evaluation, {name}"] = (time.perf_counter() - t) / sum(len(e.actions) for e in eps)
+    soms = [som] + [train_sofm(cfg, s, "analytic") for s in range(1, seeds)]
+    t = time.perf_counter()
+    train_td_seeds(cfg, soms, td_moves, list(range(seeds)), FAST)
+    out[f"TD training, {seeds} seeds"] = (time.perf_counter() - t) / (seeds * td_moves)
+    return out
 
 
 def robot_moves(out: Path) -> dict[str, int]:
@@ -143,6 +167,11 @@ def main() -> None:
     if bad:
         ap.error(f"--runs: unknown run {bad[0]!r}; choose from {', '.join(RUNS)}")
     load = os.getloadavg()[0]
+    cfg = Config.default()
+    costs = per_move_costs(cfg, train_sofm(cfg, 0, "analytic"))
+    print("per robot-move, one process:")
+    for k, v in costs.items():
+        print(f"  {k}: {v * 1e6:.1f} us ({v / costs['kernels']:.1f} x the kernels)")
     rows = []
     for name in names:
         rows.append(measure(name, args.keep))
@@ -151,7 +180,7 @@ def main() -> None:
     print(f"\nload average {load:.2f} at the start, {os.cpu_count()} cores\n")
     print(table(rows))
     if args.json is not None:
-        args.json.write_text(json.dumps(rows, indent=1))
+        args.json.write_text(json.dumps({"per_move_s": costs, "runs": rows}, indent=1))
 
 
 if __name__ == "__main__":

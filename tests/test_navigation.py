@@ -748,3 +748,47 @@ def test_td_action_choices_draw_what_numpys_calls_draw_bit_for_bit():
             a, b = np.random.default_rng(seed), np.random.default_rng(seed)
             assert ours(a) == ref(b)
             assert a.random() == b.random()  # the same draws consumed
+    # the batch of act_many: every row's softmax choice, each robot drawing from its own generator
+    from navigation.td import softmax_actions
+
+    values = g.normal(0, 0.01, (500, 5))
+    values[::7] = values[::7, :1]  # rows of five equal values
+    for temperature in (0.02, 1e-4):
+        seeds = g.integers(1 << 31, size=500).tolist()
+        batch = softmax_actions(values, temperature, [np.random.default_rng(s) for s in seeds])
+        assert batch.tolist() == [softmax_ref(v, temperature, np.random.default_rng(s)) for v, s in zip(values, seeds)]
+
+
+def test_act_many_gives_each_robot_what_act_gives_it_and_draws_the_same():
+    """Every built-in navigator's batch answer (act_many, what the runner asks in a lock step) against
+    act robot by robot: the same actions, and each robot's generator left in the same state (nodes with
+    and without a path, tied values, every test policy of TD, the mdp at every moves-left)."""
+    from navigation import GraphNavigator, HybridNavigator, MDPNavigator, RandomNavigator, TDNavigator
+
+    n, g = 12, np.random.default_rng(5)
+    graph = GraphNavigator(n)
+    nodes, actions = g.integers(0, n, 300), g.integers(0, 5, 300)
+    nxt = np.where(g.random(300) < 0.1, -1, g.integers(0, n, 300))
+    graph.add_transitions(nodes[:150], actions[:150], nxt[:150])  # some nodes keep no path to the goal
+    mdp = MDPNavigator(n, horizon=6)
+    mdp.add_transitions(nodes, actions, nxt)
+    navs = [graph, mdp, RandomNavigator(n)]
+    for policy in ("softmax", "greedy", "greedy-ties", "epsilon"):
+        td = TDNavigator(n, seed=3, test_policy=policy)
+        td.q[::3] = 0.0  # ties
+        td.learning = False
+        navs.append(td)
+    navs.append(HybridNavigator(graph, navs[-1], g.random(n) < 0.5, min_count=1))
+    for nav in navs:
+        robots = g.integers(0, n, 200)
+        seeds = g.integers(1 << 31, size=200).tolist()
+        extra = {"moves_left": g.integers(0, 9, 200)} if nav.uses_moves_left else {}
+        a = [np.random.default_rng(s) for s in seeds]
+        b = [np.random.default_rng(s) for s in seeds]
+        many = nav.act_many(robots, a, **extra)
+        one = [nav.act(int(r), rng, **{k: int(v[i]) for k, v in extra.items()}) for i, (r, rng) in
+               enumerate(zip(robots, b))]
+        assert many.dtype == np.int64 and many.tolist() == one, nav.kind
+        assert [r.random() for r in a] == [r.random() for r in b], nav.kind
+    with pytest.raises(Exception, match="out of range"):
+        graph.act_many(np.array([0, n]), [np.random.default_rng(0)] * 2)
