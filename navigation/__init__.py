@@ -1,4 +1,4 @@
-"""Navigators: SOFM node -> action (numpy, networkx and the standard library only).
+"""Navigators: SOFM node -> action (numpy, networkx, numba and the standard library only).
 
 Protocol (``Navigator``), called by the experiment runner::
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from navigation.base import (
@@ -104,6 +105,34 @@ def softmax_action(values: np.ndarray, temperature: float, rng: np.random.Genera
         if c / last > u:
             return i
     return len(cdf) - 1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _replay_kernel(q, trace, nodes, actions, rewards, gamma, lam, lr, replacing):
+    """An episode's updates on ``q`` (flat, n_nodes * 5) and ``trace`` (zero at the start): for each move,
+    ``delta = r + gamma * q_next - q[s, a]``, its pair traced (in first-touch order), then
+    ``q[traced] += lr * delta * trace[traced]`` and ``trace[traced] *= gamma * lam``, as
+    :meth:`TDNavigator._td_step` computes them."""
+    steps = nodes.shape[0]
+    traced = np.empty(steps, np.int64)
+    seen = np.zeros(q.shape[0], np.bool_)
+    count = 0
+    for t in range(steps):
+        q_next = 0.0 if t + 1 == steps else q[nodes[t + 1] * N_ACTIONS + actions[t + 1]]
+        flat = nodes[t] * N_ACTIONS + actions[t]
+        delta = rewards[t] + gamma * q_next - q[flat]
+        if not seen[flat]:
+            seen[flat] = True
+            traced[count] = flat
+            count += 1
+        trace[flat] = 1.0 if replacing else trace[flat] + 1.0
+        step = lr * delta
+        for j in range(count):
+            k = traced[j]
+            q[k] += step * trace[k]
+        decay = gamma * lam
+        for j in range(count):
+            trace[traced[j]] *= decay
 
 
 def softmax_actions(values: np.ndarray, temperature: float, rngs: list) -> np.ndarray:
@@ -241,11 +270,17 @@ class TDNavigator(Navigator):
         self._clear_episode()
 
     def _replay(self, moves: list[tuple[int, int, float]]) -> None:
-        """The SARSA(lambda) updates of a stored episode, in time order."""
-        for t, (node, action, reward) in enumerate(moves):
-            nxt = moves[t + 1] if t + 1 < len(moves) else None
-            q_next = 0.0 if nxt is None else float(self.q[nxt[0], nxt[1]])
-            self._td_step(node, action, reward, q_next)
+        """The SARSA(lambda) updates of a stored episode, in time order: :meth:`_td_step` of each move
+        with the next move's value (0 after the last), compiled (:func:`_replay_kernel`, the same
+        operations in the same order; tests/test_navigation.py compares it with the loop of
+        ``_td_step`` calls it replaces)."""
+        if not moves:
+            return
+        nodes, actions, rewards = (np.array(c) for c in zip(*moves))
+        if not self.q.flags.c_contiguous:  # the kernel updates a flat view of it
+            self.q = np.ascontiguousarray(self.q)
+        _replay_kernel(self.q.reshape(-1), self._trace, nodes.astype(np.int64), actions.astype(np.int64),
+                       rewards.astype(np.float64), self.gamma, self.lam, self.lr, self.traces == "replacing")
 
     def _td_step(self, node: int, action: int, reward: float, q_next: float) -> None:
         """One TD(lambda) update for the move (node, action) with target r + gamma q_next."""

@@ -739,8 +739,8 @@ class SOFM:
         X = self._data(X)
         if len(X) <= SMALL_BATCH and X.shape[1] <= _PAIRWISE_BLOCK:
             lk = self._lookup
-            return _few_winners(X.astype(np.float64), lk.W, lk.WcT, lk.half64, lk.shift64, lk.wmax64, lk.tol32,
-                                lk.tol64)
+            return _few_winners(np.ascontiguousarray(X, np.float64), lk.W, lk.WcT, lk.half64, lk.shift64,
+                                lk.wmax64, lk.tol32, lk.tol64)
         return self._lookup.best_two(X, second=False)[0]
 
     def winner_rc(self, X: Any) -> tuple[np.ndarray, np.ndarray]:

@@ -27,7 +27,7 @@ def compile_kernels(part: str) -> None:
     """Call numba kernels once with the argument types the code gives them, so that each is compiled
     into its on-disk cache (``cache=True``) or loaded from it: ``part`` "camera" the analytic camera's
     and perception's run-length labelling and few-vector SOFM winner, "drive" the kinematic drive's, range
-    finders' and wall runs'."""
+    finders' and wall runs' and TD's episode replay."""
     import numpy as np
 
     from watermaze_mj import Config
@@ -56,6 +56,9 @@ def compile_kernels(part: str) -> None:
         x, y, h = (np.ascontiguousarray(poses[:, i]) for i in range(3))
         moves.ranges(x, y, h)
         moves.ranges_fast(x, y, h)
+        from navigation.td import TDNavigator  # TD's compiled episode replay
+
+        TDNavigator(2)._replay([(0, 1, 0.0), (1, 2, 1.0)])
     elif part == "imports":
         import pkgutil
 

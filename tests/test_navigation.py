@@ -552,8 +552,9 @@ def test_unknown_options_list_the_choices():
 # --- the import boundary ----------------------------------------------------------------
 
 
-def test_navigation_imports_only_numpy_networkx_and_the_standard_library():
-    allowed = {"numpy", "networkx", "navigation", "watermaze_common", "__future__"} | set(sys.stdlib_module_names)
+def test_navigation_imports_only_numpy_networkx_numba_and_the_standard_library():
+    """(numba: TD's compiled episode replay, as perception's kernels are compiled; no simulator, no camera)"""
+    allowed = {"numpy", "networkx", "numba", "navigation", "watermaze_common", "__future__"} | set(sys.stdlib_module_names)
     for path in NAV_DIR.glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
@@ -792,3 +793,26 @@ def test_act_many_gives_each_robot_what_act_gives_it_and_draws_the_same():
         assert [r.random() for r in a] == [r.random() for r in b], nav.kind
     with pytest.raises(Exception, match="out of range"):
         graph.act_many(np.array([0, n]), [np.random.default_rng(0)] * 2)
+
+
+def test_the_compiled_episode_replay_equals_its_td_steps_bit_for_bit():
+    """TD's episode replay (one numba kernel) against the loop of ``_td_step`` calls it replaced, on
+    random episodes with revisited pairs, for replacing and accumulating traces and lambda 0, 0.9, 1."""
+    from navigation.td import TDNavigator
+
+    g = np.random.default_rng(11)
+    for traces in ("replacing", "accumulating"):
+        for lam in (0.0, 0.9, 1.0):
+            a = TDNavigator(6, seed=2, lam=lam, lr=0.3, traces=traces)
+            b = TDNavigator(6, seed=2, lam=lam, lr=0.3, traces=traces)
+            for _ in range(30):
+                k = int(g.integers(1, 40))
+                moves = list(zip(g.integers(0, 6, k).tolist(), g.integers(0, 5, k).tolist(),
+                                 g.choice([-1.0, 0.0, 0.5, 10.0], k).tolist()))
+                a._replay(moves)
+                a._clear_episode()
+                for t, (node, action, reward) in enumerate(moves):  # the loop, as it was
+                    q_next = 0.0 if t + 1 == len(moves) else float(b.q[moves[t + 1][0], moves[t + 1][1]])
+                    b._td_step(node, action, reward, q_next)
+                b._clear_episode()
+                assert a.q.tobytes() == b.q.tobytes(), (traces, lam)
