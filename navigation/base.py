@@ -182,10 +182,9 @@ class Navigator(abc.ABC):
         actions and draws the same numbers from each generator (the runner calls this once per step
         for the robots of one navigator; a navigator that keeps per-episode state while acting, as a
         learning one may, is given one robot at a time)."""
-        keys = list(per_robot)
-        cols = [np.asarray(per_robot[k]).tolist() for k in keys]
-        return np.array([self.act(n, r, **dict(zip(keys, vals))) for n, r, *vals in zip(np.asarray(nodes).tolist(), rngs, *cols)]
-                        if keys else [self.act(n, r) for n, r in zip(np.asarray(nodes).tolist(), rngs)], np.int64)
+        cols = {k: np.asarray(v).tolist() for k, v in per_robot.items()}
+        return np.array([self.act(n, r, **{k: c[i] for k, c in cols.items()})
+                         for i, (n, r) in enumerate(zip(np.asarray(nodes).tolist(), rngs))], np.int64)
 
     def observe(self, node: int, action: int, next_node: int, reward: float = 0.0) -> None:
         """Report one move: ``node --action--> next_node`` with ``reward``.

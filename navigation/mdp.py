@@ -24,7 +24,8 @@ import math
 
 import numpy as np
 
-from navigation.base import GOAL, N_ACTIONS, Navigator, check_action, check_next_node, check_node, check_nodes, check_rng
+from navigation.base import (GOAL, N_ACTIONS, Navigator, check_action, check_next_node, check_node, check_nodes,
+                             check_rng)
 from navigation.errors import NavigatorError
 from watermaze_common.artifacts import Array
 
@@ -146,8 +147,10 @@ class MDPNavigator(Navigator):
     def act_many(self, nodes, rngs, moves_left=None, **per_robot) -> np.ndarray:
         """:meth:`act` of many robots, each at its own ``moves_left``: their rows of the table in one
         gather, a draw only where actions tie."""
-        if per_robot or moves_left is None:
-            return super().act_many(nodes, rngs, **per_robot, **({} if moves_left is None else {"moves_left": moves_left}))
+        if moves_left is None:  # the navigator's own clock, robot by robot
+            return super().act_many(nodes, rngs, **per_robot)
+        if per_robot:
+            return super().act_many(nodes, rngs, moves_left=moves_left, **per_robot)
         nodes = check_nodes(nodes, self.n_nodes)
         k = np.clip(np.asarray(moves_left, np.int64), 1, self.horizon)
         self._moves += len(nodes)

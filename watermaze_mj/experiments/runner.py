@@ -253,10 +253,10 @@ def _actions(task: Task, busy: dict, robots: list[int], maze: BatchedMaze, steps
             rngs = [s.spec.rng for s in states]
             if getattr(nav, "uses_moves_left", False):
                 left = [steps.moves_left(r) for r in robots[i:j]]
-                got = (nav.act_many(nodes, rngs, moves_left=np.array(left, np.int64)) if None not in left else
+                got = (many(nodes, rngs, moves_left=np.array(left, np.int64)) if None not in left else
                        [_act(task, busy[r], maze, r, steps) for r in robots[i:j]])
             else:
-                got = nav.act_many(nodes, rngs)
+                got = many(nodes, rngs)
             out[i:j] = got
         i = j
     return out
