@@ -60,7 +60,7 @@ in float64, and the float64 ``sum((x - w)^2)`` of the candidates summed in the o
 over a row sums (its pairwise summation), so the same values and the same argmin, at a fraction of
 the product's fixed cost for one vector (tests/test_sofm.py compares them bit for bit).
 
-Only numpy, numba (the brute force above), the standard library and the leaf ``watermaze_common``
+Only numpy, numba (the few-vector kernel above), the standard library and the leaf ``watermaze_common``
 (the one artifact format and choice check) are imported.
 """
 
@@ -386,13 +386,10 @@ class _Lookup:
             self.G[:d] = -wc.T
             self.G[d] = w_sq / 2.0
         self.w_norm_max = float(np.sqrt(w_sq.max()))
-        wc64 = W - self.shift64  # for _few_winners: the same shift, in float64
-        self.WcT = np.ascontiguousarray(wc64.T)
-        self.half64 = np.einsum("kd,kd->k", wc64, wc64) / 2.0
-        self.wmax64 = float(np.sqrt(2.0 * self.half64.max()))
         self.tol32 = 2.0 * (d + 4) * float(np.finfo(np.float32).eps)
         self.tol64 = 2.0 * (d + 2) * float(np.finfo(np.float64).eps)
         self.chunk = max(1, _CHUNK_ELEMENTS // K)
+        self._few: tuple | None = None  # few_winners' float64 prototypes, made on first use
 
     def _half_dists(
         self, Xc: np.ndarray, buf: np.ndarray, out: np.ndarray
@@ -422,6 +419,17 @@ class _Lookup:
             tol = self.tol32 * b * (a + b) + self.tol64 * (a + b) ** 2 + 1e-300
         # float32 could overflow: such rows get tol = inf, i.e. full brute force
         return D, np.where(a + b < _FLOAT32_SAFE, tol, np.inf)
+
+    def few_winners(self, X: np.ndarray) -> np.ndarray:
+        """Exact best node ids for a few vectors X (n, d): :func:`_few_winners`, its float64 copies of the
+        shifted prototypes made on first use (not for the lookups that batch training makes every epoch)."""
+        if self._few is None:
+            wc64 = self.W - self.shift64  # the same shift, in float64
+            half = np.einsum("kd,kd->k", wc64, wc64) / 2.0
+            self._few = (np.ascontiguousarray(wc64.T), half, float(np.sqrt(2.0 * half.max())))
+        WcT, half, wmax = self._few
+        return _few_winners(np.ascontiguousarray(X, np.float64), self.W, WcT, half, self.shift64, wmax,
+                            self.tol32, self.tol64)
 
     def best_two(self, X: np.ndarray, second: bool) -> tuple[np.ndarray, np.ndarray]:
         """Exact best (and second-best) node ids for X (n, d): two (n,) int64."""
@@ -738,9 +746,7 @@ class SOFM:
         """
         X = self._data(X)
         if len(X) <= SMALL_BATCH and X.shape[1] <= _PAIRWISE_BLOCK:
-            lk = self._lookup
-            return _few_winners(np.ascontiguousarray(X, np.float64), lk.W, lk.WcT, lk.half64, lk.shift64,
-                                lk.wmax64, lk.tol32, lk.tol64)
+            return self._lookup.few_winners(X)
         return self._lookup.best_two(X, second=False)[0]
 
     def winner_rc(self, X: Any) -> tuple[np.ndarray, np.ndarray]:
