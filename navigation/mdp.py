@@ -62,6 +62,12 @@ def value_iteration(p: np.ndarray, horizon: int) -> np.ndarray:
     return q
 
 
+def _least(q: np.ndarray, rng: np.random.Generator) -> int:
+    """The action of least expected moves ``q`` (5,), ties (within :data:`TIE`) broken with ``rng``."""
+    best = np.flatnonzero(q <= q.min() + TIE)
+    return int(best[0]) if len(best) == 1 else int(best[rng.integers(len(best))])
+
+
 class MDPNavigator(Navigator):
     """The learned model solved by value iteration (module docstring).
 
@@ -140,9 +146,7 @@ class MDPNavigator(Navigator):
             raise NavigatorError(f"moves_left must be an integer, got {moves_left!r}")
         k = min(max(1, int(moves_left)), self.horizon)
         self._moves += 1
-        q = self.table[k, node]
-        best = np.flatnonzero(q <= q.min() + TIE)
-        return int(best[0]) if len(best) == 1 else int(best[rng.integers(len(best))])
+        return _least(self.table[k, node], rng)
 
     def act_many(self, nodes, rngs, moves_left=None, **per_robot) -> np.ndarray:
         """:meth:`act` of many robots, each at its own ``moves_left``: their rows of the table in one
@@ -156,10 +160,9 @@ class MDPNavigator(Navigator):
         self._moves += len(nodes)
         q = self.table[k, nodes]  # (m, 5)
         near = q <= q.min(axis=1, keepdims=True) + TIE
-        out = near.argmax(axis=1).astype(np.int64)
+        out = near.argmax(axis=1).astype(np.int64)  # the one action where there is no tie
         for i in np.flatnonzero(near.sum(axis=1) > 1).tolist():
-            best = np.flatnonzero(near[i])
-            out[i] = int(best[check_rng(rngs[i]).integers(len(best))])
+            out[i] = _least(q[i], check_rng(rngs[i]))
         return out
 
     # persistence
