@@ -107,9 +107,8 @@ def robot_moves(out: Path) -> dict[str, int]:
     return {"tests": tests, "walks": walks, "td": td, "total": tests + walks + td}
 
 
-def run_one(name: str, out: Path) -> float:
-    """Make run ``name`` in ``out``; its wall seconds."""
-    cfg = Config.default()
+def run_one(name: str, cfg: Config, out: Path) -> float:
+    """Make run ``name`` of ``cfg`` in ``out``; its wall seconds."""
     t = time.perf_counter()
     if name == "sensitivity":
         from watermaze_mj.pipelines.sensitivity import run_sensitivity
@@ -123,13 +122,12 @@ def run_one(name: str, out: Path) -> float:
     return time.perf_counter() - t
 
 
-def measure(name: str, keep: Path | None = None) -> dict:
-    cfg = Config.default()
-    som = train_sofm(cfg, 0, "analytic")
+def measure(name: str, cfg: Config, som, keep: Path | None = None) -> dict:
+    """Run ``name`` beside the kernels' cost (``som``: the map the kernels' winner uses)."""
     before = kernel_cost(cfg, som)
     tmp = Path(tempfile.mkdtemp(prefix=f"floor-{name}-"))
     try:
-        wall = run_one(name, tmp / "run")
+        wall = run_one(name, cfg, tmp / "run")
         moves = robot_moves(tmp / "run")
         timings = json.loads((tmp / "run" / "run.json").read_text()).get("timings_s", {})
         if keep is not None:
@@ -168,13 +166,14 @@ def main() -> None:
         ap.error(f"--runs: unknown run {bad[0]!r}; choose from {', '.join(RUNS)}")
     load = os.getloadavg()[0]
     cfg = Config.default()
-    costs = per_move_costs(cfg, train_sofm(cfg, 0, "analytic"))
+    som = train_sofm(cfg, 0, "analytic")
+    costs = per_move_costs(cfg, som)
     print("per robot-move, one process:")
     for k, v in costs.items():
         print(f"  {k}: {v * 1e6:.1f} us ({v / costs['kernels']:.1f} x the kernels)")
     rows = []
     for name in names:
-        rows.append(measure(name, args.keep))
+        rows.append(measure(name, cfg, som, args.keep))
         print(f"{name}: {rows[-1]['wall_s']:.1f} s wall, floor {rows[-1]['floor_s']:.1f} s, "
               f"ratio {rows[-1]['ratio']:.1f}", flush=True)
     print(f"\nload average {load:.2f} at the start, {os.cpu_count()} cores\n")
