@@ -134,12 +134,14 @@ def test_random_moves_near_walls_and_corners_stay_in_the_room_and_end_in_bounded
 
 
 @pytest.mark.slow
-def test_batched_wall_fits_equal_one_scan_at_a_time():
-    """estimate_walls_many (the fast path's batch) gives exactly estimate_walls's walls, scan by scan."""
+def test_batched_wall_fits_and_turns_equal_one_scan_at_a_time():
+    """estimate_walls_many (the fast path's batch) gives exactly estimate_walls's walls, scan by scan, and
+    avoidance_turns exactly avoidance_heading's turns."""
     import numpy as np
 
     from watermaze_mj import Config
     from watermaze_mj.robot import KinematicMoves, estimate_walls, estimate_walls_many
+    from watermaze_mj.robot.walls import avoidance_turns
 
     km = KinematicMoves(Config.default())
     rng = np.random.default_rng(0)
@@ -154,6 +156,11 @@ def test_batched_wall_fits_equal_one_scan_at_a_time():
     from kinematic_reference import reference_walls_many  # the runs found by the Python loop, as before
 
     assert batch == reference_walls_many(scans, km.ray_angles)
+    for beyond in (km.beyond, math.radians(10), math.radians(60)):  # the compiled turn is avoidance_heading's
+        want = [avoidance_heading(walls, beyond) for walls in batch]
+        got = avoidance_turns(scans, km.ray_angles, beyond)
+        assert np.array_equal(got, [math.nan if w is None else w for w in want], equal_nan=True)
+    assert 0 < np.isnan(got).sum() < n // 2  # scans that see no wall, and many more that do
 
 
 def _stops(maze, starts, actions, event_driven):

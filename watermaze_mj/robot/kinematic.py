@@ -9,7 +9,8 @@ two agree), finds where the nearest forward reading crosses the avoidance
 distance by linear interpolation, and where the path enters the platform
 exactly (a line meets a circle). Whichever comes first ends the drive; an
 avoidance stop then turns by :func:`watermaze_mj.robot.walls.avoidance_heading`
-on the readings at the stop, as the physics robot does.
+on the readings at the stop, as the physics robot does (for all stopped robots in
+one call: :func:`~watermaze_mj.robot.walls.avoidance_turns`).
 
 It is the ``sim="kinematic"`` backend of :class:`~watermaze_mj.maze.BatchedMaze`
 (:class:`KinematicLocomotion`): one vectorised call moves every robot, so
@@ -41,7 +42,7 @@ from ..errors import InputError
 from ..world import panel_layout
 from .common import Moves
 from .physics import WheelRobot, rest_height
-from .walls import avoidance_heading, estimate_walls_many
+from .walls import avoidance_turns
 
 KINEMATIC_STEP = 0.05  # m: the range finder is read this often along a drive
 
@@ -142,10 +143,9 @@ class KinematicMoves:
         if n_avoided:  # the turn away from the wall, from the readings at the stop
             stopped = np.flatnonzero(avoided)
             readings = self.ranges(out[stopped, 0], out[stopped, 1], out[stopped, 2])
-            for i, walls in zip(stopped, estimate_walls_many(readings, self.ray_angles)):
-                turn = avoidance_heading(walls, self.beyond)
-                if turn is not None:
-                    out[i, 2] = _wrap(out[i, 2] + turn)
+            turns = avoidance_turns(readings, self.ray_angles, self.beyond)
+            seen = ~np.isnan(turns)
+            out[stopped[seen], 2] = _wrap(out[stopped[seen], 2] + turns[seen])
         return out, avoided, on_platform, travelled
 
 

@@ -75,6 +75,75 @@ def estimate_walls_many(scans: np.ndarray, angles: np.ndarray, max_range: float 
     return [sorted(w, key=lambda w: w.distance) for w in walls]
 
 
+def avoidance_turns(scans: np.ndarray, angles: np.ndarray, beyond: float, max_range: float = 3.0) -> np.ndarray:
+    """``avoidance_heading(walls, beyond)`` of each scan's walls (:func:`estimate_walls_many`), (m,) radians,
+    nan where a scan sees no wall: the same turns bit for bit (``tests/test_avoidance.py``). The runs and
+    their line fits are :func:`estimate_walls_many`'s (one batched SVD per run length); the choice of the
+    turn is one numba kernel (:func:`_turns_kernel`) instead of a ``Wall`` per run and a Python call per
+    scan (the fast path's avoidance: 6 -> 1.5 us per robot-move of a test episode, docs/speed.md)."""
+    scans = np.asarray(scans, float)
+    oks = (scans > 0) & (scans < max_range)
+    px, py = scans * np.cos(angles), scans * np.sin(angles)  # elementwise: the same bits
+    m, n = px.shape
+    bounds = np.empty((m, n, 2), np.int64)
+    counts = np.zeros(m, np.int64)
+    _runs_kernel(np.ascontiguousarray(px), np.ascontiguousarray(py), oks, WALL_SEGMENT_RESIDUAL, bounds, counts)
+    runs = bounds[np.arange(n) < counts[:, None]]  # (R, 2), scan by scan, each scan's runs in order
+    scan_of = np.repeat(np.arange(m), counts)
+    lengths = runs[:, 1] - runs[:, 0]
+    centres, normals = np.empty((len(runs), 2)), np.empty((len(runs), 2))
+    points = np.stack([px, py], axis=-1)  # (m, n, 2), as estimate_walls_many's
+    for k in np.unique(lengths).tolist():
+        sel = np.flatnonzero(lengths == k)
+        stack = points[scan_of[sel][:, None], runs[sel, :1] + np.arange(k)]  # (g, k, 2)
+        centre = stack.mean(axis=1)
+        _, _, vt = np.linalg.svd(stack - centre[:, None, :], full_matrices=False)
+        centres[sel], normals[sel] = centre, vt[:, 1]
+    out = np.empty(m)
+    _turns_kernel(centres, normals, counts, beyond, NEAR_WALL, out)
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _turns_kernel(centres, normals, counts, beyond, near, out):
+    """Per scan, from its runs' centres and unit normals (rows ``counts[:i].sum()`` onwards): the walls
+    of :func:`_wall_from` and the turn of :func:`avoidance_heading`, the same operations in the same
+    order (Python's float modulo is numba's; ``math`` is the C library's in both). The primary wall is
+    the first of least distance, as a stable sort puts first."""
+    half = math.pi / 2 - beyond
+    j0 = 0
+    dist = np.empty(centres.shape[0])
+    normal = np.empty(centres.shape[0])
+    for j in range(centres.shape[0]):
+        n0, n1 = normals[j, 0], normals[j, 1]
+        d = centres[j, 0] * n0 + centres[j, 1] * n1
+        if d < 0:
+            n0, n1, d = -n0, -n1, -d
+        dist[j], normal[j] = d, math.atan2(-n1, -n0)
+    for i in range(counts.shape[0]):
+        c = counts[i]
+        if c == 0:
+            out[i] = math.nan
+            continue
+        first = j0
+        for j in range(j0 + 1, j0 + c):
+            if dist[j] < dist[first]:
+                first = j
+        best, best_key, best_abs = 0.0, False, 0.0
+        for q in range(2):
+            s = 1.0 if q == 0 else -1.0
+            h = (normal[first] + s * half + math.pi) % (2 * math.pi) - math.pi
+            key = False  # max([-cos(h - other) ...] + [0.0]) > 0.05: one other near wall is enough
+            for j in range(j0, j0 + c):
+                if j != first and dist[j] < near and -math.cos(h - normal[j]) > 0.05:
+                    key = True
+                    break
+            if q == 0 or (key < best_key or (key == best_key and abs(h) < best_abs)):
+                best, best_key, best_abs = h, key, abs(h)
+        out[i] = best
+        j0 += c
+
+
 def _run_indices(xs: np.ndarray, ys: np.ndarray, ok: np.ndarray) -> list[list[list[int]]]:
     """The runs of at least 3 collinear points of each scan (m, n) (estimate_walls), as lists of point
     indices: a point further than ``WALL_SEGMENT_RESIDUAL`` from the line through its run's first and
