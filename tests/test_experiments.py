@@ -202,6 +202,17 @@ def test_transitions_file_round_trip_and_another_sofm_in_one_line(tmp_path, cfg,
         load_transitions(tmp_path / "nope.npz")
 
 
+def test_a_transitions_file_is_read_once_per_process_until_it_changes(tmp_path, cfg, som, transitions):
+    path = tmp_path / "t.npz"
+    save_transitions(path, transitions)
+    first, again = load_transitions(path, som), load_transitions(path, som)
+    assert again.nodes is first.nodes and not first.nodes.flags.writeable  # shared, so nobody may write it
+    again.meta["n"] = -1
+    assert load_transitions(path).meta["n"] == len(transitions)  # the header is each caller's own
+    save_transitions(path, transitions.head(7))  # made again: read again
+    assert len(load_transitions(path, som)) == 7
+
+
 # --------------------------------------------------------------------------- TD training
 
 

@@ -288,7 +288,7 @@ def load_transitions(path: str | Path, som: SOFM | None = None, cfg: Config | No
     world) is a one-line :class:`TransitionsFileError`.
     """
     name = str(path)
-    meta, arrays = io.read_artifact(path, FORMAT, FORMAT_VERSION, _SHAPES, what="transitions file")
+    meta, arrays = _read_transitions(path)
     if som is not None:
         _check_sofm(name, meta["sofm"], som)
     if cfg is not None:
@@ -298,6 +298,33 @@ def load_transitions(path: str | Path, som: SOFM | None = None, cfg: Config | No
             raise TransitionsFileError(f"{name!r} was collected in another world ({diff}); collect again "
                                        "with this config, or use the config it was collected with")
     return Transitions(**{k: arrays[k] for k in Transitions.ARRAYS}, meta=meta)
+
+
+_READ: dict[tuple, tuple[dict, dict]] = {}
+READ_KEEP = 4
+"""Transitions files a process keeps once read (:func:`_read_transitions`): the evaluation tasks of one seed
+read its file again and again (a graph point twice: its navigator and its data's self-transition share),
+4.4 MB compressed, 9 MB of arrays and ~30 ms to inflate at 100,000 transitions."""
+
+
+def _read_transitions(path: str | Path) -> tuple[dict, dict]:
+    """``io.read_artifact`` of a transitions file, once per process while the file stays the same (its
+    real path, inode, size and modification time): the arrays are shared and read-only, the header a copy."""
+    try:
+        st = Path(path).stat()
+        key = (str(Path(path).resolve()), st.st_ino, st.st_size, st.st_mtime_ns)
+    except OSError:
+        key = None  # read_artifact says what is wrong, in one line
+    got = _READ.get(key) if key is not None else None
+    if got is None:
+        got = io.read_artifact(path, FORMAT, FORMAT_VERSION, _SHAPES, what="transitions file")
+        for a in got[1].values():
+            a.setflags(write=False)
+        if key is not None:
+            while len(_READ) >= READ_KEEP:
+                _READ.pop(next(iter(_READ)))
+            _READ[key] = got
+    return copy.deepcopy(got[0]), got[1]
 
 
 def navigator_provenance(cfg: Config, som: SOFM, backends: Backends, fingerprint: str | None = None) -> dict:
