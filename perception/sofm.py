@@ -76,7 +76,7 @@ import numpy as np
 from perception.errors import PerceptionError
 from watermaze_common import artifacts, checks
 
-__all__ = ["SOFM", "SOFMFileError", "FORMAT_NAME", "FORMAT_VERSION"]
+__all__ = ["SOFM", "MapSet", "SOFMFileError", "FORMAT_NAME", "FORMAT_VERSION"]
 
 FORMAT_NAME = "watermaze-mj/sofm"
 FORMAT_VERSION = 1
@@ -325,43 +325,62 @@ def _sq_dists(x, W, out):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _few_winner(x, W, WcT, half, shift, wmax, tol32, tol64, D, xc, dist):
+    """The first node of least :func:`_sq_dists` for one vector x (d,) float64, as :class:`_Lookup` finds
+    it for many: approximate half distances ``D_k = |w_k - c|^2 / 2 - (x - c).(w_k - c)`` (here in
+    float64: an error below the float32 product's, which the bound ``tol`` covers), then the exact sums
+    of the nodes within ``tol`` of the least ``D`` (the winner is among them; ties go to the lowest node
+    id). ``WcT`` (d, K) = (W - c)^T, ``half`` (K,) = |W - c|^2 / 2, ``wmax`` = max |w - c|; ``D`` (K,),
+    ``xc`` (d,) and ``dist`` (1,) are scratch."""
+    d, K = x.shape[0], W.shape[0]
+    a2 = 0.0
+    for j in range(d):
+        xc[j] = x[j] - shift[j]
+        a2 += xc[j] * xc[j]
+    a = math.sqrt(a2) * 1.001
+    tol = tol32 * wmax * (a + wmax) + tol64 * (a + wmax) ** 2 + 1e-300
+    for k in range(K):
+        D[k] = half[k]
+    for j in range(d):
+        c = xc[j]
+        for k in range(K):
+            D[k] -= c * WcT[j, k]
+    low = np.inf
+    for k in range(K):
+        if D[k] < low:
+            low = D[k]
+    everyone = not math.isfinite(tol) or not math.isfinite(low)
+    best, arg = np.inf, -1
+    for k in range(K):
+        if everyone or D[k] <= low + tol:
+            _sq_dists(x, W[k:k + 1], dist)
+            if arg < 0 or dist[0] < best:
+                best, arg = dist[0], k
+    return arg
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _few_winners(X, W, WcT, half, shift, wmax, tol32, tol64):
-    """(m,) int64: the first node of least :func:`_sq_dists` for each row of X (m, d) float64, as
-    :class:`_Lookup` finds it for many: approximate half distances ``D_k = |w_k - c|^2 / 2 - (x - c).(w_k - c)``
-    (here in float64: an error below the float32 product's, which the bound ``tol`` covers), then the
-    exact sums of the nodes within ``tol`` of the least ``D`` (the winner is among them; ties go to the
-    lowest node id). ``WcT`` (d, K) = (W - c)^T, ``half`` (K,) = |W - c|^2 / 2, ``wmax`` = max |w - c|."""
+    """(m,) int64: :func:`_few_winner` of each row of X (m, d) float64."""
     m, d = X.shape
-    K = W.shape[0]
     out = np.empty(m, np.int64)
-    D = np.empty(K)
-    xc = np.empty(d)
-    dist = np.empty(1)
+    D, xc, dist = np.empty(W.shape[0]), np.empty(d), np.empty(1)
     for i in range(m):
-        a2 = 0.0
-        for j in range(d):
-            xc[j] = X[i, j] - shift[j]
-            a2 += xc[j] * xc[j]
-        a = math.sqrt(a2) * 1.001
-        tol = tol32 * wmax * (a + wmax) + tol64 * (a + wmax) ** 2 + 1e-300
-        for k in range(K):
-            D[k] = half[k]
-        for j in range(d):
-            c = xc[j]
-            for k in range(K):
-                D[k] -= c * WcT[j, k]
-        low = np.inf
-        for k in range(K):
-            if D[k] < low:
-                low = D[k]
-        everyone = not math.isfinite(tol) or not math.isfinite(low)
-        best, arg = np.inf, -1
-        for k in range(K):
-            if everyone or D[k] <= low + tol:
-                _sq_dists(X[i], W[k:k + 1], dist)
-                if arg < 0 or dist[0] < best:
-                    best, arg = dist[0], k
-        out[i] = arg
+        out[i] = _few_winner(X[i], W, WcT, half, shift, wmax, tol32, tol64, D, xc, dist)
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _few_winners_of_maps(X, which, W, WcT, half, shift, wmax, tol32, tol64):
+    """(m,) int64: :func:`_few_winner` of each row of X against map ``which[i]`` of the stacked maps
+    (``W`` (n_maps, K, d), ``WcT`` (n_maps, d, K), ``half``, ``shift``, ``wmax``, ``tol32``, ``tol64``:
+    each map's :func:`_few_winners` arguments, stacked)."""
+    m, d = X.shape
+    out = np.empty(m, np.int64)
+    D, xc, dist = np.empty(W.shape[1]), np.empty(d), np.empty(1)
+    for i in range(m):
+        k = which[i]
+        out[i] = _few_winner(X[i], W[k], WcT[k], half[k], shift[k], wmax[k], tol32[k], tol64[k], D, xc, dist)
     return out
 
 
@@ -420,16 +439,19 @@ class _Lookup:
         # float32 could overflow: such rows get tol = inf, i.e. full brute force
         return D, np.where(a + b < _FLOAT32_SAFE, tol, np.inf)
 
-    def few_winners(self, X: np.ndarray) -> np.ndarray:
-        """Exact best node ids for a few vectors X (n, d): :func:`_few_winners`, its float64 copies of the
-        shifted prototypes made on first use (not for the lookups that batch training makes every epoch)."""
+    def few_arguments(self) -> tuple:
+        """:func:`_few_winners`' arguments after X: its float64 copies of the shifted prototypes are made
+        on first use (not for the lookups that batch training makes every epoch)."""
         if self._few is None:
             wc64 = self.W - self.shift64  # the same shift, in float64
             half = np.einsum("kd,kd->k", wc64, wc64) / 2.0
-            self._few = (np.ascontiguousarray(wc64.T), half, float(np.sqrt(2.0 * half.max())))
-        WcT, half, wmax = self._few
-        return _few_winners(np.ascontiguousarray(X, np.float64), self.W, WcT, half, self.shift64, wmax,
-                            self.tol32, self.tol64)
+            self._few = (self.W, np.ascontiguousarray(wc64.T), half, self.shift64, float(np.sqrt(2.0 * half.max())),
+                         self.tol32, self.tol64)
+        return self._few
+
+    def few_winners(self, X: np.ndarray) -> np.ndarray:
+        """Exact best node ids for a few vectors X (n, d): :func:`_few_winners`."""
+        return _few_winners(np.ascontiguousarray(X, np.float64), *self.few_arguments())
 
     def best_two(self, X: np.ndarray, second: bool) -> tuple[np.ndarray, np.ndarray]:
         """Exact best (and second-best) node ids for X (n, d): two (n,) int64."""
@@ -879,6 +901,51 @@ class SOFM:
 
 # --------------------------------------------------------------------------
 # reading saved maps
+
+
+class MapSet:
+    """Several maps asked at once: ``winner(X, which)`` is ``soms[which[i]].winner(X[i:i + 1])`` for every
+    row, the same exact best-matching units. The rows of maps asked for at most :data:`SMALL_BATCH`
+    vectors go through one compiled call for all of them (``_few_winners_of_maps``, where the maps share
+    their node count and dimension), the others through their map's :meth:`SOFM.winner`: a lock step of one
+    robot per map (TD's training of many seeds) costs one call, not one per map. The maps are taken as
+    they are when the set is made."""
+
+    def __init__(self, soms) -> None:
+        self.soms = tuple(soms)
+        if not self.soms:
+            raise PerceptionError("a MapSet needs at least one SOFM")
+        for som in self.soms:
+            som._fitted_W()
+        shapes = {(som.n_nodes, som.dim) for som in self.soms}
+        self._stacked = None
+        if len(shapes) == 1 and self.soms[0].dim <= _PAIRWISE_BLOCK:
+            args = list(zip(*(som._lookup.few_arguments() for som in self.soms)))
+            self._stacked = (*(np.ascontiguousarray(np.stack(a)) for a in args[:4]),
+                             *(np.array(a, np.float64) for a in args[4:]))
+
+    def winner(self, X: Any, which: Any) -> np.ndarray:
+        """(n,) int64: row i's best node in map ``which[i]`` (X (n, d), which (n,) indices into the maps)."""
+        X = _as_data(X)
+        which = np.asarray(which)
+        if which.shape != (len(X),) or which.dtype.kind not in "iu" or (
+                len(which) and not 0 <= int(which.min()) <= int(which.max()) < len(self.soms)):
+            raise PerceptionError(f"which must hold {len(X)} map indices in 0..{len(self.soms) - 1}, "
+                                  f"got {which.dtype} {which.shape}")
+        which = which.astype(np.int64, copy=False)
+        if self._stacked is not None and X.shape[1] != self.soms[0].dim:
+            self.soms[0]._data(X)  # the one-line error naming the dimensions
+        if self._stacked is not None and len(X) <= SMALL_BATCH:  # every map asked for a few rows at most
+            return _few_winners_of_maps(np.ascontiguousarray(X, np.float64), which, *self._stacked)
+        out = np.empty(len(X), np.int64)
+        counts = np.bincount(which, minlength=len(self.soms))
+        few = counts[which] <= SMALL_BATCH if self._stacked is not None else np.zeros(len(X), bool)
+        if few.any():
+            out[few] = _few_winners_of_maps(np.ascontiguousarray(X[few], np.float64), which[few], *self._stacked)
+        for k in np.unique(which[~few]).tolist():
+            rows = np.flatnonzero(which == k)
+            out[rows] = self.soms[k].winner(X[rows])
+        return out
 
 
 def _one_line(exc: BaseException) -> str:

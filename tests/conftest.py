@@ -26,7 +26,7 @@ from watermaze_mj.infra.pool import one_blas_thread_per_worker
 def compile_kernels(part: str) -> None:
     """Call numba kernels once with the argument types the code gives them, so that each is compiled
     into its on-disk cache (``cache=True``) or loaded from it: ``part`` "camera" the analytic camera's
-    and perception's run-length labelling and few-vector SOFM winner, "drive" the kinematic drive's, range
+    and perception's run-length labelling and few-vector SOFM winners, "drive" the kinematic drive's, range
     finders' and wall runs' and TD's episode replay."""
     import numpy as np
 
@@ -45,9 +45,11 @@ def compile_kernels(part: str) -> None:
         images[:, 4:9, 5:12] = (255, 0, 0)
         for connectivity in (8, 4):
             label_pose(images, 3, 16, connectivity)
-        from perception.sofm import SOFM  # the few-vector winner's brute force
+        from perception.sofm import SOFM, MapSet  # the few-vector winner's brute force, of one map and of several
 
-        SOFM.from_weights(np.arange(24.0).reshape(2, 2, 6)).winner(np.ones((1, 6)))
+        som = SOFM.from_weights(np.arange(24.0).reshape(2, 2, 6))
+        som.winner(np.ones((1, 6)))
+        MapSet([som, som]).winner(np.ones((2, 6)), np.array([0, 1]))
     elif part == "drive":
         from watermaze_mj.robot.kinematic import KinematicMoves
 

@@ -114,6 +114,28 @@ def test_a_budget_cuts_the_episode_in_progress_and_the_cap_ends_the_others(setup
     assert [e.moves for e in job.results] == [7, 7, 3]  # a cut episode counts the moves it made
 
 
+def test_an_episode_longer_than_the_record_rows_is_recorded_whole_with_or_without_a_hook(setup):
+    """The runner records moves in rows of 64 per robot (analysis/episodes.py): a walk of four rows is the
+    moves its on_move hook saw, and the same walk of a job without a hook, on the other robot of the
+    lock step, is recorded the same (a walk of seed 2 from (1, 1): 221 moves to the platform)."""
+    cfg, _, _ = setup
+
+    class Wander:
+        def act(self, node, rng):
+            return int(rng.integers(5))
+
+    seen = []
+    hook = lambda job, robot, move: seen.append(move)  # noqa: E731
+    specs = lambda: [EpisodeSpec((1.0, 1.0, 0.5), np.random.default_rng(2), cap=None)]  # noqa: E731
+    with BatchedMaze(cfg, 2, FAST) as maze:
+        hooked, plain = run(maze, Task(cfg), [Job(Wander(), specs(), on_move=hook), Job(Wander(), specs())])
+    (a,), (b,) = hooked.results, plain.results
+    assert len(a.actions) == len(seen) > 3 * 64 and a.success and hooked.moves == plain.moves == len(seen)
+    assert [m.action for m in seen] == a.actions.tolist() and a.poses.shape == (len(seen) + 1, 3)
+    assert [m.on_platform for m in seen] == a.on_platform.tolist()
+    assert_same_episodes([a], [b])
+
+
 # --------------------------------------------------------------------------- the one step (steps.py)
 
 def test_one_step_ends_each_robots_episode_at_its_cap_or_its_budget_and_punishes_only_the_cap():

@@ -140,6 +140,28 @@ def test_a_few_vectors_at_a_time_get_the_winners_of_the_whole_batch(random_case)
     assert [int(ties.winner(Xt[i:i + 1])[0]) for i in range(400)] == batch.tolist()
 
 
+def test_a_map_set_gives_each_rows_winner_in_its_own_map(random_case) -> None:
+    """MapSet.winner(X, which) is soms[which[i]].winner of each row: a few rows of several maps (one
+    compiled call), a map asked for many rows beside them, maps of other shapes; bad indices in one line."""
+    W, X, want = random_case
+    rng = np.random.default_rng(11)
+    maps = [SOFM.from_weights(W), SOFM.from_weights(W[::-1] + 0.5), SOFM.from_weights(rng.random((20, 20, 54)) * 100)]
+    each = np.stack([m.winner(X[:600]) for m in maps])  # (3, 600)
+    np.testing.assert_array_equal(each[0], want[:600])
+    mapset = sofm_module.MapSet(maps)
+    for which in (np.array([0, 1, 2]), np.array([2, 2, 0, 1, 1]), rng.integers(0, 3, 8)):  # a few rows each
+        rows = rng.choice(600, len(which), replace=False)
+        np.testing.assert_array_equal(mapset.winner(X[rows], which), each[which, rows])
+    which = np.where(np.arange(600) < 590, 1, rng.integers(0, 3, 600))  # map 1 asked for many, the others few
+    np.testing.assert_array_equal(mapset.winner(X[:600], which), each[which, np.arange(600)])
+    half = SOFM.from_weights(W[:10])
+    mixed = sofm_module.MapSet([maps[0], half])  # 400 and 200 nodes: no stack
+    np.testing.assert_array_equal(mixed.winner(X[:4], [1, 0, 1, 0]),
+                                  [half.winner(X[:1])[0], want[1], half.winner(X[2:3])[0], want[3]])
+    with pytest.raises(sofm_module.PerceptionError, match=r"which must hold 2 map indices in 0\.\.2"):
+        mapset.winner(X[:2], [0, 3])
+
+
 def test_winner_and_second_best_exact_with_many_ties_and_offset() -> None:
     """Integer data: many exact ties; far from the origin: cancellation."""
     rng = np.random.default_rng(4)

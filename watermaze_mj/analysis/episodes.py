@@ -46,25 +46,82 @@ class Episode:
         return len(self.actions) if self.success or self.truncated else self.max_moves
 
 
-class EpisodeRecorder:
-    """Collects the per-move records of one episode."""
+FEW = 4
+"""Up to this many robots a step, :meth:`EpisodeBuffers.add` writes item by item (six numpy assignments by
+index arrays cost more than the items of a few robots)."""
 
-    def __init__(self, pose, node: int):
-        self.poses, self.nodes = [tuple(pose)], [node]
-        self.actions, self.avoided, self.on, self.times = [], [], [], []
 
-    def add(self, pose, on_platform: bool, avoided: bool, sim_time: float, action: int, next_node: int) -> None:
-        self.poses.append(tuple(pose))
-        self.nodes.append(next_node)
-        self.actions.append(action)
-        self.avoided.append(avoided)
-        self.on.append(on_platform)
-        self.times.append(sim_time)
+class EpisodeBuffers:
+    """The episodes under way on ``n`` robots, recorded as rows of arrays (robot, move): one call per
+    lock step records every robot's move (:meth:`add`), one copy per episode makes its record
+    (:meth:`episode`). A row holds ``length`` moves; an episode longer than that (a random walk) moves
+    each full row's moves to that robot's own list of pieces."""
 
-    def episode(self, max_moves: int, truncated: bool = False) -> Episode:
-        return Episode(np.array(self.poses, np.float64).reshape(-1, 3), np.array(self.nodes, np.int64),
-                       np.array(self.actions, np.int64), np.array(self.avoided, bool), np.array(self.on, bool),
-                       np.array(self.times, np.float64), max_moves, truncated)
+    FIELDS = ("poses", "nodes", "actions", "avoided", "on", "times")
+
+    def __init__(self, n: int, length: int = 64):
+        self.length = length
+        self.count = np.zeros(n, np.int64)  # moves in each robot's row
+        self.poses, self.nodes = np.zeros((n, length + 1, 3)), np.zeros((n, length + 1), np.int64)  # index 0: the start
+        self.actions, self.times = np.zeros((n, length), np.int64), np.zeros((n, length))
+        self.avoided, self.on = np.zeros((n, length), bool), np.zeros((n, length), bool)
+        self._pieces: dict[int, list[tuple]] = {}  # robot -> full rows of its episode, in order
+
+    def begin(self, robots: np.ndarray, poses: np.ndarray, nodes: np.ndarray) -> None:
+        """Episodes start on ``robots`` at ``poses`` (m, 3) in ``nodes`` (m,)."""
+        self.count[robots] = 0
+        self.poses[robots, 0] = poses
+        self.nodes[robots, 0] = nodes
+        for r in robots.tolist():
+            self._pieces.pop(r, None)
+
+    def add(self, robots: np.ndarray, poses: np.ndarray, on_platform: np.ndarray, avoided: np.ndarray,
+            sim_time: np.ndarray, actions: np.ndarray, next_nodes: np.ndarray) -> None:
+        """One move of each of ``robots`` (arrays, robot by robot)."""
+        if len(robots) <= FEW:  # a few robots (one per seed of a TD lock step): item by item is cheaper
+            for i, r in enumerate(robots.tolist()):
+                k = int(self.count[r])
+                if k >= self.length:
+                    self._shelve(r)
+                    k = 0
+                self.poses[r, k + 1] = poses[i]
+                self.nodes[r, k + 1] = next_nodes[i]
+                self.actions[r, k] = actions[i]
+                self.avoided[r, k] = avoided[i]
+                self.on[r, k] = on_platform[i]
+                self.times[r, k] = sim_time[i]
+                self.count[r] = k + 1
+            return
+        k = self.count[robots]
+        full = k >= self.length
+        if full.any():
+            for r in robots[full].tolist():
+                self._shelve(r)
+            k = self.count[robots]
+        self.poses[robots, k + 1] = poses
+        self.nodes[robots, k + 1] = next_nodes
+        self.actions[robots, k] = actions
+        self.avoided[robots, k] = avoided
+        self.on[robots, k] = on_platform
+        self.times[robots, k] = sim_time
+        self.count[robots] = k + 1
+
+    def _shelve(self, r: int) -> None:
+        """Move robot ``r``'s full row to its pieces; the row goes on from its last pose."""
+        n = self.length
+        self._pieces.setdefault(r, []).append((self.poses[r, :n].copy(), self.nodes[r, :n].copy(),
+                                               *(getattr(self, f)[r].copy() for f in self.FIELDS[2:])))
+        self.poses[r, 0], self.nodes[r, 0] = self.poses[r, n], self.nodes[r, n]
+        self.count[r] = 0
+
+    def episode(self, robot: int, max_moves: int, truncated: bool = False) -> Episode:
+        """The record of ``robot``'s episode (copies: the rows are the next episode's)."""
+        n = int(self.count[robot])
+        last = (self.poses[robot, : n + 1], self.nodes[robot, : n + 1],
+                *(getattr(self, f)[robot, :n] for f in self.FIELDS[2:]))
+        parts = [*self._pieces.pop(robot, []), last]
+        arrays = [np.concatenate(a) for a in zip(*parts)] if len(parts) > 1 else [a.copy() for a in last]
+        return Episode(*arrays, max_moves, truncated)
 
 
 EPISODE_COLUMNS = ("episode", "step", "t", "x", "y", "heading", "action", "node", "on_platform", "avoided", "move_time")

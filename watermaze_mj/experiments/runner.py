@@ -39,11 +39,12 @@ from typing import Callable, Iterable, Iterator
 import numpy as np
 
 from navigation import GOAL
+from perception.sofm import MapSet
 
 from ..maze import BatchedMaze
 from ..steps import Steps
 from ..task import NO_LIMIT, Task
-from ..analysis.episodes import NO_NODE, Episode, EpisodeRecorder
+from ..analysis.episodes import NO_NODE, Episode, EpisodeBuffers
 from ..errors import InputError
 
 
@@ -109,13 +110,17 @@ def one_episode(navigator, start, rng: np.random.Generator, som=None, cap: int |
 
 
 class _Robot:
-    """What the loop keeps per busy robot."""
+    """What the loop keeps per busy robot (its node is in the loop's array of nodes, its records in
+    the loop's :class:`~watermaze_mj.analysis.episodes.EpisodeBuffers`)."""
 
-    __slots__ = ("job", "spec", "node", "record", "vector")
+    __slots__ = ("job", "spec", "vector", "each_move")
 
     def __init__(self, job: Job):
-        self.job, self.spec, self.node, self.record = job, None, NO_NODE, None
+        self.job, self.spec = job, None
         self.vector = None  # the current 54-vector, kept for a navigator that observes it (uses_vector)
+        # told about each move: a learning navigator (with a SOFM) or an on_move hook; the others
+        # are looked at only when their episode ends
+        self.each_move = job.on_move is not None or (job.som is not None and getattr(job.navigator, "learning", False))
 
 
 def run(maze: BatchedMaze, task: Task, jobs: Iterable[Job], tick: Callable[[int, int], None] | None = None) -> list[Job]:
@@ -129,30 +134,37 @@ def run(maze: BatchedMaze, task: Task, jobs: Iterable[Job], tick: Callable[[int,
     waiting = deque(jobs)
     busy: dict[int, _Robot] = {}
     steps = Steps(maze, task)
+    records = EpisodeBuffers(maze.n)
+    nodes = np.full(maze.n, NO_NODE, np.int64)  # each robot's node
+    maps = _Maps(maze.n)
+    each_move = np.zeros(maze.n, bool)  # its robot's _Robot.each_move
     idle = list(range(maze.n))  # robots without an episode: their job's next, or the next job's
     while True:
         if idle:
-            _begin_episodes(steps, busy, idle, waiting)
+            _begin_episodes(steps, busy, idle, waiting, records, nodes, each_move, maps)
             idle = []  # a robot left without an episode now has no job left to run
         if not busy:
             return jobs
         robots = np.fromiter(busy, np.int64, len(busy))
-        actions = _actions(task, busy, robots.tolist(), maze, steps)
+        actions = _actions(task, busy, robots.tolist(), maze, steps, nodes)
         step = steps.step(actions, robots)
         m = step.moves
-        next_nodes = _next_nodes(maze, busy, robots, m.on_platform)
-        ended = 0
-        for r, *row in zip(robots.tolist(), actions.tolist(), next_nodes.tolist(), m.on_platform.tolist(),
-                           m.avoided.tolist(), m.sim_time.tolist(), m.poses.tolist(), step.reward.tolist(),
-                           step.made.tolist(), step.ended.tolist(), step.cut.tolist()):
-            if _after_move(busy[r], r, *row):
-                ended += 1
-                idle.append(r)
+        next_nodes = maps.next_nodes(maze, busy, robots, m.on_platform)
+        records.add(robots, m.poses, m.on_platform, m.avoided, m.sim_time, actions, next_nodes)
+        rows = np.flatnonzero(each_move[robots] | step.ended)  # in robot order, as the hooks were always called
+        if len(rows):
+            for r, *row in zip(robots[rows].tolist(), actions[rows].tolist(), next_nodes[rows].tolist(),
+                               m.on_platform[rows].tolist(), m.avoided[rows].tolist(), step.reward[rows].tolist(),
+                               step.made[rows].tolist(), step.ended[rows].tolist(), step.cut[rows].tolist()):
+                if _after_move(busy[r], r, int(nodes[r]), records, *row):
+                    idle.append(r)
+        nodes[robots] = next_nodes
         if tick is not None:
-            tick(len(robots), ended)
+            tick(len(robots), len(idle))
 
 
-def _begin_episodes(steps: Steps, busy: dict, idle: list[int], waiting: deque) -> None:
+def _begin_episodes(steps: Steps, busy: dict, idle: list[int], waiting: deque, records: EpisodeBuffers,
+                    nodes: np.ndarray, each_move: np.ndarray, maps: _Maps) -> None:
     """Start an episode on each of ``idle``: the next of its job, or of the next waiting job
     (a robot with neither leaves ``busy`` for good)."""
     starting: list[int] = []
@@ -164,6 +176,8 @@ def _begin_episodes(steps: Steps, busy: dict, idle: list[int], waiting: deque) -
             if not waiting:
                 break
             state = busy[r] = _Robot(waiting.popleft())
+            each_move[r] = state.each_move
+            maps.assign(r, state.job)
             spec = state.job.next_episode()
         if spec is not None:
             state.spec = spec
@@ -175,15 +189,14 @@ def _begin_episodes(steps: Steps, busy: dict, idle: list[int], waiting: deque) -
     steps.begin(robots, np.array([s.spec.start for s in states], np.float64),
                 caps=[NO_LIMIT if s.spec.cap is None else s.spec.cap for s in states],
                 budgets=[NO_LIMIT if s.job.budget is None else s.job.budget - s.job.moves for s in states])
-    nodes = _nodes(maze, busy, robots)
-    poses = maze.locomotion.poses(robots)
-    for r, node, pose in zip(starting, nodes.tolist(), poses.tolist()):
+    start_nodes = maps.nodes(maze, busy, robots)
+    nodes[robots] = start_nodes
+    records.begin(robots, maze.locomotion.poses(robots), start_nodes)
+    for r, node in zip(starting, start_nodes.tolist()):
         state = busy[r]
-        state.node = node
         reset = getattr(state.job.navigator, "reset", None)
         if reset is not None:
             reset()
-        state.record = EpisodeRecorder(tuple(pose), node)
         if state.job.on_start is not None:
             state.job.on_start(state.job, r, node)
 
@@ -200,40 +213,62 @@ def _check_learners(jobs: list[Job]) -> None:
             seen.add(id(nav))
 
 
-def _nodes(maze: BatchedMaze, busy: dict, robots: np.ndarray) -> np.ndarray:
-    """(m,) int64 nodes of ``robots``: one camera call, then one ``winner`` call per SOFM. A robot
-    whose navigator observes the vector (``uses_vector``) keeps it in its state."""
-    soms = [busy[r].job.som for r in robots.tolist()]
-    keep = [getattr(busy[r].job.navigator, "uses_vector", False) for r in robots.tolist()]
-    first = soms[0]
-    if all(s is first for s in soms) and first is not None and not any(keep):  # the common case: one SOFM
-        return first.winner(maze.vectors(robots)).astype(np.int64, copy=False)
-    out = np.full(len(robots), NO_NODE, np.int64)
-    wanted = np.flatnonzero([s is not None or k for s, k in zip(soms, keep)])
-    if not len(wanted):
+class _Maps:
+    """Which SOFM turns each robot's 54-vector into its node (its job's; none: ``NO_NODE``), and whether
+    its navigator keeps the vector (``uses_vector``): per robot, set when a job takes the robot; the
+    distinct maps of the run asked at once (:class:`~perception.sofm.MapSet`)."""
+
+    def __init__(self, n: int):
+        self.of = np.full(n, -1, np.int64)  # index into self.soms; -1: no SOFM
+        self.keep = np.zeros(n, bool)
+        self.soms: list = []
+        self._index: dict[int, int] = {}
+        self._set: MapSet | None = None
+
+    def assign(self, robot: int, job: Job) -> None:
+        som = job.som
+        if som is None:
+            self.of[robot] = -1
+        else:
+            k = self._index.get(id(som))
+            if k is None:
+                k = self._index[id(som)] = len(self.soms)
+                self.soms.append(som)  # held, so that its id stays its own
+                self._set = None
+            self.of[robot] = k
+        self.keep[robot] = getattr(job.navigator, "uses_vector", False)
+
+    def nodes(self, maze: BatchedMaze, busy: dict, robots: np.ndarray) -> np.ndarray:
+        """(m,) int64 nodes of ``robots``: one camera call, then one call of the maps; a robot whose
+        navigator observes the vector keeps it in its state."""
+        of, keep = self.of[robots], self.keep[robots]
+        first = int(of[0])
+        if first >= 0 and not keep.any() and (of == first).all():  # the common case: one SOFM
+            return self.soms[first].winner(maze.vectors(robots)).astype(np.int64, copy=False)
+        out = np.full(len(robots), NO_NODE, np.int64)
+        wanted = np.flatnonzero((of >= 0) | keep)
+        if not len(wanted):
+            return out
+        vectors = maze.vectors(robots[wanted])
+        for row in np.flatnonzero(keep[wanted]).tolist():
+            busy[int(robots[wanted[row]])].vector = vectors[row]
+        mapped = of[wanted] >= 0
+        if mapped.any():
+            if self._set is None:
+                self._set = MapSet(self.soms)
+            out[wanted[mapped]] = self._set.winner(vectors[mapped], of[wanted][mapped])
         return out
-    vectors = maze.vectors(robots[wanted])
-    groups: dict[int, list[int]] = {}
-    for row, k in enumerate(wanted.tolist()):
-        if keep[k]:
-            busy[int(robots[k])].vector = vectors[row]
-        if soms[k] is not None:
-            groups.setdefault(id(soms[k]), []).append(row)
-    for rows in groups.values():
-        members = wanted[rows]
-        out[members] = soms[members[0]].winner(vectors[rows])
-    return out
+
+    def next_nodes(self, maze: BatchedMaze, busy: dict, robots: np.ndarray, on_platform: np.ndarray) -> np.ndarray:
+        """The nodes after a move: ``GOAL`` on the platform."""
+        out = np.full(len(robots), GOAL, np.int64)
+        off = np.flatnonzero(~on_platform)
+        if len(off):
+            out[off] = self.nodes(maze, busy, robots[off])
+        return out
 
 
-def _next_nodes(maze: BatchedMaze, busy: dict, robots: np.ndarray, on_platform: np.ndarray) -> np.ndarray:
-    out = np.full(len(robots), GOAL, np.int64)
-    off = np.flatnonzero(~on_platform)
-    if len(off):
-        out[off] = _nodes(maze, busy, robots[off])
-    return out
-
-
-def _actions(task: Task, busy: dict, robots: list[int], maze: BatchedMaze, steps: Steps) -> np.ndarray:
+def _actions(task: Task, busy: dict, robots: list[int], maze: BatchedMaze, steps: Steps, nodes: np.ndarray) -> np.ndarray:
     """(m,) int64 actions of ``robots``: the robots that one navigator drives at once (its test
     episodes, in lock step) through one ``act_many`` call, the others one ``act`` each."""
     out = np.empty(len(robots), np.int64)
@@ -246,55 +281,56 @@ def _actions(task: Task, busy: dict, robots: list[int], maze: BatchedMaze, steps
         many = getattr(nav, "act_many", None)
         if j - i == 1 or many is None or getattr(nav, "uses_pose", False) or getattr(nav, "uses_vector", False):
             for k in range(i, j):
-                out[k] = _act(task, busy[robots[k]], maze, robots[k], steps)
+                out[k] = _act(task, busy[robots[k]], int(nodes[robots[k]]), maze, robots[k], steps)
         else:
-            states = [busy[r] for r in robots[i:j]]
-            nodes = np.array([s.node for s in states], np.int64)
-            rngs = [s.spec.rng for s in states]
+            mine = robots[i:j]
+            rngs = [busy[r].spec.rng for r in mine]
             if getattr(nav, "uses_moves_left", False):
-                left = [steps.moves_left(r) for r in robots[i:j]]
-                got = (many(nodes, rngs, moves_left=np.array(left, np.int64)) if None not in left else
-                       [_act(task, busy[r], maze, r, steps) for r in robots[i:j]])
+                left = [steps.moves_left(r) for r in mine]
+                got = (many(nodes[mine], rngs, moves_left=np.array(left, np.int64)) if None not in left else
+                       [_act(task, busy[r], int(nodes[r]), maze, r, steps) for r in mine])
             else:
-                got = many(nodes, rngs)
+                got = many(nodes[mine], rngs)
             out[i:j] = got
         i = j
     return out
 
 
-def _act(task: Task, state: _Robot, maze: BatchedMaze, robot: int, steps: Steps) -> int:
+def _act(task: Task, state: _Robot, node: int, maze: BatchedMaze, robot: int, steps: Steps) -> int:
     nav = state.job.navigator
     if getattr(nav, "uses_pose", False):
-        return int(nav.act(state.node, state.spec.rng, pose=task.privileged(maze.pose(robot))))
+        return int(nav.act(node, state.spec.rng, pose=task.privileged(maze.pose(robot))))
     if getattr(nav, "uses_vector", False):  # a deep-RL policy: the panel heights it observes
-        return int(nav.act(state.node, state.spec.rng, vector=state.vector))
+        return int(nav.act(node, state.spec.rng, vector=state.vector))
     if getattr(nav, "uses_moves_left", False):  # its clock is the episode's, not the navigator's
-        return int(nav.act(state.node, state.spec.rng, moves_left=steps.moves_left(robot)))
-    return int(nav.act(state.node, state.spec.rng))
+        return int(nav.act(node, state.spec.rng, moves_left=steps.moves_left(robot)))
+    return int(nav.act(node, state.spec.rng))
 
 
-def _after_move(state: _Robot, robot: int, action: int, next_node: int, on: bool, avoided: bool, sim_time: float,
-                pose: list, reward: float, made: int, ended: bool, cut: bool) -> bool:
-    """Tell the navigator, record, call the hooks; close the episode if the step ended it (``cut``:
-    by its job's budget). Returns ``ended``."""
+def _after_move(state: _Robot, robot: int, node: int, records: EpisodeBuffers, action: int, next_node: int,
+                on: bool, avoided: bool, reward: float, made: int, ended: bool, cut: bool) -> bool:
+    """For a robot told about each move (``each_move``): count it, tell the navigator, call the hook;
+    for every robot whose episode the step ended (``cut``: by its job's budget): close it. Returns
+    ``ended``."""
     job, spec = state.job, state.spec
-    job.moves += 1
     nav = job.navigator
-    if job.som is not None and getattr(nav, "learning", False):
-        nav.observe(state.node, action, next_node, reward)
-    state.record.add(pose, on, avoided, sim_time, action, next_node)
-    if job.on_move is not None:
-        job.on_move(job, robot, Move(state.node, action, next_node, on, avoided, reward, made))
-    state.node = next_node
+    if state.each_move:
+        job.moves += 1
+        if job.som is not None and getattr(nav, "learning", False):
+            nav.observe(node, action, next_node, reward)
+        if job.on_move is not None:
+            job.on_move(job, robot, Move(node, action, next_node, on, avoided, reward, made))
     if not ended:
         return False
+    if not state.each_move:
+        job.moves += made  # the moves of the episode, counted at its end
     end = getattr(nav, "end_episode", None)
     if end is not None:
         end(on)
-    episode = state.record.episode(spec.cap if spec.cap is not None else made, truncated=cut)
+    episode = records.episode(robot, spec.cap if spec.cap is not None else made, truncated=cut)
     if job.keep:
         job.results.append(episode)
     if job.on_episode is not None:
         job.on_episode(job, episode)
-    state.spec = state.record = None
+    state.spec = None
     return True
