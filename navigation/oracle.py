@@ -161,6 +161,32 @@ class OracleNavigator(Navigator):
         pose, self._pose = self._pose, None
         return self._choose(pose)
 
+    def act_many(self, nodes: np.ndarray, rngs: list, pose=None) -> np.ndarray:
+        """:meth:`act` of each robot, robot ``i`` at ``pose[i]`` ((m, 3) poses; the runner passes them, as
+        it passes ``pose=`` to ``act``): the same actions, the searches of all robots as one set of array
+        operations (each element computed as :meth:`act` computes it; the scalar steps stay Python's)."""
+        if pose is None:
+            raise NavigatorError("OracleNavigator.act_many needs pose=, the robots' (x m, y m, heading rad)")
+        poses = [_check_pose(p) for p in np.asarray(pose, np.float64).reshape(-1, 3).tolist()]
+        nodes = np.asarray(nodes).tolist()
+        if len(nodes) != len(poses) or len(rngs) != len(poses):
+            raise NavigatorError(f"act_many needs one pose and one generator per node, got {len(nodes)} nodes, "
+                                 f"{len(poses)} poses and {len(rngs)} generators")
+        for node, rng in zip(nodes, rngs):
+            if node != NO_NODE:
+                check_node(node, self.n_nodes)
+            check_rng(rng)
+        px, py, radius = self.platform
+        d = np.array([math.hypot(px - x, py - y) for x, y, _ in poses])
+        bearing = np.array([math.atan2(py - y, px - x) - h for x, y, h in poses])
+        costs = np.zeros((len(poses), N_ACTIONS))
+        off = d > radius
+        if off.any():
+            costs[off] = self._search(d[off], _wrap(bearing[off]))
+        aim = np.abs(_wrap(bearing[:, None] - np.array(self.turns)[None, :]))
+        near = costs <= costs.min(axis=1, keepdims=True) + TIE_MOVES
+        return np.where(near, aim, np.inf).argmin(axis=1).astype(np.int64)
+
     def _choose(self, pose: tuple[float, float, float]) -> int:
         """Fewest moves (within ``TIE_MOVES``); then the heading nearest the centre; then index."""
         costs = self.action_costs(pose)
@@ -178,24 +204,26 @@ class OracleNavigator(Navigator):
         phi = np.array([_wrap(math.atan2(py - y, px - x) - heading)])
         if d[0] <= radius:
             return np.zeros(N_ACTIONS)
-        return self._search(d, phi)
+        return self._search(d, phi)[0]
 
     def _search(self, d: np.ndarray, phi: np.ndarray) -> np.ndarray:
-        """(5,) for each first action: the fewest moves over all 5**lookahead sequences.
+        """(m, 5): for platforms at (d, phi) (m,) and each first action, the fewest moves over all
+        5**lookahead sequences.
 
         A sequence costs the index of its first move that reaches the platform, or
         ``lookahead + V`` at its end.  Sequence i starts with action i // 5**(lookahead-1).
         """
         table = cost_to_go(self.platform[2], self.step, self.turns)
         turns = np.array(self.turns)
-        cost = np.full(1, np.inf)
+        m = len(d)
+        cost = np.full(m, np.inf)
         for depth in range(1, self.lookahead + 1):
             d, phi, cost = (np.repeat(v, N_ACTIONS) for v in (d, phi, cost))
             hit, d, phi = move_relative(d, phi, np.tile(turns, cost.size // N_ACTIONS),
                                         self.step, self.platform[2])
             cost = np.where(np.isinf(cost) & hit, float(depth), cost)
         leaf = self.lookahead + _interp(table, d, phi, self.step)
-        return np.where(np.isinf(cost), leaf, cost).reshape(N_ACTIONS, -1).min(axis=1)
+        return np.where(np.isinf(cost), leaf, cost).reshape(m, N_ACTIONS, -1).min(axis=2)
 
     def _meta(self) -> dict:
         return {"n_nodes": self.n_nodes, "platform": list(self.platform),

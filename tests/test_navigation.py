@@ -763,8 +763,9 @@ def test_td_action_choices_draw_what_numpys_calls_draw_bit_for_bit():
 def test_act_many_gives_each_robot_what_act_gives_it_and_draws_the_same():
     """Every built-in navigator's batch answer (act_many, what the runner asks in a lock step) against
     act robot by robot: the same actions, and each robot's generator left in the same state (nodes with
-    and without a path, tied values, every test policy of TD, the mdp at every moves-left)."""
-    from navigation import GraphNavigator, HybridNavigator, MDPNavigator, RandomNavigator, TDNavigator
+    and without a path, tied values, every test policy of TD, the mdp at every moves-left, the oracle
+    anywhere in the room and on the platform)."""
+    from navigation import GraphNavigator, HybridNavigator, MDPNavigator, OracleNavigator, RandomNavigator, TDNavigator
 
     n, g = 12, np.random.default_rng(5)
     graph = GraphNavigator(n)
@@ -780,15 +781,19 @@ def test_act_many_gives_each_robot_what_act_gives_it_and_draws_the_same():
         td.learning = False
         navs.append(td)
     navs.append(HybridNavigator(graph, navs[-1], g.random(n) < 0.5, min_count=1))
+    navs.append(OracleNavigator((7.0, 5.5, 0.6), n, lookahead=2))
+    poses = np.column_stack([g.uniform(0.3, 9.7, 200), g.uniform(0.3, 7.7, 200), g.uniform(-np.pi, np.pi, 200)])
+    poses[:20, :2] = (7.0, 5.5) + g.uniform(-0.4, 0.4, (20, 2))  # on the platform: every action ties
     for nav in navs:
         robots = g.integers(0, n, 200)
         seeds = g.integers(1 << 31, size=200).tolist()
-        extra = {"moves_left": g.integers(0, 9, 200)} if nav.uses_moves_left else {}
+        extra = ({"moves_left": g.integers(0, 9, 200)} if nav.uses_moves_left else
+                 {"pose": poses} if nav.uses_pose else {})
         a = [np.random.default_rng(s) for s in seeds]
         b = [np.random.default_rng(s) for s in seeds]
         many = nav.act_many(robots, a, **extra)
-        one = [nav.act(int(r), rng, **{k: int(v[i]) for k, v in extra.items()}) for i, (r, rng) in
-               enumerate(zip(robots, b))]
+        one = [nav.act(int(r), rng, **{k: (tuple(v[i]) if k == "pose" else int(v[i])) for k, v in extra.items()})
+               for i, (r, rng) in enumerate(zip(robots, b))]
         assert many.dtype == np.int64 and many.tolist() == one, nav.kind
         assert [r.random() for r in a] == [r.random() for r in b], nav.kind
     with pytest.raises(Exception, match="out of range"):

@@ -162,7 +162,14 @@ class Track:
         ts = np.append(ts, self.t[-1]) if ts[-1] < self.t[-1] else ts
         # np.interp needs increasing xp: a repeated time (a jump) keeps its last position
         keep = np.r_[np.diff(self.t) > 0, True]
-        return Track(ts, np.interp(ts, self.t[keep], self.x[keep]), np.interp(ts, self.t[keep], self.y[keep]))
+        return Track._checked(ts, np.interp(ts, self.t[keep], self.x[keep]), np.interp(ts, self.t[keep], self.y[keep]))
+
+    @classmethod
+    def _checked(cls, t: np.ndarray, x: np.ndarray, y: np.ndarray) -> "Track":
+        """A track of float64 arrays that hold the rules already (made from a track that was checked)."""
+        out = object.__new__(cls)
+        object.__setattr__(out, "t", t), object.__setattr__(out, "x", x), object.__setattr__(out, "y", y)
+        return out
 
 
 def track_of(episode, arena: Arena, turns_deg) -> Track:
@@ -182,11 +189,11 @@ def track_of(episode, arena: Arena, turns_deg) -> Track:
     return Track(np.append(t, ends[-1]), np.append(x, poses[-1, 0]), np.append(y, poses[-1, 1]))
 
 
-def _dense(track: Track, step: float = 0.02) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _dense(track: Track, step: float = 0.02, pieces: tuple | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Points every ``step`` metres along the polyline (the midpoints of equal pieces of each
-    segment), and each point's share of the length."""
-    dx, dy = np.diff(track.x), np.diff(track.y)
-    seg = np.hypot(dx, dy)
+    segment), and each point's share of the length. ``pieces``: the track's ``(dx, dy, hypot(dx, dy))``,
+    where the caller has them."""
+    dx, dy, seg = pieces if pieces is not None else _pieces(track)
     moving = np.flatnonzero(seg > 0)
     if not len(moving):
         return track.x[:1], track.y[:1], np.ones(1)
@@ -196,6 +203,12 @@ def _dense(track: Track, step: float = 0.02) -> tuple[np.ndarray, np.ndarray, np
     f = (j + 0.5) / np.repeat(k, k)
     w = np.repeat(seg[moving] / k, k)
     return track.x[i] + f * dx[i], track.y[i] + f * dy[i], w / w.sum()
+
+
+def _pieces(track: Track) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The track's segments: ``dx``, ``dy`` and their lengths."""
+    dx, dy = np.diff(track.x), np.diff(track.y)
+    return dx, dy, np.hypot(dx, dy)
 
 
 def track_metrics(track: Track, arena: Arena, settings: MetricSettings = MetricSettings()) -> dict:
@@ -215,8 +228,9 @@ def track_metrics(track: Track, arena: Arena, settings: MetricSettings = MetricS
     ideal_integral = (d0 + min(gr, d0)) / 2 * ideal_T
     integral = proximity * T
     ideal_mean = (d0 + min(gr, d0)) / 2 if ideal_T > 0 else d0
-    length = float(np.sum(np.hypot(np.diff(track.x), np.diff(track.y))))
-    px, py, w_l = _dense(track)
+    pieces = dxs, dys, seg = _pieces(track)
+    length = float(np.sum(seg))
+    px, py, w_l = _dense(track, pieces=pieces)
     # initial heading error
     away = np.hypot(track.x - x0, track.y - y0)
     far = np.flatnonzero(away >= s.heading_distance)
@@ -232,8 +246,6 @@ def track_metrics(track: Track, arena: Arena, settings: MetricSettings = MetricS
     across = np.abs(-(px - x0) * uy + (py - y0) * ux)
     in_corridor = (across <= s.corridor_width / 2) & (along >= -s.corridor_width / 2) & (along <= d0 + gr)
     # moving towards the goal
-    dxs, dys = np.diff(track.x), np.diff(track.y)
-    seg = np.hypot(dxs, dys)
     to_goal = np.arctan2(gy - track.y[:-1], gx - track.x[:-1])
     off = np.abs((np.arctan2(dys, dxs) - to_goal + math.pi) % (2 * math.pi) - math.pi)
     goal_heading_share = float(seg[off <= math.radians(s.heading_corridor)].sum() / seg.sum()) if seg.sum() else 0.0
@@ -249,7 +261,7 @@ def track_metrics(track: Track, arena: Arena, settings: MetricSettings = MetricS
     cells_x, cells_y = max(1, int(round(arena.width / s.cell))), max(1, int(round(arena.depth / s.cell)))
     ix = np.clip((px / arena.width * cells_x).astype(int), 0, cells_x - 1)
     iy = np.clip((py / arena.depth * cells_y).astype(int), 0, cells_y - 1)
-    coverage = len(set(zip(ix.tolist(), iy.tolist()))) / (cells_x * cells_y)
+    coverage = len(np.unique(ix * cells_y + iy)) / (cells_x * cells_y)  # the cells visited
     mean_t = (lambda v: float(np.sum(w_t * v)) if T > 0 else float(v[0]))  # noqa: E731
     out = {
         "latency_s": T, "path_length": length, "proximity": proximity,

@@ -15,7 +15,9 @@ The loop talks to a navigator through its protocol (docs/navigation.md):
 set: the oracle; with ``moves_left=`` the moves left in the episode for one whose
 ``uses_moves_left`` is set: the mdp navigator; with ``vector=`` the current 54-vector for one
 whose ``uses_vector`` is true: the deep-RL policies; or, for the robots one navigator drives at once,
-one ``act_many(nodes, rngs)`` call, whose default is ``act`` of each), the move, and -- while it is ``learning`` --
+one ``act_many(nodes, rngs)`` call (with ``pose=`` an (m, 3) array, or ``moves_left=`` an (m,) array, as
+``act`` would be given them; the deep-RL policies are asked one robot at a time), whose default is ``act``
+of each), the move, and -- while it is ``learning`` --
 ``observe(node, action, next_node, reward)``, ``next_node`` being ``GOAL``
 on the platform and the reward the task's (:class:`~watermaze_mj.task.Task`);
 ``end_episode(success)`` at the end. Any object with ``act(node, rng)`` works
@@ -279,19 +281,16 @@ def _actions(task: Task, busy: dict, robots: list[int], maze: BatchedMaze, steps
         while j < len(robots) and busy[robots[j]].job.navigator is nav:
             j += 1
         many = getattr(nav, "act_many", None)
-        if j - i == 1 or many is None or getattr(nav, "uses_pose", False) or getattr(nav, "uses_vector", False):
+        mine = robots[i:j]
+        pose = getattr(nav, "uses_pose", False)  # what _act passes, in its order: the pose, else the moves left
+        left = [steps.moves_left(r) for r in mine] if not pose and getattr(nav, "uses_moves_left", False) else ()
+        if j - i == 1 or many is None or getattr(nav, "uses_vector", False) or None in left:
             for k in range(i, j):
                 out[k] = _act(task, busy[robots[k]], int(nodes[robots[k]]), maze, robots[k], steps)
         else:
-            mine = robots[i:j]
-            rngs = [busy[r].spec.rng for r in mine]
-            if getattr(nav, "uses_moves_left", False):
-                left = [steps.moves_left(r) for r in mine]
-                got = (many(nodes[mine], rngs, moves_left=np.array(left, np.int64)) if None not in left else
-                       [_act(task, busy[r], int(nodes[r]), maze, r, steps) for r in mine])
-            else:
-                got = many(nodes[mine], rngs)
-            out[i:j] = got
+            per_robot = ({"pose": np.array([task.privileged(maze.pose(r)) for r in mine], np.float64)} if pose else
+                         {"moves_left": np.array(left, np.int64)} if left else {})
+            out[i:j] = many(nodes[mine], [busy[r].spec.rng for r in mine], **per_robot)
         i = j
     return out
 
