@@ -153,13 +153,13 @@ def run(maze: BatchedMaze, task: Task, jobs: Iterable[Job], tick: Callable[[int,
         m = step.moves
         next_nodes = maps.next_nodes(maze, busy, robots, m.on_platform)
         records.add(robots, m.poses, m.on_platform, m.avoided, m.sim_time, actions, next_nodes)
-        rows = np.flatnonzero(each_move[robots] | step.ended)  # in robot order, as the hooks were always called
-        if len(rows):
-            for r, *row in zip(robots[rows].tolist(), actions[rows].tolist(), next_nodes[rows].tolist(),
-                               m.on_platform[rows].tolist(), m.avoided[rows].tolist(), step.reward[rows].tolist(),
-                               step.made[rows].tolist(), step.ended[rows].tolist(), step.cut[rows].tolist()):
-                if _after_move(busy[r], r, int(nodes[r]), records, *row):
-                    idle.append(r)
+        told = each_move[robots]
+        rows = slice(None) if told.all() else np.flatnonzero(told | step.ended)  # in robot order, as always
+        for r, *row in zip(robots[rows].tolist(), actions[rows].tolist(), next_nodes[rows].tolist(),
+                           m.on_platform[rows].tolist(), m.avoided[rows].tolist(), step.reward[rows].tolist(),
+                           step.made[rows].tolist(), step.ended[rows].tolist(), step.cut[rows].tolist()):
+            if _after_move(busy[r], r, int(nodes[r]), records, *row):
+                idle.append(r)
         nodes[robots] = next_nodes
         if tick is not None:
             tick(len(robots), len(idle))
@@ -226,11 +226,13 @@ class _Maps:
         self.soms: list = []
         self._index: dict[int, int] = {}
         self._set: MapSet | None = None
+        self.plain = True  # every robot so far has a SOFM and keeps no vector: no per-step checks
 
     def assign(self, robot: int, job: Job) -> None:
         som = job.som
         if som is None:
             self.of[robot] = -1
+            self.plain = False
         else:
             k = self._index.get(id(som))
             if k is None:
@@ -239,13 +241,18 @@ class _Maps:
                 self._set = None
             self.of[robot] = k
         self.keep[robot] = getattr(job.navigator, "uses_vector", False)
+        self.plain = self.plain and not self.keep[robot]
 
     def nodes(self, maze: BatchedMaze, busy: dict, robots: np.ndarray) -> np.ndarray:
         """(m,) int64 nodes of ``robots``: one camera call, then one call of the maps; a robot whose
         navigator observes the vector keeps it in its state."""
+        if self.plain:  # the common cases: one SOFM (test episodes), or one per seed (TD's training)
+            if len(self.soms) == 1:
+                return self.soms[0].winner(maze.vectors(robots)).astype(np.int64, copy=False)
+            return self._maps().winner(maze.vectors(robots), self.of[robots])
         of, keep = self.of[robots], self.keep[robots]
         first = int(of[0])
-        if first >= 0 and not keep.any() and (of == first).all():  # the common case: one SOFM
+        if first >= 0 and not keep.any() and (of == first).all():
             return self.soms[first].winner(maze.vectors(robots)).astype(np.int64, copy=False)
         out = np.full(len(robots), NO_NODE, np.int64)
         wanted = np.flatnonzero((of >= 0) | keep)
@@ -256,10 +263,13 @@ class _Maps:
             busy[int(robots[wanted[row]])].vector = vectors[row]
         mapped = of[wanted] >= 0
         if mapped.any():
-            if self._set is None:
-                self._set = MapSet(self.soms)
-            out[wanted[mapped]] = self._set.winner(vectors[mapped], of[wanted][mapped])
+            out[wanted[mapped]] = self._maps().winner(vectors[mapped], of[wanted][mapped])
         return out
+
+    def _maps(self) -> MapSet:
+        if self._set is None:
+            self._set = MapSet(self.soms)
+        return self._set
 
     def next_nodes(self, maze: BatchedMaze, busy: dict, robots: np.ndarray, on_platform: np.ndarray) -> np.ndarray:
         """The nodes after a move: ``GOAL`` on the platform."""
