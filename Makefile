@@ -58,7 +58,7 @@ test-fast: $(FULL)
 # an hour on two cores); `make bench-all`: every benchmark.
 bench: $(FULL)
 	$(PY_ENV) $(PY) benchmarks/bench_table.py
-	$(PY_ENV) $(PY) benchmarks/bench_floor.py
+	$(PY_ENV) $(PY) benchmarks/bench_floor.py --out docs/benchmarks.md
 
 bench-all: $(FULL)
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY_ENV) $(PY) $$b || exit 1; done

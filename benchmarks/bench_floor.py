@@ -2,6 +2,7 @@
 kernels alone, in a batch, measured in the same process, divided by the cores.
 
     .venv/bin/python benchmarks/bench_floor.py [--runs quick,paper-5,paper-20,sensitivity] [--keep DIR]
+        [--json FILE] [--out docs/benchmarks.md] [--render FILE --out docs/benchmarks.md]
 
 A run (``reproduce`` on the fast path without Table I or video, or the sensitivity study) is made in a
 temporary folder, timed by the wall clock, and its robot-moves counted from what it wrote:
@@ -154,17 +155,60 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+SECTION = "## Whole runs beside their floor"
+
+
+def section(costs: dict[str, float], rows: list[dict], load: float, cores: int, day: str) -> str:
+    """The markdown section :func:`write_section` puts in docs/benchmarks.md."""
+    per = "\n".join(f"| {k} | {v * 1e6:.1f} us | {v / costs['kernels']:.1f} |" for k, v in costs.items())
+    return (f"{SECTION}\n\nWritten by `make bench` (`benchmarks/bench_floor.py --out docs/benchmarks.md`) on "
+            f"{day}: {cores} cores, load average {load:.2f} when it started. Each run is made on "
+            "the fast path without Table I or video; its floor is its robot-moves times the kernels' cost per "
+            "robot-move in a batch of 2000, measured in the same process, divided by the cores "
+            "(docs/speed.md says where the rest goes).\n\n"
+            f"Per robot-move, one process:\n\n| part | cost | x the kernels |\n|---|---|---|\n{per}\n\n"
+            f"{table(rows)}\n")
+
+
+def write_section(path: Path, text: str) -> None:
+    """Put ``text`` in ``path`` in place of its :data:`SECTION` (to the next ``## `` heading or the end), or
+    at its end."""
+    old = path.read_text() if path.exists() else ""
+    start = old.find(SECTION)
+    if start < 0:
+        new = old.rstrip("\n") + ("\n\n" if old else "") + text
+    else:
+        end = old.find("\n## ", start + len(SECTION))
+        new = old[:start] + text + (old[end:] if end >= 0 else "")
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(new)
+    tmp.replace(path)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", default=",".join(RUNS), help=f"comma-separated, of {', '.join(RUNS)}")
     ap.add_argument("--keep", type=Path, help="copy each run's folder here (for cmp with docs/results)")
     ap.add_argument("--json", type=Path, help="also write the rows as JSON here")
+    ap.add_argument("--out", type=Path, help="write the results as the section of this markdown file "
+                    "(docs/benchmarks.md in make bench)")
+    ap.add_argument("--render", type=Path, help="make no runs: write --out from a file that --json wrote")
     args = ap.parse_args()
+    if args.render is not None:
+        if args.out is None:
+            ap.error("--render needs --out")
+        try:
+            saved = json.loads(args.render.read_text())
+            parts = [saved[k] for k in ("per_move_s", "runs", "load", "cores", "day")]
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            ap.error(f"--render: {str(args.render)!r} is not a file that --json wrote ({type(e).__name__}: {e})")
+        write_section(args.out, section(*parts))
+        return
     names = [n.strip() for n in args.runs.split(",") if n.strip()]
     bad = [n for n in names if n not in RUNS]
     if bad:
         ap.error(f"--runs: unknown run {bad[0]!r}; choose from {', '.join(RUNS)}")
-    load = os.getloadavg()[0]
+    load, day = os.getloadavg()[0], time.strftime("%Y-%m-%d")
     cfg = Config.default()
     som = train_sofm(cfg, 0, "analytic")
     costs = per_move_costs(cfg, som)
@@ -179,7 +223,10 @@ def main() -> None:
     print(f"\nload average {load:.2f} at the start, {os.cpu_count()} cores\n")
     print(table(rows))
     if args.json is not None:
-        args.json.write_text(json.dumps({"per_move_s": costs, "runs": rows}, indent=1))
+        args.json.write_text(json.dumps({"per_move_s": costs, "runs": rows, "load": load, "cores": os.cpu_count(),
+                                         "day": day}, indent=1))
+    if args.out is not None:
+        write_section(args.out, section(costs, rows, load, os.cpu_count(), day))
 
 
 if __name__ == "__main__":

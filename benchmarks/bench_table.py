@@ -63,6 +63,10 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+FLOOR_SECTION = "## Whole runs beside their floor"
+"""The heading of ``benchmarks/bench_floor.py``'s section of the same file."""
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", default=str(ROOT / "docs" / "benchmarks.md"))
@@ -71,7 +75,10 @@ def main() -> None:
     text = markdown(collect())
     print(text)
     if not a.no_write:
-        Path(a.out).write_text(text)
+        out = Path(a.out)
+        old = out.read_text() if out.exists() else ""
+        runs = old.find(FLOOR_SECTION)  # bench_floor.py's section, kept until it writes it again
+        out.write_text(text + ("\n" + old[runs:] if runs >= 0 else ""))
         print(f"written to {a.out}")
 
 

@@ -280,7 +280,8 @@ class _Maps:
         return out
 
 
-def _actions(task: Task, busy: dict, robots: list[int], maze: BatchedMaze, steps: Steps, nodes: np.ndarray) -> np.ndarray:
+def _actions(task: Task, busy: dict, robots: list[int], maze: BatchedMaze, steps: Steps,
+             nodes: np.ndarray) -> np.ndarray:
     """(m,) int64 actions of ``robots``: the robots that one navigator drives at once (its test
     episodes, in lock step) through one ``act_many`` call, the others one ``act`` each."""
     out = np.empty(len(robots), np.int64)

@@ -1,0 +1,27 @@
+"""benchmarks/bench_floor.py's section of docs/benchmarks.md: written in place, the rest of the file kept."""
+
+import importlib.util
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _module(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_floor_section_replaces_its_old_self_and_keeps_the_rest(tmp_path):
+    floor = _module("bench_floor")
+    path = tmp_path / "benchmarks.md"
+    floor.write_section(path, f"{floor.SECTION}\n\nfirst\n")
+    assert path.read_text() == f"{floor.SECTION}\n\nfirst\n"  # a new file: the section alone
+    path.write_text(f"# Benchmarks\n\n| stage |\n\n{floor.SECTION}\n\nfirst\n\n## Later\n\nkept\n")
+    floor.write_section(path, f"{floor.SECTION}\n\nsecond\n")
+    assert path.read_text() == f"# Benchmarks\n\n| stage |\n\n{floor.SECTION}\n\nsecond\n\n## Later\n\nkept\n"
+    path.write_text("# Benchmarks\n\n| stage |\n")
+    floor.write_section(path, f"{floor.SECTION}\n\nthird\n")
+    assert path.read_text() == f"# Benchmarks\n\n| stage |\n\n{floor.SECTION}\n\nthird\n"
+    assert _module("bench_table").FLOOR_SECTION == floor.SECTION  # the stage table keeps the section it rewrites around
