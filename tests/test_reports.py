@@ -55,16 +55,45 @@ def seed_rows(**per_seed):
 
 def test_claims_are_judged_on_paired_per_seed_differences():
     """Seed to seed the levels move together: unpaired intervals overlap, paired differences do not."""
-    rows = seed_rows(graph_0=[38, 30, 42], td_0=[39, 31, 41], random_0=[38.5, 30.5, 41.5],
+    # graph - random: +0.1, -0.1, 0.0; td - random: +0.2, +0.1, 0.0 -- within +-1 move on every seed (TOST)
+    rows = seed_rows(graph_0=[38.6, 30.4, 41.5], td_0=[38.7, 30.6, 41.5], random_0=[38.5, 30.5, 41.5],
                      graph_1000=[30, 22, 34], td_1000=[31, 23, 35.5], graph_10000=[20, 14, 26],
                      td_10000=[19, 13, 25.2])
     c = claims(aggregate(rows), rows)
     assert [x.held for x in c] == ["held", "held", "held"]
     assert "graph - td: -1.2 [" in c[1].evidence and "(3 seeds)" in c[1].evidence
+    like = {x["a"]: x for x in c[0].comparisons}
+    assert like["graph"]["verdict"] == like["td"]["verdict"] == "held"
+    # Holm over claim 1's two comparisons: the smaller p doubled, the larger kept (and never below it)
+    ps = sorted((x["p_equivalence"], x["p_equivalence_holm"]) for x in c[0].comparisons)
+    assert ps[0][1] == pytest.approx(2 * ps[0][0]) and ps[1][1] == pytest.approx(max(ps[1][0], 2 * ps[0][0]))
     flipped = seed_rows(graph_1000=[31, 23, 35.5], td_1000=[30, 22, 34], td_0=[39, 31, 41], graph_0=[38, 30, 42],
                         random_0=[30, 25, 33])
     c = claims(aggregate(flipped), flipped)
     assert [x.held for x in c[:2]] == ["not held", "not held"]
+
+
+def test_like_random_needs_equivalence_not_an_interval_that_holds_0():
+    """Differences of -3, +0.5, +3 moves: the paired interval holds 0, yet nothing shows them within
+    +-1 move; three seeds cannot tell, and the report says how many would."""
+    rows = seed_rows(graph_0=[35, 31, 44.5], td_0=[38.6, 30.4, 41.5], random_0=[38.5, 30.5, 41.5])
+    c = claims(aggregate(rows), rows)
+    assert c[0].held == "not distinguishable"
+    graph = next(x for x in c[0].comparisons if x["a"] == "graph")
+    assert graph["low"] < 0 < graph["high"] and graph["verdict"] == "not distinguishable"
+    assert graph["seeds_for_power"] is None or graph["seeds_for_power"] > 3
+
+
+def test_each_size_of_claim_3_has_its_own_verdict():
+    """TD better at 10,000 on every seed, tied at 30,000: the claim fails to hold, and the report shows
+    which size holds."""
+    rows = seed_rows(graph_10000=[20, 14, 26, 18], td_10000=[17, 11.5, 23, 15.2],
+                     graph_30000=[15, 12, 18, 14], td_30000=[16, 11, 18.5, 13.6])
+    c = claims(aggregate(rows), rows)[2]
+    assert c.held == "not distinguishable"
+    assert [(x["size"], x["verdict"]) for x in c.comparisons] == [(10_000, "held"), (30_000, "not distinguishable")]
+    assert "at 10,000: td - graph: -2.8 [" in c.evidence and "(Holm" in c.evidence
+    assert c.comparisons[0]["seeds_for_power"] <= 4
 
 
 def test_the_mdp_navigator_is_judged_against_the_best_other_method_and_its_targets():

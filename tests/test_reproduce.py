@@ -76,6 +76,12 @@ def test_fig6_csv_has_every_method_size_and_seed(clean):
     report = (clean / "report.md").read_text()
     assert "The paper's claims" in report and "fig6.png" in report
     assert "## The hybrid navigator" in report and "## Search strategies by training size" in report
+    # two seeds: every comparison of the three claims tested, one row each (claim 1: two, 2: one, 3: none)
+    comparisons = rows(clean / "comparisons.csv")
+    assert [(x["claim"], x["size"], x["a"], x["b"], x["test"]) for x in comparisons] == [
+        ("1", "0", "graph", "random", "TOST +-1"), ("1", "0", "td", "random", "TOST +-1")]
+    assert all(x["seeds"] == "2" and x["verdict"] in ("held", "not held", "not distinguishable") for x in comparisons)
+    assert "| 1 | 0 | graph - random |" in report
     shares = {}
     for x in rows(clean / "strategies.csv"):
         key = (x["method"], int(x["training_size"]), int(x["seed"]))

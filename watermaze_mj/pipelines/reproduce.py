@@ -53,7 +53,8 @@ from ..experiments.training import FORMAT_VERSION as TRANSITIONS_VERSION
 from ..experiments.training import (collect_transitions, evaluate, load_transitions, navigator_provenance,
                                     save_transitions, train_td, train_td_seeds)
 from ..fingerprint import digest, of_file, recorded
-from ..reports.fig6 import aggregate, claims, mdp_check, plot_fig6, write_fig6_csv, write_strategies_csv
+from ..reports.fig6 import (aggregate, claims, mdp_check, plot_fig6, write_comparisons_csv, write_fig6_csv,
+                            write_strategies_csv)
 from ..reports.report import git_commit, versions, write_report
 from ..reports.table1 import figure_captions, table1_markdown
 from .table1 import FIGURE_MAPS, Table1Settings, make_table1
@@ -62,8 +63,8 @@ from .video import record_trials
 
 RESULT_VERSION = 2
 """The format of ``results/*.json`` (one Fig. 6 point each; 2: with its diagnostics)."""
-DERIVED = ("results", "seed-*", "fig6.csv", "fig6.png", "strategies.csv", "table1.csv", "table1.md", "table1.json",
-           "fig3.png", "fig4.png", "fig7.png", "umatrix.png", "trial.mp4", "report.md", "run.json")
+DERIVED = ("results", "seed-*", "fig6.csv", "fig6.png", "strategies.csv", "comparisons.csv", "table1.csv", "table1.md",
+           "table1.json", "fig3.png", "fig4.png", "fig7.png", "umatrix.png", "trial.mp4", "report.md", "run.json")
 """What a reproduction writes into its folder (``--restart`` removes these; ``cache/`` is kept: its files are
 checked against the settings whenever they are used, and made again where they differ)."""
 
@@ -286,15 +287,17 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
         figures["Trial video: the graph navigator after the largest training size"] = "trial.mp4"
         timings["video"] = time.perf_counter() - t
 
+    claim_list = claims(points, rows)
+    write_comparisons_csv(out / "comparisons.csv", claim_list)
     write_report(out, cfg=cfg, scale=scale, seeds=seed_list, sim=backends.sim, camera=backends.camera,
-                 episodes=sc.episodes, points=points, claim_list=claims(points, rows), table1_md=table1_md,
+                 episodes=sc.episodes, points=points, claim_list=claim_list, table1_md=table1_md,
                  figures=figures, timings=timings, rows=rows)
     summary = {"scale": scale, "scale_settings": {"sizes": list(sc.sizes), "episodes": sc.episodes,
                                                    "table1_vectors": sc.table1_vectors},
                "seeds": seed_list, "sim": backends.sim, "camera": backends.camera, "executor": executor,
                "config": to_dict(cfg), "versions": versions(), "commit": git_commit(), "timings_s": timings,
                "task_seconds": _task_seconds(out, seed_list, rows),
-               "claims": [c.__dict__ for c in claims(points, rows)],
+               "claims": [c.__dict__ for c in claim_list],
                "mdp": [{"training_size": n, "held": v, "evidence": ev} for n, v, ev in mdp_check(points, rows)]}
     io.write_json(out / "run.json", summary)
     return summary

@@ -127,7 +127,8 @@ def _tasks(cfg: Config, out: Path, seeds: list[int], grid: Grid, backends: Backe
     return tasks + evaluations
 
 
-DERIVED = ("results", "seed-*", "fig6.csv", "sensitivity.png", "claims.csv", "report.md", "run.json")
+DERIVED = ("results", "seed-*", "fig6.csv", "sensitivity.png", "claims.csv", "comparisons.csv", "report.md",
+           "run.json")
 
 
 @holds_lock

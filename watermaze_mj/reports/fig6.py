@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import io
 from .. import methods as registry
-from .intervals import t_half_width
+from .intervals import ALPHA, difference_p, equivalence_p, holm, seeds_for_power, t_half_width
 
 PAPER_UNTRAINED = {"graph": 36.2, "td": 36.4}
 PAPER_RANDOM_LIKE = 36.3
@@ -80,10 +80,12 @@ MDP_TARGETS = {3000: 20.0, 100_000: 12.0}
 
 
 def mdp_check(points: dict[tuple[str, int], Point], rows: list[dict]) -> list[tuple[int, str, str]]:
-    """Per training size: is the mdp navigator at or below the best of graph, TD and hybrid? Judged on
-    the paired per-seed difference to the best (the lowest mean): held unless its interval lies above 0
-    (with one seed: unless the per-episode intervals are apart); at :data:`MDP_TARGETS`' sizes its mean
-    must also meet the target."""
+    """Per training size: is the mdp navigator at or below the best of graph, TD and hybrid (the lowest
+    mean)? With 2+ seeds on the paired per-seed difference to the best: held when its mean is at or below
+    0, not held when the paired t-test puts it above 0 (p < 0.05), not distinguishable when it is above 0
+    by less than the test can tell; with one seed the same on the means, the per-episode intervals
+    standing in for the test (apart: not held). At :data:`MDP_TARGETS`' sizes its mean must also meet the
+    target (missed: not held)."""
     out = []
     for (m, s), pt in sorted(points.items(), key=lambda kv: kv[0][1]):
         if m != "mdp":
@@ -92,16 +94,21 @@ def mdp_check(points: dict[tuple[str, int], Point], rows: list[dict]) -> list[tu
         if not others:
             continue
         name, best = min(others, key=lambda kv: kv[1].mean)
-        d = paired(rows, ("mdp", s), (name, s)) if rows else None
-        if d is not None and d.low is not None:
-            worse, ev = d.verdict() == "b", f"mdp - {name}: {d.text()}"
+        d = differences(rows, ("mdp", s), (name, s)) if rows else np.empty(0)
+        if len(d) >= 2:
+            p = difference_p(d)
+            above, worse = d.mean() > 0, d.mean() > 0 and p < ALPHA
+            ev = f"mdp - {name}: {paired(rows, ('mdp', s), (name, s)).text()}, p {p:.3f}"
         else:
-            worse, ev = pt.low > best.high, f"mdp {_fmt(pt)}, best: {name} {_fmt(best)}"
+            above, worse = pt.mean > best.mean, pt.low > best.high
+            ev = f"mdp {_fmt(pt)}, best: {name} {_fmt(best)} (one seed: per-episode intervals)"
+        verdict = "not held" if worse else "not distinguishable" if above else "held"
         target = MDP_TARGETS.get(s)
         if target is not None:
             ev += f"; target <= {target:g}: {pt.mean:.1f}"
-        ok = not worse and (target is None or pt.mean <= target)
-        out.append((s, "held" if ok else "not held", ev))
+            if pt.mean > target:
+                verdict = "not held"
+        out.append((s, verdict, ev))
     return out
 
 
@@ -279,6 +286,7 @@ class Claim:
     text: str
     held: str  # "held", "not held", "not distinguishable", "not measured"
     evidence: str
+    comparisons: tuple = ()  # one dict per size and pair of methods (:func:`claims`), in order
 
 
 def _fmt(p: Point) -> str:
@@ -304,52 +312,129 @@ class Paired:
     high: float | None
     seeds: int
 
-    def verdict(self) -> str:
-        """'a' if a needs fewer moves (the interval below 0), 'b' if more (above 0), else 'tie'."""
-        if self.high is not None and self.high < 0:
-            return "a"
-        if self.low is not None and self.low > 0:
-            return "b"
-        return "tie"
-
     def text(self) -> str:
         if self.low is None:
             return f"{self.mean:+.1f} (1 seed)"
         return f"{self.mean:+.1f} [{self.low:+.1f}, {self.high:+.1f}] ({self.seeds} seeds)"
 
 
-def paired(rows: list[dict], a: tuple[str, int], b: tuple[str, int]) -> Paired | None:
-    """``a - b`` (method, training size) over the seeds both were run for; None if none."""
+def differences(rows: list[dict], a: tuple[str, int], b: tuple[str, int]) -> np.ndarray:
+    """The per-seed differences ``a - b`` (method, training size) of mean moves, over the seeds both were
+    run for, in seed order."""
     def by_seed(key):
         return {r["seed"]: r["mean_moves"] for r in rows if (r["method"], r["training_size"]) == key}
 
     ma, mb = by_seed(a), by_seed(b)
-    seeds = sorted(set(ma) & set(mb))
-    if not seeds:
+    return np.array([ma[s] - mb[s] for s in sorted(set(ma) & set(mb))], np.float64)
+
+
+def paired(rows: list[dict], a: tuple[str, int], b: tuple[str, int]) -> Paired | None:
+    """``a - b`` (method, training size) over the seeds both were run for; None if none."""
+    d = differences(rows, a, b)
+    if not len(d):
         return None
-    d = np.array([ma[s] - mb[s] for s in seeds])
     if len(d) < 2:
         return Paired(float(d.mean()), None, None, 1)
     half = float(t_half_width(d))
     return Paired(float(d.mean()), float(d.mean() - half), float(d.mean() + half), len(d))
 
 
+EQUIVALENCE_MARGIN = 1.0
+"""Moves: "performs like the random policy" is equivalence within this margin (two one-sided tests)."""
+
 CLAIM_RULES = (
-    "Each claim is judged on paired per-seed differences (the same seed's map, data and test starts for "
-    "both methods) with 95 % t-intervals over the seeds: \"considerably better\" and \"outperforms\" need "
-    "the interval to exclude 0 on the claimed side (not held when it excludes 0 on the other side, not "
-    "distinguishable when it contains 0); \"performs like the random policy\" needs the interval of "
-    "(navigator - random) to contain 0. With one seed the per-episode 95 % intervals decide instead: "
-    "apart, or overlapping.")
+    "Each claim is judged at each of its training sizes on paired per-seed differences (the same seed's map, "
+    "data and test starts for both methods). \"Considerably better\" and \"outperforms\": the two-sided paired "
+    "t-test; held when p < 0.05 with the difference on the claimed side, not held when p < 0.05 on the other "
+    "side, not distinguishable otherwise. \"Performs like the random policy\": two one-sided t-tests (TOST) of "
+    f"equivalence within +-{EQUIVALENCE_MARGIN:g} move; held when p < 0.05, not held when the paired t-test "
+    "shows a difference (p < 0.05), not distinguishable when neither. The p-values of a claim's comparisons "
+    "(its two navigators for claim 1, its sizes for claim 3) are adjusted by Holm's method. A claim holds when "
+    "every comparison holds and fails when one fails. Seeds for 80 % power: how many seeds the comparison's "
+    "test would need to reach p < 0.05 four times in five if the effect and the per-seed spread were those "
+    "observed (none: out of reach, e.g. an effect of 0, or one beyond the margin). With one seed the "
+    "per-episode 95 % intervals decide instead: apart, or overlapping.")
+
+_VERDICT = {"a": "held", "b": "not held", "tie": "not distinguishable"}
 
 
-def _judge(rows: list[dict], points: dict, a: tuple[str, int], b: tuple[str, int]) -> tuple[str, str]:
-    """(verdict 'a' | 'b' | 'tie', evidence) of a against b: paired with 2+ seeds, else the points."""
-    d = paired(rows, a, b) if rows else None
-    if d is not None and d.low is not None:
-        return d.verdict(), f"{a[0]} - {b[0]}: {d.text()}"
-    pa, pb = points[a], points[b]
-    return _compare(pa, pb), f"{a[0]} {_fmt(pa)}, {b[0]} {_fmt(pb)} (one seed: per-episode intervals)"
+def _comparisons(rows: list[dict], points: dict, pairs: list[tuple[tuple[str, int], tuple[str, int]]],
+                 kind: str) -> list[dict]:
+    """One claim's comparisons (``a`` against ``b`` for each pair), judged by :data:`CLAIM_RULES`:
+    ``kind`` "better" (a claimed to need fewer moves) or "like" (a claimed equivalent to b)."""
+    out = []
+    for a, b in pairs:
+        d = differences(rows, a, b) if rows else np.empty(0)
+        c = {"size": a[1], "a": a[0], "b": b[0], "kind": kind, "seeds": int(len(d))}
+        if len(d) >= 2:
+            pd = paired(rows, a, b)
+            c.update(mean=pd.mean, low=pd.low, high=pd.high, sd=float(d.std(ddof=1)),
+                     p_difference=difference_p(d),
+                     p_equivalence=equivalence_p(d, EQUIVALENCE_MARGIN) if kind == "like" else None)
+        else:
+            pa, pb = points[a], points[b]
+            c.update(mean=pa.mean - pb.mean, low=None, high=None, sd=None, p_difference=None, p_equivalence=None,
+                     one_seed=_compare(pa, pb), evidence=f"{a[0]} {_fmt(pa)}, {b[0]} {_fmt(pb)} "
+                                                         "(one seed: per-episode intervals)")
+        out.append(c)
+    tested = [c for c in out if c["p_difference"] is not None]
+    for key in ("p_difference", "p_equivalence"):
+        if tested and tested[0][key] is not None:
+            for c, adjusted in zip(tested, holm([c[key] for c in tested])):
+                c[key + "_holm"] = adjusted
+    for c in out:
+        if c["p_difference"] is None:
+            v = _VERDICT[c.pop("one_seed")]
+            c["verdict"] = ("held" if v == "not distinguishable" else "not held") if kind == "like" else v
+            c["seeds_for_power"] = None
+            continue
+        different = c["p_difference_holm"] < ALPHA
+        if kind == "like":
+            c["verdict"] = ("held" if c["p_equivalence_holm"] < ALPHA else
+                            "not held" if different else "not distinguishable")
+            c["seeds_for_power"] = seeds_for_power("equivalence", c["mean"], c["sd"], EQUIVALENCE_MARGIN)
+            test = f"TOST p {c['p_equivalence']:.3f} (Holm {c['p_equivalence_holm']:.3f})"
+        else:
+            c["verdict"] = ("not distinguishable" if not different else "held" if c["mean"] < 0 else "not held")
+            c["seeds_for_power"] = seeds_for_power("difference", c["mean"], c["sd"])
+            test = f"p {c['p_difference']:.3f} (Holm {c['p_difference_holm']:.3f})"
+        c["evidence"] = (f"{c['a']} - {c['b']}: {c['mean']:+.1f} [{c['low']:+.1f}, {c['high']:+.1f}] "
+                         f"({c['seeds']} seeds), {test}")
+    return out
+
+
+def _claim(text: str, comparisons: list[dict], label=lambda c: "") -> Claim:
+    verdicts = [c["verdict"] for c in comparisons]
+    held = ("held" if all(v == "held" for v in verdicts) else
+            "not held" if "not held" in verdicts else "not distinguishable")
+    return Claim(text, held, "; ".join(label(c) + c["evidence"] for c in comparisons), tuple(comparisons))
+
+
+COMPARISON_COLUMNS = ("claim", "size", "a", "b", "test", "mean", "low", "high", "seeds", "p", "p_holm", "verdict",
+                      "seeds_for_power")
+
+
+def comparison_rows(claim_list: list[Claim]) -> list[list]:
+    """Every comparison behind the claims as the cells of :data:`COMPARISON_COLUMNS` (one per claim,
+    size and pair; p: the claim's test, TOST for "like", the paired t-test for "better"; p_holm: adjusted
+    over the claim's comparisons; empty where one seed decided)."""
+    def cell(v):
+        return "" if v is None else f"{v:.6g}" if isinstance(v, float) else v
+
+    out = []
+    for k, claim in enumerate(claim_list):
+        for c in claim.comparisons:
+            like = c["kind"] == "like"
+            key = "p_equivalence" if like else "p_difference"
+            test = (f"TOST +-{EQUIVALENCE_MARGIN:g}" if like else "paired t") if c.get(key) is not None else "one seed"
+            out.append([cell(v) for v in (k + 1, c["size"], c["a"], c["b"], test, c["mean"], c["low"], c["high"],
+                                          c["seeds"], c.get(key), c.get(key + "_holm"), c["verdict"],
+                                          c["seeds_for_power"])])
+    return out
+
+
+def write_comparisons_csv(path: Path, claim_list: list[Claim]) -> None:
+    io.write_csv(path, COMPARISON_COLUMNS, comparison_rows(claim_list))
 
 
 UNTRAINED = "With no training both navigators perform like the random policy (the paper: 36.2 graph, 36.4 TD)."
@@ -359,28 +444,25 @@ FROM_10000 = "From about 10,000 samples TD outperforms the graph search."
 
 def claims(points: dict[tuple[str, int], Point], rows: list[dict] | None = None, graph: str = "graph",
            td: str = "td") -> list[Claim]:
-    """The three claims of the paper's Section V.A, judged on our results (:data:`CLAIM_RULES`);
-    ``graph``, ``td``: the methods' names in ``rows`` and ``points`` (a reading's, in the sensitivity study)."""
+    """The three claims of the paper's Section V.A, judged on our results (:data:`CLAIM_RULES`) at each
+    of their sizes; ``graph``, ``td``: the methods' names in ``rows`` and ``points`` (a reading's, in the
+    sensitivity study)."""
     rows = rows or []
     out = []
     if all(k in points for k in ((graph, 0), (td, 0), ("random", 0))):
-        judged = [(m, *_judge(rows, points, (m, 0), ("random", 0))) for m in (graph, td)]
-        ok = all(v == "tie" for _, v, _ in judged)
-        out.append(Claim(UNTRAINED, "held" if ok else "not held", "; ".join(ev for _, _, ev in judged)))
+        pairs = [((m, 0), ("random", 0)) for m in (graph, td)]
+        out.append(_claim(UNTRAINED, _comparisons(rows, points, pairs, "like")))
     else:
         out.append(Claim(UNTRAINED, "not measured", ""))
     if (graph, 1000) in points and (td, 1000) in points:
-        v, ev = _judge(rows, points, (graph, 1000), (td, 1000))
-        out.append(Claim(AT_1000, {"a": "held", "b": "not held", "tie": "not distinguishable"}[v], "at 1000: " + ev))
+        out.append(_claim(AT_1000, _comparisons(rows, points, [((graph, 1000), (td, 1000))], "better"),
+                          lambda c: "at 1000: "))
     else:
         out.append(Claim(AT_1000, "not measured", ""))
     big = sorted(s for (m, s) in points if m == td and s >= 10_000 and (graph, s) in points)
     if big:
-        judged = {s: _judge(rows, points, (td, s), (graph, s)) for s in big}
-        held = all(v == "a" for v, _ in judged.values())
-        lost = any(v == "b" for v, _ in judged.values())
-        out.append(Claim(FROM_10000, "held" if held else ("not held" if lost else "not distinguishable"),
-                         "; ".join(f"at {s:,}: {ev}" for s, (_, ev) in judged.items())))
+        pairs = [((td, s), (graph, s)) for s in big]
+        out.append(_claim(FROM_10000, _comparisons(rows, points, pairs, "better"), lambda c: f"at {c['size']:,}: "))
     else:
         out.append(Claim(FROM_10000, "not measured", "no training size >= 10,000 in this run"))
     return out

@@ -11,7 +11,7 @@ from pathlib import Path
 from .. import io
 from .. import methods as registry
 from ..analysis.metrics import STRATEGIES
-from .fig6 import CLAIM_RULES, MDP_TARGETS, PAPER_RANDOM_LIKE, Claim, Point, hybrid_check, mdp_check, paired, strategy_shares
+from .fig6 import CLAIM_RULES, EQUIVALENCE_MARGIN, MDP_TARGETS, PAPER_RANDOM_LIKE, Claim, Point, hybrid_check, mdp_check, paired, strategy_shares
 
 PACKAGES = ("mujoco", "numpy", "scipy", "opencv-python-headless", "networkx", "matplotlib", "imageio",
             "imageio-ffmpeg", "tqdm", "gymnasium", "ray")
@@ -99,6 +99,7 @@ def write_report(out: Path, *, cfg, scale: str, seeds: list[int], sim: str, came
                      f"{floor.mean:.1f} [{floor.low:.1f}, {floor.high:.1f}] moves.")
     lines += ["", "## The paper's claims", "", CLAIM_RULES, "", "| claim | here | evidence |", "|---|---|---|"]
     lines += [f"| {c.text} | **{c.held}** | {c.evidence} |" for c in claim_list]
+    lines += comparison_table(claim_list)
     lines += _baseline_lines(rows or []) + _diagnostics_section(rows or []) + _gaps(points, rows or [])
     lines += _observes_section(points)
     lines += _hybrid_section(points) + _mdp_section(points, rows or []) + _strategy_section(rows or [])
@@ -115,6 +116,27 @@ def write_report(out: Path, *, cfg, scale: str, seeds: list[int], sim: str, came
     lines += ["", "## Timings", "", "| stage | seconds |", "|---|---|"]
     lines += [f"| {k} | {v:.1f} |" for k, v in timings.items()]
     return io.write_text(out / "report.md", "\n".join(lines) + "\n")
+
+
+def comparison_table(claim_list: list[Claim]) -> list[str]:
+    """Every comparison behind the claims, one row each: its size, the paired difference, the test and its
+    p-value before and after Holm's correction, its verdict and the seeds it would need for 80 % power."""
+    rows = [(k, c) for k, claim in enumerate(claim_list) for c in claim.comparisons if c.get("p_difference") is not None]
+    if not rows:
+        return []
+    lines = ["", "Each comparison (moves; negative: the first method needs fewer; p: the claim's test, Holm: "
+             "adjusted over the claim's comparisons; seeds for 80 % power at the observed effect and spread, "
+             "none: out of reach):", "",
+             "| claim | size | comparison | paired difference | test | p | Holm | verdict | seeds for 80 % power |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for k, c in rows:
+        like = c["kind"] == "like"
+        p, ph = (c["p_equivalence"], c["p_equivalence_holm"]) if like else (c["p_difference"], c["p_difference_holm"])
+        test = f"TOST +-{EQUIVALENCE_MARGIN:g}" if like else "paired t"
+        power = "none" if c["seeds_for_power"] is None else str(c["seeds_for_power"])
+        lines.append(f"| {k + 1} | {c['size']:,} | {c['a']} - {c['b']} | {c['mean']:+.1f} [{c['low']:+.1f}, "
+                     f"{c['high']:+.1f}] ({c['seeds']} seeds) | {test} | {p:.3f} | {ph:.3f} | {c['verdict']} | {power} |")
+    return lines
 
 
 def _baseline_lines(rows: list[dict]) -> list[str]:
@@ -200,12 +222,18 @@ def _mdp_section(points, rows: list[dict]) -> list[str]:
     checks = mdp_check(points, rows)
     if not checks:
         return []
-    targets = ", ".join(f"<= {v:g} moves at {k:,}" for k, v in MDP_TARGETS.items())
+    run = {s for s, _, _ in checks}
+    targets = ", ".join(f"<= {v:g} moves at {k:,}" for k, v in MDP_TARGETS.items() if k in run)
+    missing = [f"{k:,}" for k in MDP_TARGETS if k not in run]
     lines = ["", "## The mdp navigator (beyond the paper)", "",
              "The graph's counts read as a Markov decision process with a prior (`graph.alpha`) and solved by "
              "finite-horizon value iteration for the fewest expected moves (navigation/mdp.py). Is it at or below "
-             "the best of graph, TD and hybrid at each size (the paired per-seed difference not above 0), and "
-             f"does it meet its targets ({targets})?", "", "| training size | here | evidence |", "|---|---|---|"]
+             "the best of graph, TD and hybrid at each size? Held when its mean is at or below the best's; not "
+             "held when it is above by a paired t-test over the seeds (p < 0.05; with one seed: per-episode "
+             "intervals apart); not distinguishable when above by less than that can tell"
+             + (f"; and does it meet its targets ({targets})?" if targets else "?")
+             + (f" (its targets at {', '.join(missing)} samples: not run at this scale)" if missing else ""),
+             "", "| training size | here | evidence |", "|---|---|---|"]
     lines += [f"| {s:,} | **{v}** | {ev} |" for s, v, ev in checks]
     held = sum(v == "held" for _, v, _ in checks)
     lines += ["", f"Held at {held} of {len(checks)} training sizes."]

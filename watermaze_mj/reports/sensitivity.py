@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import io
-from .fig6 import Point, SizeAxis, draw_line, paired
+from .fig6 import COMPARISON_COLUMNS, Claim, Point, SizeAxis, comparison_rows, draw_line, paired
 
 SHORT = {"held": "held", "not held": "NOT held", "not distinguishable": "n.d.", "not measured": "-"}
 
@@ -64,11 +64,15 @@ def _mean(rows: list[dict], method: str, size: int, key: str) -> float | None:
 
 def write_sensitivity_report(out: Path, table: list[dict], rows: list[dict], points, grid, seeds, backends,
                              sessions: list[dict], rules: str, graph_name, td_name) -> Path:
-    """``report.md`` and ``claims.csv`` of the study; ``sessions``: the timings of each session that
+    """``report.md``, ``claims.csv`` (one row per reading and claim) and ``comparisons.csv`` (one per
+    reading and comparison, :func:`~watermaze_mj.reports.fig6.comparison_rows`) of the study; ``sessions``: the timings of each session that
     worked on it (``run.json``), this one last."""
     header = ["graph", "lambda", "lr", "test_policy", "claim", "verdict", "evidence"]
     io.write_csv(out / "claims.csv", header, ([t["graph"], t["lambda"], t["lr"], t["test_policy"], k + 1, c["held"],
                                                c["evidence"]] for t in table for k, c in enumerate(t["claims"])))
+    io.write_csv(out / "comparisons.csv", header[:4] + list(COMPARISON_COLUMNS),
+                 ([t["graph"], t["lambda"], t["lr"], t["test_policy"], *row] for t in table
+                  for row in comparison_rows([Claim(**c) for c in t["claims"]])))
     lines = ["# Which readings of the paper decide graph vs TD", "",
              f"Fig. 6 at training sizes {', '.join(f'{s:,}' for s in grid.sizes)}, {grid.episodes} test episodes "
              f"per point, {len(seeds)} seeds ({seeds[0]}..{seeds[-1]}), {backends}. Each seed has its own SOFM, "
