@@ -113,14 +113,21 @@ def test_every_setting_is_declared_with_a_type_and_a_doc():
     assert set(NEW_SECTIONS) <= headings
 
 
+EARLIER_TD = {"td": {"lam": 0.9, "lr": 0.1}}
+"""The defaults of TD before the Working Memory Toolkit's lambda 0 became the default: the two folders
+made under them (docs/results.md labels them)."""
+
+
 def test_the_record_of_the_defaults_is_the_committed_runs():
     """The new sections change no fingerprint: the committed runs' settings.json (their run fingerprints,
-    from which every task's comes) are exactly what the default config makes, so those folders resume."""
+    from which every task's comes) are exactly what the default config makes (the earlier folders: with
+    the TD defaults they were made under, and nothing else changed), so those folders resume."""
     from watermaze_mj.maze import Backends
     from watermaze_mj.pipelines.reproduce import run_settings
 
-    cfg = Config.default()
-    for name, scale in (("quick-default", "quick"), ("paper-default-1seed", "paper"), ("paper-fast-5seeds-rl", "paper")):
+    for name, scale, earlier in (("quick-default", "quick", {}),
+                                 ("paper-default-1seed", "paper", EARLIER_TD), ("paper-fast-5seeds-rl", "paper", EARLIER_TD)):
+        cfg = Config.default().replace(**earlier)
         there = json.loads((ROOT / "docs" / "results" / name / "settings.json").read_text())["settings"]
         sc = getattr(cfg.scale, scale)
         here = run_settings(cfg.replace(evaluation={"episodes": sc.episodes}), sc, there["seeds"],

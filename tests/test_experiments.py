@@ -99,7 +99,7 @@ def test_config_choices_are_the_navigators():
     assert set(config_module.TD_TRACES) == set(navigation.td.TRACES)
     td = Config.default().td  # the config's defaults are the navigator's
     assert training.td_navigator(Config.default(), 4, 0)._meta() == TDNavigator(4, seed=0)._meta()
-    assert (td.lam, td.lr, td.epsilon) == (0.9, 0.1, 0.1)
+    assert (td.lam, td.lr, td.epsilon) == (0.0, 0.3, 0.1)
 
 
 @pytest.mark.parametrize("overrides,message", [

@@ -213,3 +213,23 @@ def test_maps_equal_the_navigation_commands_map(clean):
     ours = SOFM.load(clean / "seed-0" / "som.npz")
     theirs = train_sofm(tiny_cfg(), 0, "analytic")
     assert (ours.weights == theirs.weights).all()
+
+
+@pytest.mark.parametrize("scale,seeds", [("paper", list(range(20))), ("quick", [0])])
+def test_the_paper_scale_runs_20_seeds_unless_told(tmp_path, monkeypatch, scale, seeds):
+    """The power the claims need by default at the paper scale; quick stays one seed."""
+    import watermaze_mj.pipelines.reproduce as pipeline
+
+    class Seen(Exception):
+        pass
+
+    def settings(cfg, sc, seed_list, backends, methods):
+        raise Seen(seed_list)
+
+    monkeypatch.setattr(pipeline, "run_settings", settings)
+    with pytest.raises(Seen) as seen:
+        reproduce(tiny_cfg(), scale, tmp_path / "out", backends=FAST, progress=False)
+    assert seen.value.args[0] == seeds
+    with pytest.raises(Seen) as seen:
+        reproduce(tiny_cfg(), scale, tmp_path / "out", seeds=3, seed=5, backends=FAST, progress=False)
+    assert seen.value.args[0] == [5, 6, 7]

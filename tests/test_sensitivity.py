@@ -9,7 +9,7 @@ from watermaze_mj import Config
 from watermaze_mj.cli import main
 from watermaze_mj.errors import InputError
 from watermaze_mj.maze import FAST
-from watermaze_mj.pipelines.sensitivity import GRAPH_READINGS, TD_LAMBDAS, TD_POLICIES, Grid, readings, run_sensitivity
+from watermaze_mj.pipelines.sensitivity import DEFAULT_READING, GRAPH_READINGS, TD_LAMBDAS, TD_POLICIES, Grid, readings, run_sensitivity
 
 pytestmark = pytest.mark.xdist_group("test_sensitivity")  # one worker makes the module's run, once
 
@@ -34,12 +34,12 @@ def test_every_reading_is_judged_on_every_claim_the_defaults_first(study):
     out, summary = study
     table = summary["readings"]
     assert len(table) == len(GRAPH_READINGS) * len(TD_LAMBDAS) * len(TD_POLICIES) == len(readings(GRID))
-    assert (table[0]["graph"], table[0]["lambda"], table[0]["test_policy"]) == ("state", 0.9, "softmax")
+    assert (table[0]["graph"], table[0]["lambda"], table[0]["test_policy"]) == ("state", 0.0, "softmax")
     assert all(len(t["claims"]) == 3 for t in table)
     with open(out / "claims.csv") as f:
         assert len(list(csv.DictReader(f))) == 3 * len(table)
     report = (out / "report.md").read_text()
-    assert "| state (defaults) | 0.9 (0.1) | softmax |" in report and "(sensitivity.png)" in report
+    assert "| state (defaults) | 0 (0.3) | softmax |" in report and "(sensitivity.png)" in report
     assert (out / "sensitivity.png").stat().st_size > 1000
     # one row per seed and point: random, 3 graph readings x 3 sizes, 3 lambdas x 2 policies x 3 sizes
     assert len(_rows(out)) == 2 * (1 + 3 * 3 + 3 * 2 * 3)
@@ -93,6 +93,16 @@ def test_bad_arguments_are_one_line_with_exit_code_2(tmp_path, capsys, argv, mes
 def test_grid_settings_belong_to_the_sensitivity_study(tmp_path, capsys):
     assert main(["experiment", "probe", "--out", str(tmp_path), "--sizes", "0,10"]) == 2
     assert "--sizes is a setting of `experiment sensitivity`" in capsys.readouterr().err
+
+
+def test_the_first_reading_is_the_defaults():
+    """Its graph reading, lambda, learning rate and test policy are default.toml's: the Working Memory
+    Toolkit's lambda 0 with its learning rate."""
+    cfg = Config.default()
+    graph, lam, policy = DEFAULT_READING
+    assert (cfg.graph.normalisation, cfg.td.lam, cfg.td.test_policy) == (graph, lam, policy) == ("state", 0.0, "softmax")
+    assert TD_LAMBDAS[lam] == cfg.td.lr
+    assert readings(Grid())[0] == DEFAULT_READING
 
 
 def test_the_setting_that_decides_a_claim_is_named():

@@ -10,7 +10,7 @@ from .. import methods as registry
 from ..errors import InputError
 from ..infra.executor import check_ray, connected
 from ..pipelines.navigation import run_video
-from ..pipelines.reproduce import method_refs, reproduce
+from ..pipelines.reproduce import SEEDS, method_refs, reproduce
 from ..resources import BYTES_PER_EPISODE, check_memory
 from . import (UsageError, backend_arguments, backends_of, load_cfg, nonneg_int, out_dir,
                pos_int, positive)
@@ -31,7 +31,9 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
                    help="quick: sizes up to 10,000 and 40 test episodes, minutes; paper: up to 100,000 and 1000")
     p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
                    help="results folder; rerunning with the same folder resumes")
-    p.add_argument("--seeds", type=pos_int, default=1, metavar="K", help="seeds --seed .. --seed + K - 1")
+    p.add_argument("--seeds", type=pos_int, default=None, metavar="K",
+                   help="seeds --seed .. --seed + K - 1 (default: " + ", ".join(f"{k} {v}" for k, v in SEEDS.items())
+                        + ")")
     backend_arguments(p)
     p.add_argument("--executor", choices=("local", "ray"), default="local",
                    help="local process pool (default) or a Ray cluster")

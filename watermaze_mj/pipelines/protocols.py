@@ -25,7 +25,7 @@ from ..infra.executor import Task as PipelineTask, run_tasks
 from ..infra.runfolder import claim, holds_lock
 from ..maze import Backends
 from ..reports.protocols import write_protocol_outputs
-from ..reports.report import git_commit, versions
+from ..reports.report import provenance, tree_state, versions
 
 PROTOCOL_VERSION = 1
 """The format of ``seed-S/NAME.json``."""
@@ -81,6 +81,7 @@ def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 
     run_fp = claim(out, {"command": f"experiment {name}", "seeds": seed_list, "settings": _settings(settings),
                          "backends": {"sim": backends.sim, "camera": backends.camera}, "config": to_dict(cfg),
                          "formats": {"protocol": PROTOCOL_VERSION}}, derived(name), restart)
+    tree = tree_state(out)
     t0 = time.perf_counter()
     tasks = []
     for s in seed_list:
@@ -94,7 +95,7 @@ def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 
     results = [json.loads(Path(t.out).read_text()) for t in tasks]
     summary = write_protocol_outputs(name, results, out, settings, cfg.episode.max_moves)
     run = {"experiment": name, "seeds": seed_list, "sim": backends.sim, "camera": backends.camera,
-           "settings": asdict(settings), "config": to_dict(cfg), "versions": versions(), "commit": git_commit(),
+           "settings": asdict(settings), "config": to_dict(cfg), "versions": versions(), **provenance(tree, out),
            "seconds": time.perf_counter() - t0, "summary": summary}
     io.write_json(out / "run.json", run)
     return run

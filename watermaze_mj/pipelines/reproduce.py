@@ -55,7 +55,7 @@ from ..experiments.training import (collect_transitions, evaluate, load_transiti
 from ..fingerprint import digest, of_file, recorded
 from ..reports.fig6 import (aggregate, claims, mdp_check, plot_fig6, write_comparisons_csv, write_fig6_csv,
                             write_strategies_csv)
-from ..reports.report import git_commit, versions, write_report
+from ..reports.report import provenance, tree_state, versions, write_report
 from ..reports.table1 import figure_captions, table1_markdown
 from .table1 import FIGURE_MAPS, Table1Settings, make_table1
 from .video import record_trials
@@ -236,25 +236,34 @@ def method_refs(methods) -> tuple[str, ...]:
     return tuple(m.entry_point if m.origin == "named on the command line" else m.name for m in records)
 
 
+SEEDS = {"quick": 1, "paper": 20}
+"""The seeds a scale runs unless told (``--seeds``): the paper's claims need about 20 to be told apart at
+1000 samples (docs/results.md, "How the claims are judged"); quick is the one-seed smoke run."""
+
+
 @holds_lock
-def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed: int = 0,
+def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int | None = None, seed: int = 0,
               backends: Backends = Backends(), executor: str = "local", ray_address: str | None = None,
               workers: int | None = None, video: bool = True, table1: bool = True, progress: bool = True,
               restart: bool = False, methods: tuple[str, ...] | None = None) -> dict:
     """Run (or resume) a reproduction into ``out``; returns the run summary written to run.json.
 
     ``scale``: "quick" or "paper" (``cfg.scale.quick``, ``cfg.scale.paper``), or a :class:`Scale` (tests use
-    tiny ones). ``methods``: the learners of Fig. 6, registered names or ``module:Class`` (watermaze_mj/methods.py; default: the registry's
+    tiny ones). ``seeds``: how many (``seed``, ``seed + 1``, ...; default :data:`SEEDS` of the scale, 1 for a
+    :class:`Scale`). ``methods``: the learners of Fig. 6, registered names or ``module:Class`` (watermaze_mj/methods.py; default: the registry's
     defaults); the baselines (random, oracle) always run. A folder that holds a run of other settings is
     refused unless ``restart``, and one that another run is using is refused (``infra/runfolder.py``)."""
     methods = method_refs(registry.default_methods() if methods is None else methods)
     sc = scale if isinstance(scale, Scale) else getattr(cfg.scale, check_choice("scale", scale, SCALES))
+    if seeds is None:
+        seeds = SEEDS.get(scale, 1) if isinstance(scale, str) else 1
     scale = scale if isinstance(scale, str) else "custom"
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = [seed + k for k in range(seeds)]
     cfg = cfg.replace(evaluation={"episodes": sc.episodes})
     run_fp = claim(out, run_settings(cfg, sc, seed_list, backends, methods), DERIVED, restart)
+    tree = tree_state(out)
     timings: dict[str, float] = {}
     run = dict(executor=executor, workers=workers, ray_address=ray_address, progress=progress)
 
@@ -295,7 +304,7 @@ def reproduce(cfg: Config, scale: "str | Scale", out: Path, seeds: int = 1, seed
     summary = {"scale": scale, "scale_settings": {"sizes": list(sc.sizes), "episodes": sc.episodes,
                                                    "table1_vectors": sc.table1_vectors},
                "seeds": seed_list, "sim": backends.sim, "camera": backends.camera, "executor": executor,
-               "config": to_dict(cfg), "versions": versions(), "commit": git_commit(), "timings_s": timings,
+               "config": to_dict(cfg), "versions": versions(), **provenance(tree, out), "timings_s": timings,
                "task_seconds": _task_seconds(out, seed_list, rows),
                "claims": [c.__dict__ for c in claim_list],
                "mdp": [{"training_size": n, "held": v, "evidence": ev} for n, v, ev in mdp_check(points, rows)]}

@@ -5,7 +5,8 @@ of readings, every seed with its own SOFM, data and test starts:
 
 - the graph's edge probability: ``state`` (the text's n(A,C,B) / n(A), the default),
   ``state-action`` (Fig. 5's reading), ``pseudo-count`` (n(A,C,B) / (n(A,C) + alpha));
-- TD's trace decay lambda in {0, 0.9, 1}, each with its learning rate (:data:`TD_LAMBDAS`);
+- TD's trace decay lambda in {0 (the Working Memory Toolkit's, the default), 0.9, 1}, each with its
+  learning rate (:data:`TD_LAMBDAS`);
 - TD's test policy: ``greedy-ties`` (greedy, ties broken at random: the policy before the
   readings were settled) and the default (``softmax``).
 
@@ -30,7 +31,7 @@ from ..infra.runfolder import claim, holds_lock
 from ..fingerprint import digest
 from ..maze import FAST, Backends
 from ..reports.fig6 import CLAIM_RULES, aggregate, claims, write_fig6_csv
-from ..reports.report import git_commit, versions
+from ..reports.report import provenance, tree_state, versions
 from ..reports.sensitivity import plot_small_multiples, write_sensitivity_report
 from ..methods import BASELINES
 from .reproduce import (RESULT_VERSION, Scale, _evaluation_tasks, _maps, _seed_dir, _task, _training_tasks,
@@ -42,10 +43,12 @@ GRAPH_READINGS = {
     "pseudo-count": {"normalisation": "pseudo-count", "alpha": 1.0},
 }
 """The graph readings: name -> ``[graph]`` overrides."""
-TD_LAMBDAS = {0.0: 0.3, 0.9: 0.1, 1.0: 0.1}
-"""lambda -> its learning rate: for 0 and 1 the best of 0.03, 0.1, 0.3 on training episodes (30,000 moves,
-seeds 100 and 101: ``benchmarks/td_settings.py lr``, docs/navigation.md); 0.9 keeps the default's 0.1,
-so that the study's first reading is the defaults."""
+TD_LAMBDAS = {0.0: 0.3, 0.9: 0.03, 1.0: 0.1}
+"""lambda -> its learning rate: the best of 0.03, 0.1, 0.3 on training episodes (30,000 moves, seeds 100
+and 101: ``benchmarks/td_settings.py lr``, docs/navigation.md); lambda 0's is the default's."""
+DEFAULT_READING = ("state", 0.0, "softmax")
+"""(graph reading, lambda, test policy) of the defaults (``[graph]``, ``[td]`` of default.toml): the
+study's first reading."""
 TD_POLICIES = ("greedy-ties", "softmax")
 """The test policies compared: the one before the readings were settled, and the default."""
 
@@ -61,8 +64,7 @@ def td_name(lam: float, policy: str) -> str:
 def readings(grid: Grid) -> list[tuple[str, float, str]]:
     """(graph reading, lambda, test policy) of every reading of the grid, the default first."""
     out = [(g, lam, p) for g in grid.graph for lam in grid.lambdas for p in grid.policies]
-    default = ("state", 0.9, "softmax")
-    return sorted(out, key=lambda r: r != default)
+    return sorted(out, key=lambda r: r != DEFAULT_READING)
 
 
 def _td_cfg(cfg: Config, lam: float) -> Config:
@@ -146,6 +148,7 @@ def run_sensitivity(cfg: Config, out: Path, seeds: int = 10, seed: int = 0, back
         "backends": {"sim": backends.sim, "camera": backends.camera}, "config": to_dict(cfg),
         "formats": {"results": RESULT_VERSION}}, default=list))
     run_fp = claim(out, settings, DERIVED, restart)
+    tree = tree_state(out)
     timings = {}
     t = time.perf_counter()
     _maps(cfg, out, seed_list, backends.camera, workers, progress, run_fp)
@@ -165,7 +168,7 @@ def run_sensitivity(cfg: Config, out: Path, seeds: int = 10, seed: int = 0, back
     plot_small_multiples(points, grid, out / "sensitivity.png", graph_name, td_name, cfg.episode.max_moves)
     session = {"finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "timings_s": timings,
                "minutes": sum(timings.values()) / 60, "tasks_run": len(ran), "tasks": len(tasks),
-               "commit": git_commit()}
+               **provenance(tree, out)}
     sessions = _sessions(out / "run.json", digest(settings)) + [session]
     write_sensitivity_report(out, table, rows, points, grid, seed_list, backends, sessions, CLAIM_RULES,
                              graph_name, td_name)
@@ -173,7 +176,8 @@ def run_sensitivity(cfg: Config, out: Path, seeds: int = 10, seed: int = 0, back
                "sim": backends.sim, "camera": backends.camera, "config": to_dict(cfg), "readings": table,
                "timings_s": timings, "minutes": session["minutes"],
                "minutes_all_sessions": sum(x["minutes"] for x in sessions), "sessions": sessions,
-               "versions": versions(), "commit": git_commit(), "settings_fingerprint": digest(settings)}
+               "versions": versions(), **{k: session[k] for k in ("commit", "clean", "changes") if k in session},
+               "settings_fingerprint": digest(settings)}
     io.write_json(out / "run.json", summary)
     return summary
 

@@ -27,18 +27,39 @@ def versions() -> dict[str, str]:
     return out
 
 
-def git_commit(root: Path | None = None) -> str | None:
-    """The checkout's commit (with ``-dirty`` when it has local changes), or None outside git."""
+def tree_state(out: Path | None = None, root: Path | None = None) -> dict:
+    """What made a run: ``commit`` (HEAD, or None outside git) and ``clean`` (True when ``git status``
+    shows no change to a tracked file and no untracked file, the run's own folder ``out`` left out;
+    None outside git), with up to 20 of the ``changes`` when not clean."""
     root = root or Path(__file__).resolve().parents[2]
     try:
         sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
-        if sha.returncode:
-            return None
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        return sha.stdout.strip() + ("-dirty" if dirty else "")
+        status = subprocess.run(["git", "status", "--porcelain", "--untracked-files=all"], cwd=root,
+                                capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
-        return None
+        return {"commit": None, "clean": None}
+    if sha.returncode or status.returncode:
+        return {"commit": None, "clean": None}
+    inside = None
+    if out is not None:
+        try:
+            inside = Path(out).resolve().relative_to(root.resolve()).as_posix().rstrip("/") + "/"
+        except ValueError:
+            inside = None
+    changes = [line[3:] for line in status.stdout.splitlines()
+               if line[3:] and not (inside and (line[3:].strip('"') + "/").startswith(inside))]
+    return {"commit": sha.stdout.strip(), "clean": not changes, **({"changes": changes[:20]} if changes else {})}
+
+
+def provenance(before: dict, out: Path | None = None) -> dict:
+    """The record of a run in its run.json: :func:`tree_state` at its end, clean only if the tree was
+    clean at the start (``before``) too and HEAD did not move."""
+    after = tree_state(out)
+    if before["commit"] != after["commit"] or not before["clean"]:
+        after = {**after, "clean": False if after["commit"] else None,
+                 "changes": (before.get("changes", []) + after.get("changes", []))[:20]
+                 or [f"HEAD moved from {before['commit']} during the run"]}
+    return after
 
 
 def _learners() -> tuple[str, ...]:
