@@ -81,3 +81,33 @@ def test_the_platform_is_detected_within_a_centimetre_of_where_per_step_checking
     print(f"{len(pairs)} of 300 moves found the platform; the event-driven point within {apart * 1000:.1f} mm "
           f"of the per-step one")
     assert apart <= 0.01
+
+
+@pytest.mark.parametrize("sim", ["physics", "kinematic"])
+def test_body_detection_counts_the_footprint_centre_detection_the_centre(sim):
+    """Hand-placed poses a centimetre inside and outside each reading's edge (radius 0.8 for the centre,
+    0.8 + the robot's 0.17 for the body), read by the infrared sensor and by the batch's check."""
+    from watermaze_mj import Config, WaterMaze
+    from watermaze_mj.config import ROBOT_RADIUS
+
+    for detection, reach in (("centre", R), ("body", R + ROBOT_RADIUS)):
+        cfg = Config.default().replace(platform={"detection": detection})
+        assert cfg.platform.reach == pytest.approx(reach)
+        with WaterMaze(cfg, seed=0, sim=sim) as maze:
+            for distance, inside in ((reach - 0.01, True), (reach + 0.01, False)):
+                for bearing in (0.0, 2.0, -2.5):
+                    pose = (PX + distance * math.cos(bearing), PY + distance * math.sin(bearing), 0.3)
+                    maze.reset(pose=pose, observe=False)
+                    assert maze.on_platform == inside, (detection, distance, bearing)
+                    assert bool(maze.batch.on_platform()[0]) == inside
+            # a move towards the platform from 0.3 m outside its reach ends on it where the reading detects
+            # it (the kinematic move at its reach; under physics the wheels brake on within 0.1 m)
+            maze.reset(pose=(PX - reach - 0.3, PY, 0.0), observe=False)
+            res = maze.move(2)
+            assert res.on_platform and reach - 0.1 <= math.hypot(res.pose[0] - PX, res.pose[1] - PY) <= reach
+
+
+def test_the_robot_s_footprint_is_the_model_s_chassis(maze):
+    from watermaze_mj.config import ROBOT_RADIUS
+
+    assert float(maze.model.geom("chassis").size[0]) == ROBOT_RADIUS == maze.batch.radius

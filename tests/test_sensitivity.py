@@ -64,6 +64,26 @@ def test_the_shared_parts_agree_where_they_must(study):
 
 
 @pytest.mark.slow
+def test_the_world_readings_run_the_default_reading_in_their_worlds(study):
+    """body detection and half-move recording: each its own study of the default reading, beside the
+    defaults in worlds.csv and the report; half moves stay in their node more often, seed by seed."""
+    out, summary = study
+    with open(out / "worlds.csv") as f:
+        worlds = {r["world"]: r for r in csv.DictReader(f)}
+    assert list(worlds) == ["defaults", "body", "half-move"]
+    assert all(r["seeds"] == "2" and r["claim_1"] for r in worlds.values())
+    assert worlds["defaults"]["random_minus_defaults"] == "" and worlds["body"]["random_minus_defaults"] != ""
+    body = json.loads((out / "world-body" / "run.json").read_text())
+    assert body["config"]["platform"]["detection"] == "body" and len(body["readings"]) == 1
+    shares = {}
+    for world, folder in (("defaults", out), ("half-move", out / "world-half-move")):
+        shares[world] = [json.loads(p.read_text())["diagnostics"]["training_self_share"]
+                         for p in sorted((folder / "results").glob("graph_state-300-seed*.json"))]
+    assert len(shares["defaults"]) == 2 and all(h > d for h, d in zip(shares["half-move"], shares["defaults"]))
+    assert "## The two gaps: readings of the world" in (out / "report.md").read_text()
+
+
+@pytest.mark.slow
 def test_a_rerun_resumes_and_other_settings_are_refused(study):
     out, summary = study
     stamp = {p: p.stat().st_mtime_ns for p in (out / "results").glob("*.json")}

@@ -310,11 +310,32 @@ class PanelsConfig:
         return {w: getattr(self, w) for w in WALLS}
 
 
+DETECTIONS = ("centre", "body")
+"""``platform.detection``: when the robot is on the platform (docs/task.md)."""
+ROBOT_RADIUS = 0.17
+"""The robot's footprint (m): the chassis cylinder of models/robot.xml (tests/test_platform.py holds them
+equal)."""
+RECORDINGS = ("move", "half-move")
+"""``graph.record``: what one recorded transition of the random walks is (experiments/recording.py)."""
+LATER_KEYS = {"platform": {"detection": "centre"}, "graph": {"record": "move"}}
+"""Keys added after runs were recorded: :func:`to_dict` records each only where it differs from this
+default, so that the record of a config, and every fingerprint made from it, stays what it was."""
+
+
 @dataclass(frozen=True)
 class PlatformConfig:
     x: Annotated[float, Spec("centre", "m")]
     y: Annotated[float, Spec("centre", "m")]
-    radius: Annotated[float, Spec('"on the platform" = robot centre within this distance', "m", gt=0)]
+    radius: Annotated[float, Spec("the platform's radius", "m", gt=0)]
+    detection: Annotated[str, Spec('"centre": on the platform when the robot\'s centre is over it (the text); '
+                                   '"body": when any part of its footprint is (radius + ROBOT_RADIUS)',
+                                   choices=DETECTIONS)] = "centre"
+
+    @property
+    def reach(self) -> float:
+        """How far from the platform's centre the robot's centre is on it (m): the radius, plus the
+        robot's (:data:`ROBOT_RADIUS`) under ``detection = "body"``."""
+        return self.radius + (ROBOT_RADIUS if self.detection == "body" else 0.0)
 
 
 @dataclass(frozen=True)
@@ -412,6 +433,9 @@ class GraphConfig:
                                     "changing it changes which transitions are collected)", ge=1)]
     hybrid_min_count: Annotated[int, Spec("the hybrid follows the graph's plan where its first move was seen "
                                           "this often", ge=1)]
+    record: Annotated[str, Spec('a transition of the random walks: "move" (one per move, the default) or '
+                                '"half-move" (three: the turn, then each half of the drive; '
+                                "experiments/recording.py)", choices=RECORDINGS)] = "move"
 
 
 @dataclass(frozen=True)
@@ -544,6 +568,11 @@ class ProtocolSettings:
                                     f"got {self.train}")
 
 
+WORLD_READINGS = {"body": {"platform": {"detection": "body"}}, "half-move": {"graph": {"record": "half-move"}}}
+"""The readings of the world that the two gaps to the paper turn on (docs/results.md, "The two gaps"): name
+-> config overrides. The sensitivity study runs its default reading in each (``[sensitivity] worlds``)."""
+
+
 @dataclass(frozen=True)
 class Grid:
     """``watermaze experiment sensitivity``: ``[sensitivity]`` (pipelines/sensitivity.py)."""
@@ -559,6 +588,8 @@ class Grid:
         "greedy-ties", "softmax")
     methods: Annotated[tuple[str, ...], Spec("registered methods run beside the readings, at the defaults "
                                              "(watermaze_mj/methods.py)")] = ()
+    worlds: Annotated[tuple[str, ...], Spec("world readings, each a study of the default reading in that world "
+                                            "(WORLD_READINGS)", choices=tuple(WORLD_READINGS))] = tuple(WORLD_READINGS)
 
     def recorded(self) -> dict:
         """The grid as ``settings.json`` records it (``methods`` only where some are added, so that a study
@@ -567,6 +598,7 @@ class Grid:
         if not d["methods"]:
             del d["methods"]
         return d
+
 
 
 # --------------------------------------------------------------------------- the analysis (analysis/metrics.py)
@@ -797,12 +829,17 @@ def to_dict(obj: Any, full: bool = False) -> Any:
     Of a :class:`Config`, unless ``full``: what its runs and files record (settings.json, provenance,
     fingerprints), i.e. without the run-level sections (:data:`RUN_SECTIONS`, recorded by the runs that
     use them) and without the other optional sections where they hold their defaults, so that the record
-    of a config, and every fingerprint made from it, is the one it was before those sections existed."""
+    of a config, and every fingerprint made from it, is the one it was before those sections existed; nor
+    the keys of :data:`LATER_KEYS` where they hold theirs, for the same reason."""
     out = _plain(obj)
     if isinstance(obj, Config) and not full:
         for name in OPTIONAL_SECTIONS:
             if name in RUN_SECTIONS or getattr(obj, name) == _DEFAULTS[name]:
                 del out[name]
+        for section, keys in LATER_KEYS.items():
+            for key, default in keys.items():
+                if out[section][key] == default:
+                    del out[section][key]
     return out
 
 
@@ -891,9 +928,9 @@ def _validate_start(cfg: Config) -> None:
                                    "a start may not begin inside obstacle avoidance")
     pl = cfg.platform
     corners = [(x, y) for x in (margin, W - margin) for y in (margin, D - margin)]
-    if all(math.hypot(x - pl.x, y - pl.y) <= pl.radius for x, y in corners):  # the disc is convex
+    if all(math.hypot(x - pl.x, y - pl.y) <= pl.reach for x, y in corners):  # the disc is convex
         _fail("start.wall_margin", f"= {margin} leaves a start region ({margin:g}..{W - margin:g} x {margin:g}.."
-                                   f"{D - margin:g} m) that the platform (radius {pl.radius:g} at {pl.x:g}, "
+                                   f"{D - margin:g} m) that the platform (reach {pl.reach:g} at {pl.x:g}, "
                                    f"{pl.y:g}) covers whole: no start exists off the platform")
 
 

@@ -218,10 +218,10 @@ class BatchedMaze:
         return (x, y, h)
 
     def on_platform(self, robots=None) -> np.ndarray:
-        """(m,) bool: the robots' centres are within the platform's radius (the infrared sensor)."""
+        """(m,) bool: the robots' centres are within the platform's reach (the infrared sensor; ``platform.detection``)."""
         p = self.locomotion.poses(self._robots(robots))
         pl = self.config.platform
-        return (p[:, 0] - pl.x) ** 2 + (p[:, 1] - pl.y) ** 2 <= pl.radius**2
+        return (p[:, 0] - pl.x) ** 2 + (p[:, 1] - pl.y) ** 2 <= pl.reach**2
 
     def data(self, robot: int = 0) -> mujoco.MjData:
         """An ``MjData`` that shows robot ``robot`` (sensors computed): its own under physics, a scratch
@@ -377,7 +377,7 @@ class WaterMaze:
     def on_platform(self) -> bool:
         """The infrared sensor, read from the ``platform_pos`` sensor."""
         xy = self.data.sensor("platform_pos").data[:2]
-        return bool(math.hypot(xy[0], xy[1]) <= self.config.platform.radius)
+        return bool(math.hypot(xy[0], xy[1]) <= self.config.platform.reach)
 
     @property
     def data(self) -> mujoco.MjData:

@@ -42,7 +42,7 @@ def random_start(cfg: Config, rng: np.random.Generator) -> tuple[float, float, f
     for _ in range(MAX_START_TRIES):
         x = rng.uniform(m, cfg.room.width - m)
         y = rng.uniform(m, cfg.room.depth - m)
-        if math.hypot(x - pl.x, y - pl.y) > pl.radius:
+        if math.hypot(x - pl.x, y - pl.y) > pl.reach:
             return (float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
     raise InputError(f"no start found off the platform in {MAX_START_TRIES} tries: the region "
                      f"start.wall_margin = {m} leaves is covered by the platform")
@@ -65,7 +65,7 @@ def random_poses(cfg: Config, rng: np.random.Generator, n: int) -> np.ndarray:
         x = rng.uniform(m, cfg.room.width - m, k)
         y = rng.uniform(m, cfg.room.depth - m, k)
         h = rng.uniform(-math.pi, math.pi, k)
-        keep = np.hypot(x - pl.x, y - pl.y) > pl.radius
+        keep = np.hypot(x - pl.x, y - pl.y) > pl.reach
         out = np.concatenate([out, np.column_stack([x, y, h])[keep]])
     raise InputError(f"could not draw {n} starts off the platform: the start region is (almost) covered by it")
 

@@ -20,6 +20,7 @@ from ..errors import InputError, warn
 from ..maze import Backends, BatchedMaze
 from ..task import Task
 from .runner import run
+from .recording import half_move_poses
 from .sampling import VECTOR_SECTIONS, load_samples, sample, vectors_of
 from .training import walk_job
 
@@ -30,10 +31,16 @@ WALK_MOVES = 10_000
 def walk_vectors(cfg: Config, camera: str, seed: int, moves: int = WALK_MOVES,
                  workers: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(before (m, 54), after (m, 54)): the vectors at both ends of the moves of a random walk (the
-    graph's walk 0 of ``seed``, kinematic moves) that did not end on the platform."""
+    graph's walk 0 of ``seed``, kinematic moves) that did not end on the platform; under
+    ``graph.record = "half-move"``, of each of their three recorded parts (experiments/recording.py)."""
     job = walk_job(cfg, None, seed, 0, moves)
     with BatchedMaze(cfg, 1, Backends("kinematic", "analytic")) as maze:
         run(maze, Task(cfg), [job])
+    if cfg.graph.record == "half-move":
+        parts = [half_move_poses(e.poses[:-1], e.poses[1:])[~e.on_platform] for e in job.results]
+        sub = np.concatenate(parts)  # (m, 4, 3)
+        vectors = vectors_of(cfg, sub.reshape(-1, 3), camera, workers=workers, progress=False).reshape(len(sub), 4, -1)
+        return vectors[:, :3].reshape(-1, vectors.shape[2]), vectors[:, 1:].reshape(-1, vectors.shape[2])
     poses = np.concatenate([e.poses for e in job.results])
     vectors = vectors_of(cfg, poses, camera, workers=workers, progress=False)
     before, after, at = [], [], 0

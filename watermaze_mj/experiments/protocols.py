@@ -186,7 +186,7 @@ def probe_starts(cfg: Config) -> dict[str, tuple[float, float, float]]:
 def _probe(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td, added: dict):
     pl = cfg.platform
     goal = (pl.x, pl.y, pl.radius)
-    removed = cfg.replace(platform={"radius": 1e-6})
+    removed = cfg.replace(platform={"radius": 1e-6, "detection": "centre"})  # no reach left
     navs = {"graph": graph, "td": td, "random": RandomNavigator(graph.n_nodes), **_new(added, ("graph", "td", "random"))}
     for nav in navs.values():
         nav.learning = False

@@ -57,6 +57,7 @@ from ..maze import Backends, BatchedMaze
 from ..task import Task, random_start
 from ..analysis.episodes import Episode
 from ..infra.pool import run_ordered
+from .recording import half_move_nodes, half_moves, moves_for
 from .runner import EpisodeSpec, Job, one_episode, run
 from ..errors import InputError
 
@@ -233,9 +234,11 @@ def collect_transitions(cfg: Config, som: SOFM, n: int, seed: int, backends: Bac
 
     On the fast path (``backends.lockstep``) every walk moves in lock step in this process;
     otherwise whole walks go to ``workers`` processes (the result does not depend on either).
+    Under ``graph.record = "half-move"`` a move records three transitions (experiments/recording.py):
+    the walks make ``ceil(n / 3)`` moves, and the first ``n`` of their transitions are kept.
     """
     n = check_count("n", n)
-    lengths = walk_lengths(cfg, n)
+    lengths = walk_lengths(cfg, moves_for(cfg, n))
     walks = list(enumerate(lengths))
     batches = [walks] if backends.lockstep else [[w] for w in walks]
     robots = robots_for(backends, max(len(b) for b in batches))
@@ -243,10 +246,13 @@ def collect_transitions(cfg: Config, som: SOFM, n: int, seed: int, backends: Bac
         parts = run_ordered(_walks_task, [(seed, b) for b in batches], 1 if len(batches) == 1 else workers,
                             factory=_context, args=(to_dict(cfg), backends, robots, None, som),
                             on_done=lambda k, _: bar.update(sum(length for _, length in batches[k])))
-    arrays = [a for part in parts for a in part]
+    arrays = {k: np.concatenate([a[k] for part in parts for a in part]) for k in Transitions.ARRAYS}
+    if cfg.graph.record == "half-move":
+        inner = half_move_nodes(cfg, som, backends.camera, arrays["poses"], arrays["next_poses"])
+        arrays = {k: v[:n] for k, v in half_moves(arrays, inner).items()}
     meta = {"n": n, "seed": seed, "sim": backends.sim, "camera": backends.camera, "walk_block": cfg.graph.walk_block,
             "sofm": sofm_id(som), "config": to_dict(cfg)}
-    return Transitions(**{k: np.concatenate([a[k] for a in arrays]) for k in Transitions.ARRAYS}, meta=meta)
+    return Transitions(**arrays, meta=meta)
 
 
 def graph_of(cfg: Config, tr: Transitions, n: int | None = None) -> GraphNavigator:
@@ -456,7 +462,7 @@ def _checkpoints(checkpoints: Sequence[int], moves: int) -> set[int]:
 def oracle_navigator(cfg: Config) -> OracleNavigator:
     """The oracle for ``cfg``'s platform and moves (it is given the true pose)."""
     pl = cfg.platform
-    return OracleNavigator((pl.x, pl.y, pl.radius), turns=tuple(math.radians(t) for t in cfg.motion.turns),
+    return OracleNavigator((pl.x, pl.y, pl.reach), turns=tuple(math.radians(t) for t in cfg.motion.turns),
                            step=cfg.motion.step)
 
 

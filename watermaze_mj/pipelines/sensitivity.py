@@ -15,6 +15,11 @@ judged on paired per-seed differences (``reports/fig6.CLAIM_RULES``). A seed's c
 random-walk transitions serves every graph reading, and one TD training run per lambda serves
 both test policies (the test policy acts only at test time), so the grid costs 3 TD runs and
 one collection per seed, plus its evaluations. Resumable and fingerprinted like ``reproduce``.
+
+World readings (``Grid.worlds``, config.WORLD_READINGS): ``body`` (on the platform when any part of the
+robot's footprint is over it) and ``half-move`` (a move recorded as three transitions): each a study of
+the default reading alone, in ``world-NAME/``, on the same seeds; the report sets them beside the
+defaults (the random policy's level, the self-transitions, the three claims; ``worlds.csv``).
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ import time
 from pathlib import Path
 
 from .. import io
-from ..config import Config, Grid, to_dict
+from ..config import WORLD_READINGS, Config, Grid, to_dict
 from ..infra.executor import Task, run_tasks
 from ..infra.runfolder import claim, holds_lock
 from ..fingerprint import digest
@@ -129,8 +134,8 @@ def _tasks(cfg: Config, out: Path, seeds: list[int], grid: Grid, backends: Backe
     return tasks + evaluations
 
 
-DERIVED = ("results", "seed-*", "fig6.csv", "sensitivity.png", "claims.csv", "comparisons.csv", "report.md",
-           "run.json")
+DERIVED = ("results", "seed-*", "world-*", "fig6.csv", "sensitivity.png", "claims.csv", "comparisons.csv",
+           "worlds.csv", "report.md", "run.json")
 
 
 @holds_lock
@@ -166,12 +171,23 @@ def run_sensitivity(cfg: Config, out: Path, seeds: int = 10, seed: int = 0, back
         table.append({"graph": g, "lambda": lam, "lr": TD_LAMBDAS.get(lam, cfg.td.lr), "test_policy": p,
                       "claims": [c.__dict__ for c in verdicts]})
     plot_small_multiples(points, grid, out / "sensitivity.png", graph_name, td_name, cfg.episode.max_moves)
+    t = time.perf_counter()
+    worlds = {"defaults": {"rows": rows, "claims": table[0]["claims"]}} if readings(grid)[0] == DEFAULT_READING else {}
+    for name in grid.worlds if worlds else ():
+        world_grid = dataclasses.replace(grid, graph=(DEFAULT_READING[0],), lambdas=(DEFAULT_READING[1],),
+                                         policies=(DEFAULT_READING[2],), methods=(), worlds=())
+        run = run_sensitivity(cfg.replace(**WORLD_READINGS[name]), out / f"world-{name}", seeds, seed, backends,
+                              world_grid, workers, executor, progress, restart)
+        worlds[name] = {"rows": [json.loads(p.read_text()) for p in sorted((out / f"world-{name}" / "results").glob("*.json"))],
+                        "claims": run["readings"][0]["claims"]}
+    if grid.worlds:
+        timings["world readings"] = time.perf_counter() - t
     session = {"finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "timings_s": timings,
                "minutes": sum(timings.values()) / 60, "tasks_run": len(ran), "tasks": len(tasks),
                **provenance(tree, out)}
     sessions = _sessions(out / "run.json", digest(settings)) + [session]
     write_sensitivity_report(out, table, rows, points, grid, seed_list, backends, sessions, CLAIM_RULES,
-                             graph_name, td_name)
+                             graph_name, td_name, worlds)
     summary = {"experiment": "sensitivity", "seeds": seed_list, "grid": grid.__dict__, "td_lambdas": TD_LAMBDAS,
                "sim": backends.sim, "camera": backends.camera, "config": to_dict(cfg), "readings": table,
                "timings_s": timings, "minutes": session["minutes"],

@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from .. import io
-from .fig6 import COMPARISON_COLUMNS, Claim, Point, SizeAxis, comparison_rows, draw_line, paired
+from .fig6 import (COMPARISON_COLUMNS, PAPER_RANDOM_LIKE, Claim, Point, SizeAxis, comparison_rows, draw_line,
+                   paired)
+from .intervals import t_half_width
 
 SHORT = {"held": "held", "not held": "NOT held", "not distinguishable": "n.d.", "not measured": "-"}
 
@@ -63,7 +65,7 @@ def _mean(rows: list[dict], method: str, size: int, key: str) -> float | None:
 
 
 def write_sensitivity_report(out: Path, table: list[dict], rows: list[dict], points, grid, seeds, backends,
-                             sessions: list[dict], rules: str, graph_name, td_name) -> Path:
+                             sessions: list[dict], rules: str, graph_name, td_name, worlds: dict | None = None) -> Path:
     """``report.md``, ``claims.csv`` (one row per reading and claim) and ``comparisons.csv`` (one per
     reading and comparison, :func:`~watermaze_mj.reports.fig6.comparison_rows`) of the study; ``sessions``: the timings of each session that
     worked on it (``run.json``), this one last."""
@@ -95,6 +97,8 @@ def write_sensitivity_report(out: Path, table: list[dict], rows: list[dict], poi
         ev = "; ".join(f"{k + 1}: {c['evidence']}" for k, c in enumerate(t["claims"]))
         lines.append(f"- {g} vs {td}: {ev}")
     lines += ["", "## Which reading decides each claim", ""] + deciders(table)
+    if worlds and len(worlds) > 1:
+        lines += world_section(out, worlds, graph_name(table[0]["graph"]), max(grid.sizes))
     lines += ["", "## Why", ""] + _why(rows, grid, graph_name, td_name)
     lines += ["", "## Timings", "", "Wall time of each session that worked on this folder (a rerun resumes: it "
               "computes only what is missing).", "", "| session | tasks run | maps (s) | training + evaluation (s) | "
@@ -106,6 +110,85 @@ def write_sensitivity_report(out: Path, table: list[dict], rows: list[dict], poi
                      f"{x.get('minutes', 0):.1f} |")
     lines.append(f"| all | | | | {sum(x.get('minutes', 0) for x in sessions):.1f} |")
     return io.write_text(out / "report.md", "\n".join(lines) + "\n")
+
+
+ABOUT_HALF = (0.40, 0.60)
+"""The paper's "self transitions occur in about half of the sample transitions", read as a share in this range."""
+WORLD_COLUMNS = ("world", "seeds", "random", "random_low", "random_high", "random_minus_defaults",
+                 "random_minus_defaults_low", "random_minus_defaults_high", "self_share", "self_share_low",
+                 "self_share_high", "claim_1", "claim_2", "claim_3")
+
+
+def _per_seed(rows: list[dict], method: str, size: int, value) -> dict[int, float]:
+    return {r["seed"]: v for r in rows if r["method"] == method and r["training_size"] == size
+            and (v := value(r)) is not None}
+
+
+def _interval(values) -> tuple[float, float, float]:
+    v = np.asarray(list(values), np.float64)
+    if len(v) < 2:
+        return float(v.mean()), float("nan"), float("nan")
+    h = float(t_half_width(v))
+    return float(v.mean()), float(v.mean() - h), float(v.mean() + h)
+
+
+def world_table(worlds: dict, graph: str, top: int) -> list[dict]:
+    """Per world reading (the defaults first): the random policy's level and the self-transition share of
+    the graph's training data (its largest size), 95 % t-intervals over the seeds, the level's paired
+    per-seed difference to the defaults', and the three claims' verdicts under the default reading."""
+    base = _per_seed(worlds["defaults"]["rows"], "random", 0, lambda r: r["mean_moves"])
+    out = []
+    for name, w in worlds.items():
+        level = _per_seed(w["rows"], "random", 0, lambda r: r["mean_moves"])
+        share = _per_seed(w["rows"], graph, top, lambda r: r.get("diagnostics", {}).get("training_self_share"))
+        both = sorted(set(level) & set(base))
+        out.append({"world": name, "seeds": len(level), "random": _interval(level.values()),
+                    "minus_defaults": _interval(level[s] - base[s] for s in both) if name != "defaults" else None,
+                    "self_share": _interval(share.values()) if share else None,
+                    "claims": [c["held"] for c in w["claims"]]})
+    return out
+
+
+def world_section(out: Path, worlds: dict, graph: str, top: int) -> list[str]:
+    """The world readings beside the defaults (``worlds.csv`` and the report's lines): which of them
+    reproduces the paper's untrained level (36.2, 36.4) and its "about half" self-transitions."""
+    table = world_table(worlds, graph, top)
+
+    def cells(iv, scale=1.0):
+        return ["" if iv is None else f"{scale * x:.4g}" for x in (iv or (None, None, None))] if iv else ["", "", ""]
+
+    io.write_csv(out / "worlds.csv", WORLD_COLUMNS,
+                 ([t["world"], t["seeds"], *cells(t["random"]), *cells(t["minus_defaults"]), *cells(t["self_share"]),
+                   *t["claims"]] for t in table))
+
+    def fmt(iv, pct=False, sign=False):
+        if iv is None:
+            return ""
+        k, f = (100, ".0f") if pct else (1, "+.1f" if sign else ".1f")
+        return f"{k * iv[0]:{f}} [{k * iv[1]:{f}}, {k * iv[2]:{f}}]" + (" %" if pct else "")
+
+    lo, hi = ABOUT_HALF
+    lines = ["", "## The two gaps: readings of the world", "",
+             "The paper's untrained navigators needed 36.2 (graph) and 36.4 (TD) moves, about a random policy's; "
+             '"self transitions occur in about half of the sample transitions". Each world reading below is the default '
+             "reading (state, lambda 0, softmax) in a world that differs in one thing: `body`, the robot is on the "
+             "platform when any part of its footprint is over it (`platform.detection`); `half-move`, a move is "
+             "recorded as three transitions, the turn and each half of the drive (`graph.record`; "
+             f"experiments/recording.py). Self-transitions: the share in the graph's training data at {top:,} "
+             f'samples; "about half" read as {100 * lo:.0f}-{100 * hi:.0f} %. 95 % t-intervals over the seeds; '
+             "the random level's difference to the defaults is paired by seed.", "",
+             "| world | seeds | random policy | - defaults (paired) | self-transitions | claim 1 | claim 2 | claim 3 |",
+             "|---|---|---|---|---|---|---|---|"]
+    for t in table:
+        lines.append(f"| {t['world']} | {t['seeds']} | {fmt(t['random'])} | {fmt(t['minus_defaults'], sign=True)} | "
+                     f"{fmt(t['self_share'], pct=True)} | " + " | ".join(f"**{SHORT[c]}**" for c in t["claims"]) + " |")
+    level = [t["world"] for t in table if t["random"][1] <= PAPER_RANDOM_LIKE <= t["random"][2]]
+    half = [t["world"] for t in table if t["self_share"] and lo <= t["self_share"][0] <= hi]
+    lines += ["", f"- The paper's level ({PAPER_RANDOM_LIKE:g}, the mean of 36.2 and 36.4) lies in the random policy's "
+              "interval under: " + (", ".join(f"**{w}**" for w in level) if level else "none of these readings") + ".",
+              '- "About half" self-transitions under: ' + (", ".join(f"**{w}**" for w in half) if half else
+                                                             "none of these readings") + "."]
+    return lines
 
 
 FACTORS = (("graph", "the graph's normalisation"), ("lambda", "TD's lambda"), ("test_policy", "TD's test policy"))

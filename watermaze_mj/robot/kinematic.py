@@ -59,7 +59,7 @@ class KinematicMoves:
         self.beyond = math.radians(mc.avoid_beyond)
         self.ray_angles = np.array(cfg.rangefinder.angles())
         self.forward = np.abs(self.ray_angles) <= math.pi / 2 + 1e-9
-        self.platform = (cfg.platform.x, cfg.platform.y, cfg.platform.radius)
+        self.platform = (cfg.platform.x, cfg.platform.y, cfg.platform.reach)
         W, D = cfg.room.width, cfg.room.depth
         # planes: (axis 0 = x / 1 = y, position, spans along the other axis or None for the whole wall)
         t = cfg.panels.thickness

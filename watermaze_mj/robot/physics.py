@@ -126,7 +126,7 @@ class WheelRobot:
         fwd = np.flatnonzero(np.abs(self.ray_angles) <= math.pi / 2 + 1e-9)
         self._fwd = slice(int(fwd[0]), int(fwd[-1]) + 1)  # the forward half of the fan, contiguous
         self.platform_xy = (cfg.platform.x, cfg.platform.y)
-        self.platform_r2 = cfg.platform.radius**2
+        self.platform_r2 = cfg.platform.reach**2
         self._max_steps = int(math.ceil(mc.max_move_time / mc.timestep))
         self.rest_height = 0.0
         # event-driven control: the forward half of the fan as a view, the control period, the longest block
@@ -519,7 +519,7 @@ class PhysicsLocomotion:
 
     def _platform_sensor(self, data: mujoco.MjData) -> bool:
         xy = data.sensor("platform_pos").data[:2]
-        return bool(math.hypot(xy[0], xy[1]) <= self.cfg.platform.radius)
+        return bool(math.hypot(xy[0], xy[1]) <= self.cfg.platform.reach)
 
     def _check_stable(self, robot: int) -> None:
         """MuJoCo counts instabilities in ``data.warning``; a move that caused one is an error."""
