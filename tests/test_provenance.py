@@ -79,15 +79,18 @@ def _history_available() -> bool:
 
 
 def test_every_committed_result_names_a_clean_commit_of_the_history():
-    """Each docs/results folder with a run.json: its commit is an ancestor of HEAD and its tree was
-    clean (the earlier folders, which predate the record: their commit, and docs/results.md's label)."""
+    """Each docs/results folder has a record (run.json, or table1.json for `watermaze table1`): its
+    commit is an ancestor of HEAD and its tree was clean (the earlier folders, which predate the record
+    of the tree: their commit, and docs/results.md's label)."""
     if not _history_available():
         pytest.skip("no full git history here (an sdist or a shallow clone): the commits cannot be looked up")
-    runs = sorted((ROOT / "docs" / "results").glob("*/run.json"))
-    assert len(runs) >= 8
+    folders = sorted(p for p in (ROOT / "docs" / "results").iterdir() if p.is_dir())
+    assert len(folders) >= 8
     text = (ROOT / "docs" / "results.md").read_text()
-    for path in runs:
-        name, run = path.parent.name, json.loads(path.read_text())
+    for folder in folders:
+        path = next((folder / n for n in ("run.json", "table1.json") if (folder / n).exists()), None)
+        assert path is not None, f"{folder.name}: no run.json (or table1.json): what made it is not recorded"
+        name, run = folder.name, json.loads(path.read_text())
         sha = run.get("commit")
         assert sha and len(sha) == 40, f"{name}: run.json names no commit ({sha!r})"
         assert subprocess.run(["git", "merge-base", "--is-ancestor", sha, "HEAD"], cwd=ROOT).returncode == 0, \

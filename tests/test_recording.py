@@ -76,3 +76,18 @@ def test_a_half_move_collection_is_the_move_collection_in_three_parts(cfg, som):
     assert not (half.next_nodes[0::3] == GOAL).any() and not (half.next_nodes[1::3] == GOAL).any()
     stay = lambda t: float((t.nodes == t.next_nodes).mean())  # noqa: E731
     assert stay(half) > stay(moves)  # a turn in place or half a drive stays in its node more often
+
+
+def test_table_i_counts_the_half_moves_of_its_walk_and_records_the_reading(cfg, som):
+    from watermaze_mj.experiments.coverage import walk_vectors
+    from watermaze_mj.pipelines.table1 import Table1Settings, inputs
+
+    half = cfg.replace(graph={"record": "half-move"})
+    before, after = walk_vectors(cfg, "analytic", 0, moves=200)
+    hb, ha = walk_vectors(half, "analytic", 0, moves=200)
+    assert len(hb) == len(ha) == 3 * len(before)
+    assert np.array_equal(hb[::3], before) and np.array_equal(ha[2::3], after)  # a move's ends are its parts' ends
+    stay = lambda b, a: float((som.winner(b) == som.winner(a)).mean())  # noqa: E731
+    assert stay(hb, ha) > stay(before, after)
+    st = Table1Settings(vectors=1000, sizes=((4, 4),), train=500, seed=0, camera="analytic")
+    assert "record" not in inputs(cfg, st) and inputs(half, st)["record"] == "half-move"  # no reuse across readings

@@ -24,7 +24,7 @@ from pathlib import Path
 from perception.sofm import FORMAT_VERSION as SOFM_VERSION
 
 from .. import io
-from ..config import Config
+from ..config import Config, to_dict
 from ..errors import warn
 from ..analysis.coverage import falls_with_size, table1_rows
 from ..experiments.coverage import WALK_MOVES, cached_samples, walk_vectors
@@ -32,6 +32,7 @@ from ..experiments.maps import train_maps
 from ..experiments.sampling import FORMAT_VERSION as SAMPLES_VERSION
 from ..fingerprint import digest, first_difference, world
 from ..reports.sofm_figures import table1_figures
+from ..reports.report import provenance, tree_state
 from ..reports.table1 import table1_markdown, write_table1
 
 RECORD = "table1.json"
@@ -86,10 +87,13 @@ class Table1:
 def inputs(cfg: Config, st: Table1Settings) -> dict:
     """Everything that makes a Table I: the config sections it reads (the world: poses, vectors, the
     walk; ``sofm`` does not enter, ``train`` says how many vectors each map trains on), the settings,
-    the walk's length and the formats of the files it reads and of the code that makes them."""
+    the walk's length and how it is recorded (``graph.record``, where it is not the default), and the
+    formats of the files it reads and of the code that makes them."""
+    recording = {"record": cfg.graph.record} if "record" in to_dict(cfg)["graph"] else {}
     return json.loads(json.dumps({
         "config": world(cfg), "settings": {**_settings(st), "poses_seed": st.pose_seed},
-        "walk_moves": st.walk_moves, "formats": {"table1": VERSION, "samples": SAMPLES_VERSION, "sofm": SOFM_VERSION}}))
+        "walk_moves": st.walk_moves, **recording,
+        "formats": {"table1": VERSION, "samples": SAMPLES_VERSION, "sofm": SOFM_VERSION}}))
 
 
 def _settings(st: Table1Settings) -> dict:
@@ -105,6 +109,7 @@ def make_table1(cfg: Config, st: Table1Settings, out: Path, cache: Path | None =
     ``out / table1.json`` when its :func:`inputs` match."""
     out = Path(out)
     want = inputs(cfg, st)
+    tree = tree_state(out)
     if reuse:
         kept = _reusable(out, want)
         if kept is not None:
@@ -126,7 +131,7 @@ def make_table1(cfg: Config, st: Table1Settings, out: Path, cache: Path | None =
                               st.max_arrows, st.seed)
     clock.append(time.perf_counter())
     io.write_json(out / RECORD, {"format": FORMAT, "version": VERSION, "fingerprint": digest(want), "inputs": want,
-                                 "rows": rows})
+                                 "rows": rows, **provenance(tree, out)})
     seconds = {k: b - a for k, a, b in zip(("vectors", "training", "coverage", "figures"), clock, clock[1:])}
     return Table1(rows, tuple(written), False, path, seconds)
 
