@@ -56,3 +56,10 @@ def test_the_seeds_for_80_percent_power():
     sims = rng.normal(0.2, 1.5, (4000, n))
     shown = np.mean([st.equivalence_p(row, 1.0) < 0.05 for row in sims])
     assert shown == pytest.approx(0.8, abs=0.04)
+
+
+def test_p_values_are_written_to_three_decimals_and_small_ones_as_a_bound():
+    from watermaze_mj.reports.intervals import format_p
+
+    assert [format_p(p) for p in (0.9871, 0.05, 0.0012, 0.00099, 0.0)] == ["0.987", "0.050", "0.001", "< 0.001",
+                                                                          "< 0.001"]

@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import io
 from .. import methods as registry
-from .intervals import ALPHA, difference_p, equivalence_p, holm, seeds_for_power, t_half_width
+from .intervals import ALPHA, difference_p, equivalence_p, format_p, holm, seeds_for_power, t_half_width
 
 PAPER_UNTRAINED = {"graph": 36.2, "td": 36.4}
 PAPER_RANDOM_LIKE = 36.3
@@ -98,7 +98,7 @@ def mdp_check(points: dict[tuple[str, int], Point], rows: list[dict]) -> list[tu
         if len(d) >= 2:
             p = difference_p(d)
             above, worse = d.mean() > 0, d.mean() > 0 and p < ALPHA
-            ev = f"mdp - {name}: {paired(rows, ('mdp', s), (name, s)).text()}, p {p:.3f}"
+            ev = f"mdp - {name}: {paired(rows, ('mdp', s), (name, s)).text()}, p {format_p(p)}"
         else:
             above, worse = pt.mean > best.mean, pt.low > best.high
             ev = f"mdp {_fmt(pt)}, best: {name} {_fmt(best)} (one seed: per-episode intervals)"
@@ -393,11 +393,11 @@ def _comparisons(rows: list[dict], points: dict, pairs: list[tuple[tuple[str, in
             c["verdict"] = ("held" if c["p_equivalence_holm"] < ALPHA else
                             "not held" if different else "not distinguishable")
             c["seeds_for_power"] = seeds_for_power("equivalence", c["mean"], c["sd"], EQUIVALENCE_MARGIN)
-            test = f"TOST p {c['p_equivalence']:.3f} (Holm {c['p_equivalence_holm']:.3f})"
+            test = f"TOST p {format_p(c['p_equivalence'])} (Holm {format_p(c['p_equivalence_holm'])})"
         else:
             c["verdict"] = ("not distinguishable" if not different else "held" if c["mean"] < 0 else "not held")
             c["seeds_for_power"] = seeds_for_power("difference", c["mean"], c["sd"])
-            test = f"p {c['p_difference']:.3f} (Holm {c['p_difference_holm']:.3f})"
+            test = f"p {format_p(c['p_difference'])} (Holm {format_p(c['p_difference_holm'])})"
         c["evidence"] = (f"{c['a']} - {c['b']}: {c['mean']:+.1f} [{c['low']:+.1f}, {c['high']:+.1f}] "
                          f"({c['seeds']} seeds), {test}")
     return out

@@ -130,3 +130,8 @@ def seeds_for_power(kind: str, effect: float, sd: float, margin: float | None = 
         mid = (lo + hi) // 2
         lo, hi = (lo, mid) if reach(mid) >= power else (mid, hi)
     return hi
+
+
+def format_p(p: float) -> str:
+    """A p-value as the reports write it: three decimals, "< 0.001" below that."""
+    return "< 0.001" if p < 0.001 else f"{p:.3f}"

@@ -11,6 +11,7 @@ from pathlib import Path
 from .. import io
 from .. import methods as registry
 from ..analysis.metrics import STRATEGIES
+from .intervals import format_p
 from .fig6 import CLAIM_RULES, EQUIVALENCE_MARGIN, MDP_TARGETS, PAPER_RANDOM_LIKE, Claim, Point, hybrid_check, mdp_check, paired, strategy_shares
 
 PACKAGES = ("mujoco", "numpy", "scipy", "opencv-python-headless", "networkx", "matplotlib", "imageio",
@@ -156,7 +157,7 @@ def comparison_table(claim_list: list[Claim]) -> list[str]:
         test = f"TOST +-{EQUIVALENCE_MARGIN:g}" if like else "paired t"
         power = "none" if c["seeds_for_power"] is None else str(c["seeds_for_power"])
         lines.append(f"| {k + 1} | {c['size']:,} | {c['a']} - {c['b']} | {c['mean']:+.1f} [{c['low']:+.1f}, "
-                     f"{c['high']:+.1f}] ({c['seeds']} seeds) | {test} | {p:.3f} | {ph:.3f} | {c['verdict']} | {power} |")
+                     f"{c['high']:+.1f}] ({c['seeds']} seeds) | {test} | {format_p(p)} | {format_p(ph)} | {c['verdict']} | {power} |")
     return lines
 
 

@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from .. import io
-from .fig6 import (COMPARISON_COLUMNS, PAPER_RANDOM_LIKE, Claim, Point, SizeAxis, comparison_rows, draw_line,
+from .fig6 import (COMPARISON_COLUMNS, EQUIVALENCE_MARGIN, PAPER_RANDOM_LIKE, Claim, Point, SizeAxis, comparison_rows, draw_line,
                    paired)
-from .intervals import t_half_width
+from .intervals import ALPHA, equivalence_p, format_p, t_half_width
 
 SHORT = {"held": "held", "not held": "NOT held", "not distinguishable": "n.d.", "not measured": "-"}
 
@@ -112,11 +112,12 @@ def write_sensitivity_report(out: Path, table: list[dict], rows: list[dict], poi
     return io.write_text(out / "report.md", "\n".join(lines) + "\n")
 
 
-ABOUT_HALF = (0.40, 0.60)
-"""The paper's "self transitions occur in about half of the sample transitions", read as a share in this range."""
+ABOUT_HALF = (0.5, 0.1)
+"""The paper's "self transitions occur in about half of the sample transitions", read as a share within
+0.1 of 0.5 (equivalence by two one-sided t-tests over the seeds, as "like random" is judged)."""
 WORLD_COLUMNS = ("world", "seeds", "random", "random_low", "random_high", "random_minus_defaults",
                  "random_minus_defaults_low", "random_minus_defaults_high", "self_share", "self_share_low",
-                 "self_share_high", "claim_1", "claim_2", "claim_3")
+                 "self_share_high", "p_paper_level", "p_about_half", "claim_1", "claim_2", "claim_3")
 
 
 def _per_seed(rows: list[dict], method: str, size: int, value) -> dict[int, float]:
@@ -142,24 +143,36 @@ def world_table(worlds: dict, graph: str, top: int) -> list[dict]:
         level = _per_seed(w["rows"], "random", 0, lambda r: r["mean_moves"])
         share = _per_seed(w["rows"], graph, top, lambda r: r.get("diagnostics", {}).get("training_self_share"))
         both = sorted(set(level) & set(base))
+        mid, margin = ABOUT_HALF
         out.append({"world": name, "seeds": len(level), "random": _interval(level.values()),
                     "minus_defaults": _interval(level[s] - base[s] for s in both) if name != "defaults" else None,
                     "self_share": _interval(share.values()) if share else None,
+                    "p_level": _tost([v - PAPER_RANDOM_LIKE for v in level.values()], EQUIVALENCE_MARGIN),
+                    "p_half": _tost([v - mid for v in share.values()], margin),
                     "claims": [c["held"] for c in w["claims"]]})
     return out
 
 
+def _tost(d: list[float], margin: float) -> float | None:
+    """The p-value of equivalence within +-``margin`` of the per-seed values ``d`` (None under 2 seeds)."""
+    return equivalence_p(np.asarray(d, np.float64), margin) if len(d) >= 2 else None
+
+
 def world_section(out: Path, worlds: dict, graph: str, top: int) -> list[str]:
     """The world readings beside the defaults (``worlds.csv`` and the report's lines): which of them
-    reproduces the paper's untrained level (36.2, 36.4) and its "about half" self-transitions."""
+    reproduces the paper's untrained level (36.2, 36.4: the random policy within +-1 move of their mean,
+    TOST over the seeds) and its "about half" self-transitions (:data:`ABOUT_HALF`)."""
     table = world_table(worlds, graph, top)
 
     def cells(iv, scale=1.0):
         return ["" if iv is None else f"{scale * x:.4g}" for x in (iv or (None, None, None))] if iv else ["", "", ""]
 
+    def p(v):
+        return "" if v is None else f"{v:.4g}"
+
     io.write_csv(out / "worlds.csv", WORLD_COLUMNS,
                  ([t["world"], t["seeds"], *cells(t["random"]), *cells(t["minus_defaults"]), *cells(t["self_share"]),
-                   *t["claims"]] for t in table))
+                   p(t["p_level"]), p(t["p_half"]), *t["claims"]] for t in table))
 
     def fmt(iv, pct=False, sign=False):
         if iv is None:
@@ -167,7 +180,7 @@ def world_section(out: Path, worlds: dict, graph: str, top: int) -> list[str]:
         k, f = (100, ".0f") if pct else (1, "+.1f" if sign else ".1f")
         return f"{k * iv[0]:{f}} [{k * iv[1]:{f}}, {k * iv[2]:{f}}]" + (" %" if pct else "")
 
-    lo, hi = ABOUT_HALF
+    mid, margin = ABOUT_HALF
     lines = ["", "## The two gaps: readings of the world", "",
              "The paper's untrained navigators needed 36.2 (graph) and 36.4 (TD) moves, about a random policy's; "
              '"self transitions occur in about half of the sample transitions". Each world reading below is the default '
@@ -175,19 +188,23 @@ def world_section(out: Path, worlds: dict, graph: str, top: int) -> list[str]:
              "platform when any part of its footprint is over it (`platform.detection`); `half-move`, a move is "
              "recorded as three transitions, the turn and each half of the drive (`graph.record`; "
              f"experiments/recording.py). Self-transitions: the share in the graph's training data at {top:,} "
-             f'samples; "about half" read as {100 * lo:.0f}-{100 * hi:.0f} %. 95 % t-intervals over the seeds; '
-             "the random level's difference to the defaults is paired by seed.", "",
+             f'samples. The paper\'s level reproduced: the random policy within +-{EQUIVALENCE_MARGIN:g} move of '
+             f"{PAPER_RANDOM_LIKE:g} (the mean of 36.2 and 36.4), by two one-sided t-tests over the seeds (p < "
+             f'0.05); "about half": the share within {100 * margin:.0f} points of {100 * mid:.0f} %, the same way. '
+             "95 % t-intervals over the seeds; the random level's difference to the defaults is paired by seed.", "",
              "| world | seeds | random policy | - defaults (paired) | self-transitions | claim 1 | claim 2 | claim 3 |",
              "|---|---|---|---|---|---|---|---|"]
     for t in table:
         lines.append(f"| {t['world']} | {t['seeds']} | {fmt(t['random'])} | {fmt(t['minus_defaults'], sign=True)} | "
                      f"{fmt(t['self_share'], pct=True)} | " + " | ".join(f"**{SHORT[c]}**" for c in t["claims"]) + " |")
-    level = [t["world"] for t in table if t["random"][1] <= PAPER_RANDOM_LIKE <= t["random"][2]]
-    half = [t["world"] for t in table if t["self_share"] and lo <= t["self_share"][0] <= hi]
-    lines += ["", f"- The paper's level ({PAPER_RANDOM_LIKE:g}, the mean of 36.2 and 36.4) lies in the random policy's "
-              "interval under: " + (", ".join(f"**{w}**" for w in level) if level else "none of these readings") + ".",
-              '- "About half" self-transitions under: ' + (", ".join(f"**{w}**" for w in half) if half else
-                                                             "none of these readings") + "."]
+    def named(key, value):
+        hits = [f"**{t['world']}** ({value(t)}, p {format_p(t[key])})" for t in table if t[key] is not None and t[key] < ALPHA]
+        return ", ".join(hits) if hits else "none of these readings"
+
+    lines += ["", "- The paper's untrained level is reproduced under: "
+              + named("p_level", lambda t: f"{t['random'][0]:.1f} moves") + ".",
+              '- "About half" self-transitions under: '
+              + named("p_half", lambda t: f"{100 * t['self_share'][0]:.0f} %") + "."]
     return lines
 
 
