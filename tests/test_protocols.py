@@ -8,8 +8,10 @@ import pytest
 from watermaze_mj import Config
 from watermaze_mj.cli import main
 from watermaze_mj.maze import FAST as FAST_PATH
-from watermaze_mj.experiments.protocols import probe_starts, reacquisition
+from watermaze_mj.experiments.protocols import (PROTOCOLS, RELEASE_DISTANCE, probe_starts, reacquisition,
+                                                release_order, release_points)
 from watermaze_mj.pipelines.protocols import ProtocolSettings, run_protocol
+from watermaze_mj.reports.protocols import criterion_day
 
 CFG = Config.default().replace(sofm={"rows": 6, "cols": 6, "train_samples": 600}, graph={"walk_block": 100})
 TINY = ProtocolSettings(train=400, baseline=4, after=8, window=3, probe_moves=12, days=2, trials=2)
@@ -32,8 +34,63 @@ def test_probe_starts_are_wall_middles_facing_the_centre():
     assert s["N"][2] == pytest.approx(-math.pi / 2) and s["W"][2] == pytest.approx(0.0)
 
 
+def test_release_points_are_wall_middles_a_metre_out_facing_the_wall():
+    p = release_points(Config.default())
+    assert RELEASE_DISTANCE == 1.0
+    assert p["N"] == pytest.approx((5.0, 7.0, math.pi / 2)) and p["S"] == pytest.approx((5.0, 1.0, -math.pi / 2))
+    assert p["E"] == pytest.approx((9.0, 4.0, 0.0)) and p["W"] == pytest.approx((1.0, 4.0, math.pi))
+
+
+def test_the_release_order_is_shuffled_each_day_from_the_seed():
+    cfg = Config.default()
+    days = release_order(cfg, 3, days=8, trials=4)
+    assert all(sorted(d) == ["E", "N", "S", "W"] for d in days)  # each point once a day
+    assert len({tuple(d) for d in days}) > 1  # not one fixed order
+    assert days == release_order(cfg, 3, days=8, trials=4) and days != release_order(cfg, 4, days=8, trials=4)
+    six = release_order(cfg, 3, days=2, trials=6)
+    assert all(sorted(d[:4]) == ["E", "N", "S", "W"] and len(set(d[4:])) == 2 for d in six)  # a second round begun
+    assert release_order(cfg, 3, days=8, trials=4)[:2] == release_order(cfg, 3, days=2, trials=4)
+
+
+def test_criterion_is_the_first_day_within_twice_the_floor():
+    assert criterion_day([40.0, 25.0, 19.9, 12.0], floor=10.0) == 3
+    assert criterion_day([40.0, 25.0], floor=10.0) is None
+    assert criterion_day([20.0], floor=10.0) == 1
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["reversal", "probe", "dmp"])
+def test_acquisition_starts_naive_whatever_train_says(tmp_path):
+    """Naive robots: --train plays no part; every navigator makes every trial from the day's release
+    points."""
+    st = ProtocolSettings(train=400, days=2, trials=4)
+    a = run_protocol(CFG, "acquisition", tmp_path / "a", seeds=1, settings=st, **{**FAST, "workers": 1})
+    b = run_protocol(CFG, "acquisition", tmp_path / "b", seeds=1, settings=ProtocolSettings(train=0, days=2, trials=4),
+                     **{**FAST, "workers": 1})
+    assert json.dumps(a["summary"]) == json.dumps(b["summary"])
+    recs = json.loads((tmp_path / "a" / "seed-0" / "acquisition.json").read_text())["records"]
+    assert [r["navigator"] for r in recs][::8] == ["graph", "td", "mdp", "random", "oracle"]
+    order = release_order(CFG, 0, days=2, trials=4)
+    for r in recs:
+        assert r["release"] == order[r["day"] - 1][r["trial"] - 1] and r["index"] == (r["day"] - 1) * 4 + r["trial"]
+        assert 1 <= r["moves"] <= 50 and isinstance(r["strategy"], str)
+    report = (tmp_path / "a" / "report.md").read_text()
+    assert "first day at criterion" in report and "Krichmar" in report
+
+
+def test_a_method_built_from_a_training_run_is_refused_for_naive_robots(tmp_path, capsys):
+    from watermaze_mj.errors import InputError
+
+    assert main(["experiment", "acquisition", "--methods", "mdp,hybrid", "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "method 'hybrid' learns 'td'" in err[0]
+    assert not (tmp_path / "run").exists()  # refused before anything was made
+    with pytest.raises(InputError, match="method 'hybrid' learns 'td'"):  # and from Python, before any work
+        run_protocol(CFG, "acquisition", tmp_path / "api", seeds=1,
+                     settings=ProtocolSettings(days=1, trials=2, methods=("hybrid",)), **{**FAST, "workers": 1})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", PROTOCOLS)
 def test_each_protocol_runs_and_repeats_exactly(tmp_path, name):
     """Two seeds, twice: the same results. The reversal's first run has a worker process per seed (the
     task goes through the pool); the others run in this process."""

@@ -545,16 +545,18 @@ def _episodes(doc: str, low: int = 1, why: str = "") -> Spec:
 
 @dataclass(frozen=True)
 class ProtocolSettings:
-    """``watermaze experiment reversal|probe|dmp``: ``[protocol]`` (pipelines/protocols.py)."""
+    """``watermaze experiment reversal|probe|dmp|acquisition``: ``[protocol]`` (pipelines/protocols.py)."""
 
-    train: Annotated[int, _episodes("graph transitions and TD training moves before the protocol", 0)] = 30_000
+    train: Annotated[int, _episodes("graph transitions and TD training moves before the protocol (not for "
+                                    "acquisition: naive robots)", 0)] = 30_000
     baseline: Annotated[int, _episodes("reversal: learning-on episodes at the first platform")] = 50
     after: Annotated[int, _episodes("reversal: episodes after the move")] = 1000
     window: Annotated[int, _episodes("reversal: episodes averaged for the re-acquisition test")] = 10
     criterion: Annotated[float, Spec("reversal: re-acquired within this factor of the pre-move mean", ge=1)] = 1.2
     probe_moves: Annotated[int, _episodes("probe: moves per trial")] = 50
-    days: Annotated[int, _episodes("dmp: days (a new platform each)")] = 8
-    trials: Annotated[int, _episodes("dmp: trials per day", 2, "savings compare the first and the last")] = 4
+    days: Annotated[int, _episodes("dmp: days (a new platform each); acquisition: days")] = 8
+    trials: Annotated[int, _episodes("dmp, acquisition: trials per day", 2,
+                                     "savings compare the first and the last")] = 4
     methods: Annotated[tuple[str, ...], Spec("registered methods run beside the protocol's own navigators, "
                                              "each after train samples (watermaze_mj/methods.py)")] = ()
 

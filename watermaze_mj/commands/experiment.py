@@ -1,4 +1,4 @@
-"""Studies beyond the paper: `watermaze experiment reversal|probe|dmp|sensitivity`."""
+"""Studies beyond the paper: `watermaze experiment reversal|probe|dmp|acquisition|sensitivity`."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..config import ConfigError, Grid, ProtocolSettings
 from ..maze import CAMERAS, FAST, SIMS, Backends
-from ..pipelines.protocols import PROTOCOLS, run_protocol
+from ..pipelines.protocols import NAIVE, PROTOCOLS, check_naive_methods, run_protocol
 from ..pipelines.sensitivity import run_sensitivity
 from .reproduce import methods_arg
 from . import CAMERA_HELP, SIM_HELP, UsageError, finite, load_cfg, nonneg_int, out_dir, pos_int
@@ -31,8 +31,8 @@ def sizes_arg(text: str) -> tuple[int, ...]:
 def _configure(p: argparse.ArgumentParser) -> None:
     d = ProtocolSettings()
     p.add_argument("name", choices=STUDIES, metavar="NAME",
-                   help="reversal, probe or dmp (protocols), or sensitivity (which readings of the paper decide "
-                        "graph vs TD)")
+                   help="reversal, probe, dmp or acquisition (protocols; acquisition: naive robots learning from "
+                        "their own trials), or sensitivity (which readings of the paper decide graph vs TD)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="results folder; a rerun resumes")
     p.add_argument("--seeds", type=pos_int, default=None, metavar="K",
                    help="seeds --seed .. --seed + K - 1 (default 5; sensitivity 10)")
@@ -51,8 +51,10 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--criterion", type=finite, default=None, metavar="X",
                    help=f"reversal: re-acquired within X times the pre-move mean (default {d.criterion})")
     p.add_argument("--probe-moves", type=pos_int, default=None, metavar="M", help="probe: moves per trial")
-    p.add_argument("--days", type=pos_int, default=None, metavar="D", help="dmp: days (a new platform each)")
-    p.add_argument("--trials", type=pos_int, default=None, metavar="T", help="dmp: trials per day (>= 2)")
+    p.add_argument("--days", type=pos_int, default=None, metavar="D",
+                   help="dmp: days (a new platform each); acquisition: days (default 8)")
+    p.add_argument("--trials", type=pos_int, default=None, metavar="T",
+                   help="dmp, acquisition: trials per day (>= 2; default 4)")
     p.add_argument("--methods", type=methods_arg, default=None, metavar="LIST",
                    help="registered methods (or module:Class, docs/extending.md) to run beside the protocol's own "
                         "navigators, each after --train samples; sensitivity: beside the readings, at every size")
@@ -86,6 +88,8 @@ def cmd_experiment(args) -> None:
         if name not in flags:
             raise
         raise UsageError(f"--{name.replace('_', '-')} {exc.problem}") from None
+    if args.name in NAIVE:
+        check_naive_methods(st.methods)  # before the folder is made
     out = out_dir(args.out)
     t0 = time.perf_counter()
     run_protocol(cfg, args.name, out, seeds=args.seeds or 5, seed=args.seed, backends=_backends(args, Backends()),
@@ -100,7 +104,7 @@ PROTOCOL_FLAGS = ("train", "baseline", "after", "window", "criterion", "probe_mo
 def _sensitivity(args) -> None:
     for flag in PROTOCOL_FLAGS:
         if getattr(args, flag) is not None:
-            raise UsageError(f"--{flag.replace('_', '-')} is a setting of the protocols (reversal, probe, dmp), "
+            raise UsageError(f"--{flag.replace('_', '-')} is a setting of the protocols (reversal, probe, dmp, acquisition), "
                              "not of sensitivity")
     cfg = load_cfg(args)
     flags = {f: getattr(args, f) for f in ("sizes", "episodes", "methods") if getattr(args, f) is not None}

@@ -30,9 +30,22 @@ Then, with the platform of the config at first:
     the platform moves to a new place (uniform, at least 1.5 m from the walls
     and 2 m from the day before), learning on. Savings: trial 1 minus trial
     ``trials`` moves, per day.
+``acquisition``
+    naive robots, as a rat in its first water maze: the seed's SOFM is trained
+    first (as the paper's is, from random poses) and every navigator's memory
+    starts empty (``--train`` plays no part): the graph and the mdp navigator
+    counting their own trials, TD learning from its own, the random policy,
+    and the oracle (the floor). ``days`` days of ``trials`` trials (default 8
+    x 4), learning on between and during trials as each navigator defines, at
+    the config's platform; trial ``t`` of a day starts at a release point: the
+    middle of the N, E, S or W wall, :data:`RELEASE_DISTANCE` from it, facing
+    it, the four in an order shuffled afresh each day (as labs do; more than
+    four trials a day take further shuffled rounds). Per trial: moves, path
+    length, simulated seconds and the search strategy (the ``pathfinder``
+    rules, analysis/pathfinder.py).
 
 Seeds of the protocols: key ``(PROTOCOL, p, ...)`` of ``watermaze_mj/seeds.py``
-(``p`` = 0 reversal, 1 probe, 2 dmp); every navigator of a seed meets the same
+(``p`` = 0 reversal, 1 probe, 2 dmp, 3 acquisition: its ``PLACES`` stream orders the release points); every navigator of a seed meets the same
 starts. The navigators of one phase are independent, so they run in lock step
 on the robots of one maze (``experiments/runner.py``), each on its own streams.
 """
@@ -43,33 +56,41 @@ import json
 import math
 
 import numpy as np
-from navigation import GraphNavigator, RandomNavigator
+from navigation import GraphNavigator, MDPNavigator, RandomNavigator
 
 from .. import methods as registry
 from .. import seeds
 from ..analysis.metrics import episode_metrics
 from ..config import Config, ProtocolSettings, to_dict
+from ..errors import InputError
 from ..maze import Backends, BatchedMaze
 from ..task import Task, random_start
 from .maps import train_sofm
 from .navigators import Sources, fresh, navigator
 from .rl import train_rl
 from .runner import EpisodeSpec, Job, run
-from .training import collect_transitions, graph_of, robots_for, td_navigator, train_td
+from .training import collect_transitions, graph_of, oracle_navigator, robots_for, td_navigator, train_td
 
-PROTOCOLS = ("reversal", "probe", "dmp")
+PROTOCOLS = ("reversal", "probe", "dmp", "acquisition")
 """The protocols, in the order of their seed key ``p`` (module docstring)."""
+NAIVE = ("acquisition",)
+"""The protocols whose navigators start with no memory (``--train`` plays no part)."""
+RELEASE_DISTANCE = 1.0
+"""Acquisition: how far from its wall a release point is (m; the standard protocol's "facing the wall,
+close to it", kept out of the avoidance zone and the starts' wall margin)."""
 
 
 def protocol_episodes(name: str, cfg: Config, st: ProtocolSettings, seed: int, backends: Backends) -> tuple[dict, dict]:
     """One seed of protocol ``name``: (the result that ``seed-S/NAME.json`` records, per navigator and
     episode; ``{slug: [Episode]}``, the episodes of each navigator and phase, one trajectory CSV each)."""
-    som, graph, td, tr = _prepare(cfg, seed, backends, st.train)
-    added = _added(cfg, st, seed, backends, som, tr, td)
+    naive = name in NAIVE
+    som, graph, td, tr = _prepare(cfg, seed, backends, 0 if naive else st.train)
+    added = _naive_added(st, som, seed) if naive else _added(cfg, st, seed, backends, som, tr, td)
     graph.update = "episode"  # a learning graph plans on a fixed map during a trial
     runner = _Runner(cfg, som, backends, seed, PROTOCOLS.index(name))
     try:
-        return {"reversal": _reversal, "probe": _probe, "dmp": _dmp}[name](cfg, st, runner, graph, td, added)
+        return {"reversal": _reversal, "probe": _probe, "dmp": _dmp, "acquisition": _acquisition}[name](
+            cfg, st, runner, graph, td, added)
     finally:
         runner.close()
 
@@ -98,6 +119,25 @@ def _added(cfg: Config, st: ProtocolSettings, seed: int, backends: Backends, som
                                                    navigator=fresh(m, som, seed))[st.train]
         out[m.name] = navigator(m, cfg, som, seed, st.train, Sources.in_memory(tr, trained))
     return out
+
+
+def check_naive_methods(methods) -> None:
+    """A protocol of naive robots runs each added method as a new navigator of its class; methods built
+    from others' products (the hybrid, of TD's run and the transitions) or trained by Stable-Baselines3
+    have none: a one-line error naming the first."""
+    for ref in methods:
+        m = registry.get(ref)
+        if m.learns in ("td", "sb3"):
+            raise InputError(f"method {m.name!r} learns {m.learns!r} (it is built from a training run, not from "
+                             "its own trials); a protocol of naive robots takes methods that learn from "
+                             "'nothing', 'transitions' or 'episodes'")
+
+
+def _naive_added(st: ProtocolSettings, som, seed: int) -> dict:
+    """The navigators of ``st.methods`` with no memory, for a protocol of naive robots: each a new one of
+    its class (experiments/navigators.py ``fresh``)."""
+    check_naive_methods(st.methods)
+    return {registry.get(ref).name: fresh(registry.get(ref), som, seed) for ref in st.methods}
 
 
 class _Runner:
@@ -228,6 +268,55 @@ def _dmp(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td, added: dict
     order = {name: k for k, name in enumerate(navs)}
     records.sort(key=lambda r: order[r["navigator"]])  # navigator by navigator, as the CSV lists them
     return {"records": records, "places": places}, episodes
+
+
+def release_points(cfg: Config) -> dict[str, tuple[float, float, float]]:
+    """The four release points: each wall's middle, :data:`RELEASE_DISTANCE` from it, facing it."""
+    W, D, r = cfg.room.width, cfg.room.depth, RELEASE_DISTANCE
+    return {"N": (W / 2, D - r, math.pi / 2), "E": (W - r, D / 2, 0.0), "S": (W / 2, r, -math.pi / 2),
+            "W": (r, D / 2, math.pi)}
+
+
+def release_order(cfg: Config, seed: int, days: int, trials: int) -> list[list[str]]:
+    """Per day, the release point of each trial: the four in an order shuffled afresh each day (further
+    shuffled rounds where a day has more than four trials), from the seed's acquisition ``PLACES`` stream."""
+    rng = seeds.generator(seed, seeds.PROTOCOL, PROTOCOLS.index("acquisition"), seeds.PLACES)
+    names = list(release_points(cfg))
+    out = []
+    for _ in range(days):
+        day: list[str] = []
+        while len(day) < trials:
+            day += [names[k] for k in rng.permutation(len(names))]
+        out.append(day[:trials])
+    return out
+
+
+ACQUISITION_MEASURES = ("moves", "success", "path_length", "latency_s", "strategy")
+"""What the acquisition records of each trial (analysis/metrics.py, the ``pathfinder`` rules' strategy)."""
+
+
+def _acquisition(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td, added: dict):
+    n = graph.n_nodes
+    mdp = MDPNavigator(n, horizon=cfg.episode.max_moves, alpha=cfg.graph.alpha)
+    navs = {"graph": graph, "td": td, "mdp": mdp, "random": RandomNavigator(n), "oracle": oracle_navigator(cfg),
+            **_new(added, ("graph", "td", "mdp", "random", "oracle"))}
+    for nav in navs.values():
+        nav.learning = True
+    where = release_points(cfg)
+    episodes: dict[str, list] = {name: [] for name in navs}
+    records = []
+    for d, day in enumerate(release_order(cfg, run.seed, st.days, st.trials)):
+        trials = run.phase(cfg, navs, range(d * st.trials, (d + 1) * st.trials), streams=range(len(navs)),
+                           starts=[where[k] for k in day])
+        for name, eps in trials.items():
+            episodes[name] += eps
+            for t, (point, ep) in enumerate(zip(day, eps)):
+                m = episode_metrics(ep, cfg, rules="pathfinder")
+                records.append({"navigator": name, "day": d + 1, "trial": t + 1, "index": d * st.trials + t + 1,
+                                "release": point, **{k: m[k] for k in ACQUISITION_MEASURES}})
+    order = {name: k for k, name in enumerate(navs)}
+    records.sort(key=lambda r: order[r["navigator"]])
+    return {"records": records, "release_points": {k: list(v) for k, v in where.items()}}, episodes
 
 
 def _new(added: dict, own: tuple[str, ...]) -> dict:

@@ -1,4 +1,4 @@
-"""CSVs, figures and report.md of ``watermaze experiment reversal|probe|dmp``."""
+"""CSVs, figures and report.md of ``watermaze experiment reversal|probe|dmp|acquisition``."""
 
 from __future__ import annotations
 
@@ -41,7 +41,8 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
 def write_protocol_outputs(name: str, results: list[dict], out: Path, settings, max_moves: int = 50) -> dict:
     """CSVs, the figure and report.md of protocol ``name``; returns the summary across seeds
     (``max_moves``: the episodes' cap, the most moves an interval may reach)."""
-    return {"reversal": _reversal, "probe": _probe, "dmp": _dmp}[name](results, Path(out), settings, max_moves)
+    return {"reversal": _reversal, "probe": _probe, "dmp": _dmp, "acquisition": _acquisition}[name](
+        results, Path(out), settings, max_moves)
 
 
 def _plot(path: Path, draw) -> None:
@@ -208,3 +209,103 @@ def _dmp(results: list[dict], out: Path, st, max_moves: int) -> dict:
     lines += ["", "Files: `dmp.csv` (every trial with its day's platform), `seed-S/trajectories-*.csv`."]
     _report(out, "Delayed matching-to-place", lines)
     return summary
+
+
+# --------------------------------------------------------------------------- acquisition
+
+CRITERION = 2.0
+"""Acquisition: a day is "at criterion" when its mean moves are within this factor of the oracle's."""
+ANCHORS = (
+    "Rats, the standard protocol (4 trials a day from four release points, e.g. Vorhees & Williams, Nature "
+    "Protocols 2006): escape latencies fall near their floor within about 5 days, some 20 trials.",
+    "Darwin X, a brain-based device in a dry version of the maze (Krichmar et al., PNAS 2005): about 8 trials.")
+"""The cited anchors the acquisition report sets beside its curve (trials, not moves: other rooms)."""
+
+
+def criterion_day(day_means, floor: float, factor: float = CRITERION) -> int | None:
+    """The first day (from 1) whose mean moves are at most ``factor`` x ``floor``; None if none is."""
+    for d, m in enumerate(day_means):
+        if m <= factor * floor:
+            return d + 1
+    return None
+
+
+def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
+    rows = [{"seed": r["seed"], **rec} for r in results for rec in r["records"]]
+    _write_csv(out / "acquisition.csv", rows)
+    navs = list(dict.fromkeys(rec["navigator"] for rec in rows))
+    n_trials = st.days * st.trials
+
+    def per_seed(n):  # (seeds, trials) moves, in trial order
+        return np.array([[rec["moves"] for rec in sorted((x for x in r["records"] if x["navigator"] == n),
+                                                           key=lambda x: x["index"])] for r in results], float)
+
+    moves = {n: per_seed(n) for n in navs}
+    days = {n: m.reshape(len(results), st.days, st.trials).mean(axis=2) for n, m in moves.items()}  # (seeds, days)
+    floor = float(moves["oracle"].mean()) if "oracle" in moves else float("nan")
+    summary = {}
+    for n in navs:
+        day_iv = [interval(days[n][:, d], 0, max_moves) for d in range(st.days)]
+        seed_days = [criterion_day(row, floor) for row in days[n]]
+        summary[n] = {"days": day_iv, "criterion_day": criterion_day([iv[0] for iv in day_iv], floor),
+                      "seeds_at_criterion": sum(d is not None for d in seed_days),
+                      "seed_criterion_days": interval([d for d in seed_days if d is not None], 1, st.days),
+                      "first_trial": interval(moves[n][:, 0], 0, max_moves),
+                      "last_day": day_iv[-1]}
+    strategies = {}
+    for n in navs:
+        first = [rec["strategy"] for rec in rows if rec["navigator"] == n and rec["day"] == 1]
+        last = [rec["strategy"] for rec in rows if rec["navigator"] == n and rec["day"] == st.days]
+        top = lambda xs: max(set(xs), key=xs.count) if xs else ""  # noqa: E731
+        strategies[n] = (top(first), sum(x == top(first) for x in first) / max(1, len(first)),
+                         top(last), sum(x == top(last) for x in last) / max(1, len(last)))
+    colours = {"graph": "#1f77b4", "td": "#d62728", "mdp": "#9467bd", "random": "#7f7f7f", "oracle": "#2ca02c"}
+
+    def draw(ax):
+        x = np.arange(1, n_trials + 1)
+        for n in navs:
+            m = moves[n]
+            mean = m.mean(axis=0)
+            ax.plot(x, mean, color=colours.get(n), label=n, lw=1.2)
+            if len(m) > 1:
+                half = t_half_width(m)
+                ax.fill_between(x, np.clip(mean - half, 0, max_moves), np.clip(mean + half, 0, max_moves),
+                                color=colours.get(n), alpha=0.15)
+        ax.axhline(CRITERION * floor, color="black", ls=":", lw=1, label=f"{CRITERION:g} x the oracle")
+        for d in range(1, st.days):
+            ax.axvline(d * st.trials + 0.5, color="0.85", lw=0.8, zorder=0)
+        ax.set_xlabel(f"trial ({st.days} days of {st.trials})")
+        ax.set_ylabel(f"moves to the platform (failure: {max_moves})")
+        ax.set_ylim(0, max_moves + 2)
+        ax.set_title(f"Acquisition by naive robots ({len(results)} seeds)")
+        ax.legend(fontsize=7, ncol=3)
+
+    _plot(out / "acquisition.png", draw)
+    lines = [f"{len(results)} seeds; naive robots: each seed's SOFM trained first from random poses, every "
+             "navigator's memory empty; "
+             f"{st.days} days of {st.trials} trials of at most {max_moves} moves at the config's platform, learning "
+             "on; each day's trials start at the four release points (the middle of the N, E, S, W walls, 1 m "
+             "from the wall, facing it) in a shuffled order. Day means over the day's trials; 95 % t-intervals "
+             f"across seeds. At criterion: a day whose mean is within {CRITERION:g} x the oracle's "
+             f"({CRITERION * floor:.1f} moves; the oracle knows its pose: {floor:.1f}).", "",
+             "![acquisition](acquisition.png)", "",
+             "| navigator | trial 1 | " + " | ".join(f"day {d + 1}" for d in range(st.days)) +
+             " | first day at criterion | seeds at criterion by the last day |",
+             "|---|---|" + "---|" * st.days + "---|---|"]
+    for n in navs:
+        s = summary[n]
+        day = "not within " + f"{st.days} days" if s["criterion_day"] is None else \
+            f"day {s['criterion_day']} (trials {(s['criterion_day'] - 1) * st.trials + 1}-{s['criterion_day'] * st.trials})"
+        lines.append(f"| {n} | {_fmt(s['first_trial'], '.1f')} | " + " | ".join(_fmt(v, ".1f") for v in s["days"])
+                     + f" | {day} | {s['seeds_at_criterion']} of {len(results)} |")
+    lines += ["", "Search strategies (the pathfinder rules), the most common on the first and on the last day:", "",
+              "| navigator | day 1 | last day |", "|---|---|---|"]
+    for n in navs:
+        f, fs, l, ls = strategies[n]
+        lines.append(f"| {n} | {f} ({100 * fs:.0f} %) | {l} ({100 * ls:.0f} %) |")
+    lines += ["", "Anchors (cited, not measured here; other rooms and other units):", ""] + [f"- {a}" for a in ANCHORS]
+    lines += ["", "Files: `acquisition.csv` (every trial: day, release point, moves, path length, seconds, strategy), "
+              "`seed-S/trajectories-*.csv`."]
+    _report(out, "Acquisition by naive robots", lines)
+    return summary
+
