@@ -30,6 +30,7 @@ _WHERE = {
     "NORMALISATIONS": "graph", "GraphNavigator": "graph", "Plan": "graph",
     "HybridNavigator": "hybrid",
     "MDPNavigator": "mdp",
+    "DynaNavigator": "dyna",
     "OracleNavigator": "oracle",
     "POLICY_KINDS": "policy", "PolicyNavigator": "policy",
     "RandomNavigator": "random_nav",

@@ -60,7 +60,8 @@ def test_evaluate_and_video_run_every_registered_method_from_the_files_it_needs(
     seed_dir, m = out / "seed-0", registry.get(name)
     files = {"transitions": ["--transitions", str(seed_dir / "transitions.npz")],
              "td": ["--load", str(seed_dir / "td" / "td-60.npz")],
-             "sb3": ["--load", str(seed_dir / name / f"{name}-60.npz")]}
+             "sb3": ["--load", str(seed_dir / name / f"{name}-60.npz")],
+             "own": ["--load", str(seed_dir / name / f"{name}-60.npz")]}
     args = [a for need in m.needs for a in files[need]]
     som = ["--som", str(seed_dir / "som.npz")] if m.reads_node else []
     common = [*args, *som, *FAST_ARGS, "--set", "sofm.rows=4", "--set", "sofm.cols=4", "--set", "graph.walk_block=50"]

@@ -174,6 +174,10 @@ _built_in(name="mdp", entry_point="navigation.mdp:MDPNavigator", learns="transit
           section="mdp", label="mdp (learned model, value iteration)", colour="#9467bd", default=True,
           builder=f"{_B}:build_mdp", observes="the SOFM node (the graph's counts, read as a model)",
           budget="N random-walk transitions")
+_built_in(name="dyna", entry_point="navigation.dyna:DynaNavigator", learns="episodes", reads=("node", "moves_left"),
+          label="dyna (own model, optimistic)", colour="#bcbd22",
+          observes="the SOFM node (its own moves, counted as a model; untried actions optimistic)",
+          budget="N moves of its own training episodes")
 _built_in(name="ppo", entry_point="navigation.policy:PolicyNavigator", learns="sb3", reads=("vector",), section="rl",
           label="PPO (SB3, 54-vector)", colour="#ff7f0e", builder=f"{_B}:build_policy", extra="rl",
           observes=_VECTOR_WORDS, budget=_SB3_WORDS)
