@@ -31,6 +31,7 @@ _WHERE = {
     "HybridNavigator": "hybrid",
     "MDPNavigator": "mdp",
     "DynaNavigator": "dyna",
+    "FDMNavigator": "fdm",
     "OracleNavigator": "oracle",
     "POLICY_KINDS": "policy", "PolicyNavigator": "policy",
     "RandomNavigator": "random_nav",

@@ -178,6 +178,10 @@ _built_in(name="dyna", entry_point="navigation.dyna:DynaNavigator", learns="epis
           label="dyna (own model, optimistic)", colour="#bcbd22",
           observes="the SOFM node (its own moves, counted as a model; untried actions optimistic)",
           budget="N moves of its own training episodes")
+_built_in(name="fdm", entry_point="navigation.fdm:FDMNavigator", learns="episodes", reads=("node", "vector"),
+          label="fdm (actor-critic, view cells)", colour="#17becf",
+          observes="the 54 panel heights, as place cells recruited from its views (its own moves)",
+          budget="N moves of its own training episodes")
 _built_in(name="ppo", entry_point="navigation.policy:PolicyNavigator", learns="sb3", reads=("vector",), section="rl",
           label="PPO (SB3, 54-vector)", colour="#ff7f0e", builder=f"{_B}:build_policy", extra="rl",
           observes=_VECTOR_WORDS, budget=_SB3_WORDS)
