@@ -123,3 +123,18 @@ def test_bad_settings_are_one_line_with_exit_code_2(tmp_path, capsys):
     assert len(err) == 1 and "--trials must be >= 2 (savings compare the first and the last), got 1" in err[0]
     assert main(["experiment", "maze", "--out", str(tmp_path)]) == 2
     assert "invalid choice: 'maze'" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_dmp_with_train_0_runs_naive_robots_and_tests_one_trial_learning(tmp_path, capsys):
+    """--train 0: the protocol's navigators and the added ones start empty; the report sets trial 1
+    against trial 2 over the last days, paired over seeds."""
+    st = ProtocolSettings(train=0, days=2, trials=2, methods=("dyna",))
+    run = run_protocol(CFG, "dmp", tmp_path / "a", seeds=2, settings=st, **{**FAST, "workers": 1})
+    assert {"td", "graph", "random", "dyna"} <= set(run["summary"])
+    d = run["summary"]["dyna"]
+    assert d["trial1_minus_trial2_late"][3] == 2  # one value per seed
+    report = (tmp_path / "a" / "report.md").read_text()
+    assert "naive navigators" in report and "trial 1 - trial 2, last 1 day" in report
+    assert main(["experiment", "dmp", "--train", "0", "--methods", "hybrid", "--out", str(tmp_path / "b")]) == 2
+    assert "method 'hybrid' learns 'td'" in capsys.readouterr().err and not (tmp_path / "b").exists()

@@ -565,9 +565,6 @@ class ProtocolSettings:
         check_fields(self, "protocol")
         for ref in self.methods:
             registry.get(ref)  # a one-line error naming an unknown method
-        if self.methods and self.train < 1:
-            _fail("protocol.train", "must be >= 1 where methods are added (they are built after train samples), "
-                                    f"got {self.train}")
 
 
 WORLD_READINGS = {"body": {"platform": {"detection": "body"}}, "half-move": {"graph": {"record": "half-move"}}}

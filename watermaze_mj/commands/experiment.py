@@ -88,7 +88,7 @@ def cmd_experiment(args) -> None:
         if name not in flags:
             raise
         raise UsageError(f"--{name.replace('_', '-')} {exc.problem}") from None
-    if args.name in NAIVE:
+    if args.name in NAIVE or st.train == 0:
         check_naive_methods(st.methods)  # before the folder is made
     out = out_dir(args.out)
     t0 = time.perf_counter()

@@ -74,7 +74,8 @@ from .training import collect_transitions, graph_of, oracle_navigator, robots_fo
 PROTOCOLS = ("reversal", "probe", "dmp", "acquisition")
 """The protocols, in the order of their seed key ``p`` (module docstring)."""
 NAIVE = ("acquisition",)
-"""The protocols whose navigators start with no memory (``--train`` plays no part)."""
+"""The protocols whose navigators start with no memory (``--train`` plays no part); the others start naive
+with ``--train 0``, the added methods then new navigators of their classes."""
 RELEASE_DISTANCE = 1.0
 """Acquisition: how far from its wall a release point is (m; the standard protocol's "facing the wall,
 close to it", kept out of the avoidance zone and the starts' wall margin)."""
@@ -83,8 +84,8 @@ close to it", kept out of the avoidance zone and the starts' wall margin)."""
 def protocol_episodes(name: str, cfg: Config, st: ProtocolSettings, seed: int, backends: Backends) -> tuple[dict, dict]:
     """One seed of protocol ``name``: (the result that ``seed-S/NAME.json`` records, per navigator and
     episode; ``{slug: [Episode]}``, the episodes of each navigator and phase, one trajectory CSV each)."""
-    naive = name in NAIVE
-    som, graph, td, tr = _prepare(cfg, seed, backends, 0 if naive else st.train)
+    naive = name in NAIVE or st.train == 0
+    som, graph, td, tr = _prepare(cfg, seed, backends, 0 if name in NAIVE else st.train)
     added = _naive_added(st, som, seed) if naive else _added(cfg, st, seed, backends, som, tr, td)
     graph.update = "episode"  # a learning graph plans on a fixed map during a trial
     runner = _Runner(cfg, som, backends, seed, PROTOCOLS.index(name))

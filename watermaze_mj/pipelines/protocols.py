@@ -75,7 +75,7 @@ def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 
     """Run (or resume) protocol ``name`` over ``seeds`` seeds into ``out``: per-seed JSON, CSVs, a figure, report.md.
     A folder that holds a run of other settings is refused unless ``restart``."""
     check_protocol(name)
-    if name in NAIVE:
+    if name in NAIVE or settings.train == 0:
         check_naive_methods(settings.methods)  # before anything is made
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

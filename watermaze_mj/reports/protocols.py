@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import io
-from .intervals import t_half_width
+from .intervals import difference_p, format_p, t_half_width
 
 
 def interval(values, low: float = -math.inf, high: float = math.inf) -> tuple[float, float, float, int]:
@@ -167,22 +167,31 @@ def _probe(results: list[dict], out: Path, st, max_moves: int) -> dict:
 # --------------------------------------------------------------------------- dmp
 
 
+def _days(n: int) -> str:
+    return f"{n} day" if n == 1 else f"{n} days"
+
+
 def _dmp(results: list[dict], out: Path, st, max_moves: int) -> dict:
     rows = [{"seed": r["seed"], **rec} for r in results for rec in r["records"]]
     _write_csv(out / "dmp.csv", rows)
     navs = list(dict.fromkeys(rec["navigator"] for rec in rows))
     summary = {}
+    late = st.days - st.days // 2  # the last half of the days (the later of them where the count is odd)
     for n in navs:
-        savings, trials = [], []
+        savings, trials, second = [], [], []
         for r in results:
             recs = [rec for rec in r["records"] if rec["navigator"] == n]
             days = sorted({rec["day"] for rec in recs})
             m = np.array([[next(rec["moves"] for rec in recs if rec["day"] == d and rec["trial"] == t)
                            for t in range(1, st.trials + 1)] for d in days], float)
             savings.append(float(np.mean(m[:, 0] - m[:, -1])))
+            second.append(float(np.mean(m[-late:, 0] - m[-late:, 1])))
             trials.append(m.mean(axis=0))
+        d = np.asarray(second)
         summary[n] = {"savings": interval(savings),
-                      "trial_means": [interval([t[k] for t in trials], 0, max_moves) for k in range(st.trials)]}
+                      "trial_means": [interval([t[k] for t in trials], 0, max_moves) for k in range(st.trials)],
+                      "trial1_minus_trial2_late": interval(second),
+                      "p_trial2_shorter": difference_p(d) if len(d) >= 2 and d.std() > 0 else None}
     colours = {"td": "#d62728", "graph": "#1f77b4", "random": "#7f7f7f"}
 
     def draw(ax):
@@ -198,14 +207,19 @@ def _dmp(results: list[dict], out: Path, st, max_moves: int) -> dict:
         ax.legend()
 
     _plot(out / "dmp.png", draw)
-    lines = [f"{len(results)} seeds; navigators trained on {st.train:,} samples at the config's platform, then "
+    trained = (f"navigators trained on {st.train:,} samples at the config's platform" if st.train else
+               "naive navigators (no training: their memory empty, each seed's SOFM trained first)")
+    lines = [f"{len(results)} seeds; {trained}, then "
              f"{st.days} days of {st.trials} trials (learning on), the platform at a new place each day. Savings: "
-             f"trial 1 minus trial {st.trials} moves, mean over days; 95 % t-intervals across seeds.", "",
-             "![dmp](dmp.png)", "", "| navigator | " + " | ".join(f"trial {k + 1}" for k in range(st.trials)) +
-             " | savings [95 % CI] |", "|---|" + "---|" * (st.trials + 1)]
+             f"trial 1 minus trial {st.trials} moves, mean over days; one-trial learning: trial 1 minus trial 2 "
+             f"over the last {_days(late)}, paired over seeds (the two-sided t-test); 95 % t-intervals across seeds.",
+             "", "![dmp](dmp.png)", "", "| navigator | " + " | ".join(f"trial {k + 1}" for k in range(st.trials)) +
+             f" | savings [95 % CI] | trial 1 - trial 2, last {_days(late)} | p |", "|---|" + "---|" * (st.trials + 3)]
     for n in navs:
         s = summary[n]
-        lines.append(f"| {n} | " + " | ".join(f"{v[0]:.1f}" for v in s["trial_means"]) + f" | {_fmt(s['savings'])} |")
+        p = "" if s["p_trial2_shorter"] is None else format_p(s["p_trial2_shorter"])
+        lines.append(f"| {n} | " + " | ".join(f"{v[0]:.1f}" for v in s["trial_means"]) + f" | {_fmt(s['savings'])} | "
+                     f"{_fmt(s['trial1_minus_trial2_late'])} | {p} |")
     lines += ["", "Files: `dmp.csv` (every trial with its day's platform), `seed-S/trajectories-*.csv`."]
     _report(out, "Delayed matching-to-place", lines)
     return summary
