@@ -114,8 +114,8 @@ def test_every_setting_is_declared_with_a_type_and_a_doc():
 
 
 EARLIER_TD = {"td": {"lam": 0.9, "lr": 0.1}}
-"""The defaults of TD before the Working Memory Toolkit's lambda 0 became the default: the two folders
-made under them (docs/results.md labels them)."""
+"""The defaults of TD before the Working Memory Toolkit's lambda 0 became the default: the folder made
+under them (docs/results.md labels it)."""
 
 
 def test_the_record_of_the_defaults_is_the_committed_runs():
@@ -126,7 +126,7 @@ def test_the_record_of_the_defaults_is_the_committed_runs():
     from watermaze_mj.pipelines.reproduce import run_settings
 
     for name, scale, earlier in (("quick-default", "quick", {}),
-                                 ("paper-default-1seed", "paper", EARLIER_TD), ("paper-fast-5seeds-rl", "paper", EARLIER_TD)):
+                                 ("paper-default-1seed", "paper", {}), ("paper-fast-5seeds-rl", "paper", EARLIER_TD)):
         cfg = Config.default().replace(**earlier)
         there = json.loads((ROOT / "docs" / "results" / name / "settings.json").read_text())["settings"]
         sc = getattr(cfg.scale, scale)

@@ -12,9 +12,9 @@ import pytest
 from watermaze_mj.reports.report import provenance, tree_state
 
 ROOT = Path(__file__).resolve().parent.parent
-EARLIER = ("paper-default-1seed", "paper-fast-5seeds-rl")
-"""Folders made before run.json recorded whether the tree was clean (too long to make again: 105 and 72
-minutes); docs/results.md labels each, with the defaults it was made under."""
+EARLIER = ("paper-fast-5seeds-rl",)
+"""Folders made before run.json recorded whether the tree was clean (too long to make again: 72 minutes);
+docs/results.md labels each, with the defaults it was made under."""
 LABEL = "made before run.json recorded a clean tree"
 
 
