@@ -243,3 +243,5 @@ def test_every_registered_learner_runs_beside_the_sensitivity_readings(tmp_path)
         {(m, n) for m in learners for n in grid.sizes}
     assert [r for r in a if r["method"] not in learners] == b  # the readings' rows are unchanged by the added ones
     assert "methods" not in __import__("json").loads((tmp_path / "b" / "settings.json").read_text())["settings"]["grid"]
+    # a grid without the default reading runs no world reading, and its report says so
+    assert not list((tmp_path / "b").glob("world-*")) and "Not run: the world readings" in (tmp_path / "b" / "report.md").read_text()

@@ -99,6 +99,10 @@ def write_sensitivity_report(out: Path, table: list[dict], rows: list[dict], poi
     lines += ["", "## Which reading decides each claim", ""] + deciders(table)
     if worlds and len(worlds) > 1:
         lines += world_section(out, worlds, graph_name(table[0]["graph"]), max(grid.sizes))
+    elif grid.worlds:
+        lines += ["", "## The two gaps: readings of the world", "",
+                  f"Not run: the world readings ({', '.join(grid.worlds)}) run the default reading (state, lambda 0, "
+                  "softmax), which this grid does not hold."]
     lines += ["", "## Why", ""] + _why(rows, grid, graph_name, td_name)
     lines += ["", "## Timings", "", "Wall time of each session that worked on this folder (a rerun resumes: it "
               "computes only what is missing).", "", "| session | tasks run | maps (s) | training + evaluation (s) | "
