@@ -11,7 +11,7 @@ from watermaze_mj.maze import FAST as FAST_PATH
 from watermaze_mj.experiments.protocols import (PROTOCOLS, RELEASE_DISTANCE, probe_starts, reacquisition,
                                                 release_order, release_points)
 from watermaze_mj.pipelines.protocols import ProtocolSettings, run_protocol
-from watermaze_mj.reports.protocols import criterion_day
+from watermaze_mj.reports.protocols import _commonest, criterion_day
 
 CFG = Config.default().replace(sofm={"rows": 6, "cols": 6, "train_samples": 600}, graph={"walk_block": 100})
 TINY = ProtocolSettings(train=400, baseline=4, after=8, window=3, probe_moves=12, days=2, trials=2)
@@ -50,6 +50,11 @@ def test_the_release_order_is_shuffled_each_day_from_the_seed():
     six = release_order(cfg, 3, days=2, trials=6)
     assert all(sorted(d[:4]) == ["E", "N", "S", "W"] and len(set(d[4:])) == 2 for d in six)  # a second round begun
     assert release_order(cfg, 3, days=8, trials=4)[:2] == release_order(cfg, 3, days=2, trials=4)
+
+
+def test_the_commonest_strategy_names_every_tied_one_in_the_order_first_seen():
+    assert _commonest(["b", "a", "a", "b", "c"]) == ("b / a", 0.4)
+    assert _commonest(["c", "a", "c"]) == ("c", pytest.approx(2 / 3)) and _commonest([]) == ("", 0.0)
 
 
 def test_criterion_is_the_first_day_within_twice_the_floor():

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..config import ConfigError, Grid, ProtocolSettings
 from ..maze import CAMERAS, FAST, SIMS, Backends
-from ..pipelines.protocols import NAIVE, PROTOCOLS, check_naive_methods, run_protocol
+from ..pipelines.protocols import PROTOCOLS, check_naive_methods, run_protocol, starts_naive
 from ..pipelines.sensitivity import run_sensitivity
 from .reproduce import methods_arg
 from . import CAMERA_HELP, SIM_HELP, UsageError, finite, load_cfg, nonneg_int, out_dir, pos_int
@@ -88,7 +88,7 @@ def cmd_experiment(args) -> None:
         if name not in flags:
             raise
         raise UsageError(f"--{name.replace('_', '-')} {exc.problem}") from None
-    if args.name in NAIVE or st.train == 0:
+    if starts_naive(args.name, st):
         check_naive_methods(st.methods)  # before the folder is made
     out = out_dir(args.out)
     t0 = time.perf_counter()

@@ -75,7 +75,7 @@ PROTOCOLS = ("reversal", "probe", "dmp", "acquisition")
 """The protocols, in the order of their seed key ``p`` (module docstring)."""
 NAIVE = ("acquisition",)
 """The protocols whose navigators start with no memory (``--train`` plays no part); the others start naive
-with ``--train 0``, the added methods then new navigators of their classes."""
+with ``--train 0``, the added methods then new navigators of their classes (:func:`starts_naive`)."""
 RELEASE_DISTANCE = 1.0
 """Acquisition: how far from its wall a release point is (m; the standard protocol's "facing the wall,
 close to it", kept out of the avoidance zone and the starts' wall margin)."""
@@ -84,9 +84,8 @@ close to it", kept out of the avoidance zone and the starts' wall margin)."""
 def protocol_episodes(name: str, cfg: Config, st: ProtocolSettings, seed: int, backends: Backends) -> tuple[dict, dict]:
     """One seed of protocol ``name``: (the result that ``seed-S/NAME.json`` records, per navigator and
     episode; ``{slug: [Episode]}``, the episodes of each navigator and phase, one trajectory CSV each)."""
-    naive = name in NAIVE or st.train == 0
     som, graph, td, tr = _prepare(cfg, seed, backends, 0 if name in NAIVE else st.train)
-    added = _naive_added(st, som, seed) if naive else _added(cfg, st, seed, backends, som, tr, td)
+    added = _naive_added(st, som, seed) if starts_naive(name, st) else _added(cfg, st, seed, backends, som, tr, td)
     graph.update = "episode"  # a learning graph plans on a fixed map during a trial
     runner = _Runner(cfg, som, backends, seed, PROTOCOLS.index(name))
     try:
@@ -122,6 +121,12 @@ def _added(cfg: Config, st: ProtocolSettings, seed: int, backends: Backends, som
     return out
 
 
+def starts_naive(name: str, st: ProtocolSettings) -> bool:
+    """Whether protocol ``name`` runs naive robots under ``st``: always for :data:`NAIVE`, else with
+    ``train = 0``."""
+    return name in NAIVE or st.train == 0
+
+
 def check_naive_methods(methods) -> None:
     """A protocol of naive robots runs each added method as a new navigator of its class; methods built
     from others' products (the hybrid, of TD's run and the transitions) or trained by Stable-Baselines3
@@ -138,7 +143,8 @@ def _naive_added(st: ProtocolSettings, som, seed: int) -> dict:
     """The navigators of ``st.methods`` with no memory, for a protocol of naive robots: each a new one of
     its class (experiments/navigators.py ``fresh``)."""
     check_naive_methods(st.methods)
-    return {registry.get(ref).name: fresh(registry.get(ref), som, seed) for ref in st.methods}
+    methods = [registry.get(ref) for ref in st.methods]
+    return {m.name: fresh(m, som, seed) for m in methods}
 
 
 class _Runner:

@@ -27,6 +27,7 @@ import math
 import numpy as np
 
 from ..config import Config
+from .sampling import vectors_of
 
 PARTS = 3
 """Transitions a move records under ``"half-move"``."""
@@ -48,8 +49,6 @@ def half_move_poses(poses: np.ndarray, next_poses: np.ndarray) -> np.ndarray:
 
 def half_move_nodes(cfg: Config, som, camera: str, poses: np.ndarray, next_poses: np.ndarray) -> np.ndarray:
     """(n, 2): the SOFM winners at the turn's end and at the drive's middle of each move."""
-    from .sampling import vectors_of  # noqa: PLC0415  (sampling imports the renderer's pool)
-
     inner = half_move_poses(poses, next_poses)[:, 1:3].reshape(-1, 3)
     if not len(inner):
         return np.empty((0, 2), np.int64)

@@ -19,7 +19,7 @@ from pathlib import Path
 from .. import io
 from ..analysis.episodes import write_episodes_csv
 from ..config import Config, ProtocolSettings, check_choice, from_dict, to_dict
-from ..experiments.protocols import NAIVE, PROTOCOLS, check_naive_methods, protocol_episodes
+from ..experiments.protocols import PROTOCOLS, check_naive_methods, protocol_episodes, starts_naive
 from ..fingerprint import digest, of_file
 from ..infra.executor import Task as PipelineTask, run_tasks
 from ..infra.runfolder import claim, holds_lock
@@ -75,7 +75,7 @@ def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 
     """Run (or resume) protocol ``name`` over ``seeds`` seeds into ``out``: per-seed JSON, CSVs, a figure, report.md.
     A folder that holds a run of other settings is refused unless ``restart``."""
     check_protocol(name)
-    if name in NAIVE or settings.train == 0:
+    if starts_naive(name, settings):
         check_naive_methods(settings.methods)  # before anything is made
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -98,7 +98,7 @@ def mdp_check(points: dict[tuple[str, int], Point], rows: list[dict]) -> list[tu
         if len(d) >= 2:
             p = difference_p(d)
             above, worse = d.mean() > 0, d.mean() > 0 and p < ALPHA
-            ev = f"mdp - {name}: {paired(rows, ('mdp', s), (name, s)).text()}, p {format_p(p)}"
+            ev = f"mdp - {name}: {paired_of(d).text()}, p {format_p(p)}"
         else:
             above, worse = pt.mean > best.mean, pt.low > best.high
             ev = f"mdp {_fmt(pt)}, best: {name} {_fmt(best)} (one seed: per-episode intervals)"
@@ -330,7 +330,11 @@ def differences(rows: list[dict], a: tuple[str, int], b: tuple[str, int]) -> np.
 
 def paired(rows: list[dict], a: tuple[str, int], b: tuple[str, int]) -> Paired | None:
     """``a - b`` (method, training size) over the seeds both were run for; None if none."""
-    d = differences(rows, a, b)
+    return paired_of(differences(rows, a, b))
+
+
+def paired_of(d: np.ndarray) -> Paired | None:
+    """The mean of per-seed differences ``d`` with its 95 % t-interval; None if there are none."""
     if not len(d):
         return None
     if len(d) < 2:
@@ -367,7 +371,7 @@ def _comparisons(rows: list[dict], points: dict, pairs: list[tuple[tuple[str, in
         d = differences(rows, a, b) if rows else np.empty(0)
         c = {"size": a[1], "a": a[0], "b": b[0], "kind": kind, "seeds": int(len(d))}
         if len(d) >= 2:
-            pd = paired(rows, a, b)
+            pd = paired_of(d)
             c.update(mean=pd.mean, low=pd.low, high=pd.high, sd=float(d.std(ddof=1)),
                      p_difference=difference_p(d),
                      p_equivalence=equivalence_p(d, EQUIVALENCE_MARGIN) if kind == "like" else None)
@@ -414,6 +418,16 @@ COMPARISON_COLUMNS = ("claim", "size", "a", "b", "test", "mean", "low", "high", 
                       "seeds_for_power")
 
 
+def comparison_test(c: dict) -> tuple[str, float | None, float | None]:
+    """(test, p, p after Holm) of one comparison of :func:`claims`: TOST for "like", the paired t-test for
+    "better"; ("one seed", None, None) where one seed decided."""
+    like = c["kind"] == "like"
+    key = "p_equivalence" if like else "p_difference"
+    if c.get(key) is None:
+        return "one seed", None, None
+    return (f"TOST +-{EQUIVALENCE_MARGIN:g}" if like else "paired t"), c[key], c[key + "_holm"]
+
+
 def comparison_rows(claim_list: list[Claim]) -> list[list]:
     """Every comparison behind the claims as the cells of :data:`COMPARISON_COLUMNS` (one per claim,
     size and pair; p: the claim's test, TOST for "like", the paired t-test for "better"; p_holm: adjusted
@@ -424,12 +438,9 @@ def comparison_rows(claim_list: list[Claim]) -> list[list]:
     out = []
     for k, claim in enumerate(claim_list):
         for c in claim.comparisons:
-            like = c["kind"] == "like"
-            key = "p_equivalence" if like else "p_difference"
-            test = (f"TOST +-{EQUIVALENCE_MARGIN:g}" if like else "paired t") if c.get(key) is not None else "one seed"
+            test, p, p_holm = comparison_test(c)
             out.append([cell(v) for v in (k + 1, c["size"], c["a"], c["b"], test, c["mean"], c["low"], c["high"],
-                                          c["seeds"], c.get(key), c.get(key + "_holm"), c["verdict"],
-                                          c["seeds_for_power"])])
+                                          c["seeds"], p, p_holm, c["verdict"], c["seeds_for_power"])])
     return out
 
 

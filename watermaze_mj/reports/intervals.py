@@ -38,6 +38,19 @@ def t_half_width(values: np.ndarray, axis: int = 0) -> np.ndarray | float:
     return t_quantile(n - 1) * values.std(axis=axis, ddof=1) / math.sqrt(n)
 
 
+def interval(values, low: float = -math.inf, high: float = math.inf) -> tuple[float, float, float, int]:
+    """Mean and 95 % t-interval across seeds, clipped to [low, high] (what is possible); n. The
+    bounds are NaN (absent) with fewer than two values."""
+    v = np.asarray([x for x in values if x is not None and not (isinstance(x, float) and math.isnan(x))], float)
+    if len(v) == 0:
+        return float("nan"), float("nan"), float("nan"), 0
+    m = float(v.mean())
+    if len(v) < 2:
+        return m, float("nan"), float("nan"), 1
+    half = float(t_half_width(v))
+    return m, max(m - half, low), min(m + half, high), len(v)
+
+
 def _moments(d) -> tuple[int, float, float]:
     d = np.asarray(d, np.float64)
     if d.ndim != 1 or len(d) < 2:

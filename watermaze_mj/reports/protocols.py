@@ -3,25 +3,13 @@
 from __future__ import annotations
 
 import math
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
 from .. import io
-from .intervals import difference_p, format_p, t_half_width
-
-
-def interval(values, low: float = -math.inf, high: float = math.inf) -> tuple[float, float, float, int]:
-    """Mean and 95 % t-interval across seeds, clipped to [low, high] (what is possible); n. The
-    bounds are NaN (absent) with fewer than two values."""
-    v = np.asarray([x for x in values if x is not None and not (isinstance(x, float) and math.isnan(x))], float)
-    if len(v) == 0:
-        return float("nan"), float("nan"), float("nan"), 0
-    m = float(v.mean())
-    if len(v) < 2:
-        return m, float("nan"), float("nan"), 1
-    half = float(t_half_width(v))
-    return m, max(m - half, low), min(m + half, high), len(v)
+from .intervals import difference_p, format_p, interval, t_half_width
 
 
 def _fmt(t, spec: str = ".2f") -> str:
@@ -244,6 +232,16 @@ def criterion_day(day_means, floor: float, factor: float = CRITERION) -> int | N
     return None
 
 
+def _commonest(labels: list[str]) -> tuple[str, float]:
+    """The commonest label and its share; tied labels all named, in the order first seen (the same on
+    every run, whatever the string hashing)."""
+    if not labels:
+        return "", 0.0
+    counts = Counter(labels).most_common()
+    top = counts[0][1]
+    return " / ".join(label for label, k in counts if k == top), top / len(labels)
+
+
 def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
     rows = [{"seed": r["seed"], **rec} for r in results for rec in r["records"]]
     _write_csv(out / "acquisition.csv", rows)
@@ -270,9 +268,7 @@ def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
     for n in navs:
         first = [rec["strategy"] for rec in rows if rec["navigator"] == n and rec["day"] == 1]
         last = [rec["strategy"] for rec in rows if rec["navigator"] == n and rec["day"] == st.days]
-        top = lambda xs: max(set(xs), key=xs.count) if xs else ""  # noqa: E731
-        strategies[n] = (top(first), sum(x == top(first) for x in first) / max(1, len(first)),
-                         top(last), sum(x == top(last) for x in last) / max(1, len(last)))
+        strategies[n] = (*_commonest(first), *_commonest(last))
     colours = {"graph": "#1f77b4", "td": "#d62728", "mdp": "#9467bd", "random": "#7f7f7f", "oracle": "#2ca02c"}
 
     def draw(ax):

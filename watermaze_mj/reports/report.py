@@ -12,7 +12,7 @@ from .. import io
 from .. import methods as registry
 from ..analysis.metrics import STRATEGIES
 from .intervals import format_p
-from .fig6 import CLAIM_RULES, EQUIVALENCE_MARGIN, MDP_TARGETS, PAPER_RANDOM_LIKE, Claim, Point, hybrid_check, mdp_check, paired, strategy_shares
+from .fig6 import CLAIM_RULES, MDP_TARGETS, PAPER_RANDOM_LIKE, Claim, Point, comparison_test, hybrid_check, mdp_check, paired, strategy_shares
 
 PACKAGES = ("mujoco", "numpy", "scipy", "opencv-python-headless", "networkx", "matplotlib", "imageio",
             "imageio-ffmpeg", "tqdm", "gymnasium", "ray")
@@ -152,9 +152,7 @@ def comparison_table(claim_list: list[Claim]) -> list[str]:
              "| claim | size | comparison | paired difference | test | p | Holm | verdict | seeds for 80 % power |",
              "|---|---|---|---|---|---|---|---|---|"]
     for k, c in rows:
-        like = c["kind"] == "like"
-        p, ph = (c["p_equivalence"], c["p_equivalence_holm"]) if like else (c["p_difference"], c["p_difference_holm"])
-        test = f"TOST +-{EQUIVALENCE_MARGIN:g}" if like else "paired t"
+        test, p, ph = comparison_test(c)
         power = "none" if c["seeds_for_power"] is None else str(c["seeds_for_power"])
         lines.append(f"| {k + 1} | {c['size']:,} | {c['a']} - {c['b']} | {c['mean']:+.1f} [{c['low']:+.1f}, "
                      f"{c['high']:+.1f}] ({c['seeds']} seeds) | {test} | {format_p(p)} | {format_p(ph)} | {c['verdict']} | {power} |")

@@ -10,7 +10,7 @@ import numpy as np
 from .. import io
 from .fig6 import (COMPARISON_COLUMNS, EQUIVALENCE_MARGIN, PAPER_RANDOM_LIKE, Claim, Point, SizeAxis, comparison_rows, draw_line,
                    paired)
-from .intervals import ALPHA, equivalence_p, format_p, t_half_width
+from .intervals import ALPHA, equivalence_p, format_p, interval
 
 SHORT = {"held": "held", "not held": "NOT held", "not distinguishable": "n.d.", "not measured": "-"}
 
@@ -130,11 +130,8 @@ def _per_seed(rows: list[dict], method: str, size: int, value) -> dict[int, floa
 
 
 def _interval(values) -> tuple[float, float, float]:
-    v = np.asarray(list(values), np.float64)
-    if len(v) < 2:
-        return float(v.mean()), float("nan"), float("nan")
-    h = float(t_half_width(v))
-    return float(v.mean()), float(v.mean() - h), float(v.mean() + h)
+    """Mean and 95 % t-interval over the seeds (:func:`~watermaze_mj.reports.intervals.interval`)."""
+    return interval(values)[:3]
 
 
 def world_table(worlds: dict, graph: str, top: int) -> list[dict]:
@@ -168,8 +165,8 @@ def world_section(out: Path, worlds: dict, graph: str, top: int) -> list[str]:
     TOST over the seeds) and its "about half" self-transitions (:data:`ABOUT_HALF`)."""
     table = world_table(worlds, graph, top)
 
-    def cells(iv, scale=1.0):
-        return ["" if iv is None else f"{scale * x:.4g}" for x in (iv or (None, None, None))] if iv else ["", "", ""]
+    def cells(iv):
+        return [f"{x:.4g}" for x in iv] if iv else ["", "", ""]
 
     def p(v):
         return "" if v is None else f"{v:.4g}"
