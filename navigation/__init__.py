@@ -13,7 +13,7 @@ pose: ``act(node, rng, pose=(x, y, heading))``.
 One that sets ``uses_moves_left = True`` (the mdp navigator) is given the moves left in
 its episode: ``act(node, rng, moves_left=k)``; one whose ``uses_vector`` is true (a deep-RL
 policy observing the panel heights) is given the episode's current 54-vector:
-``act(node, rng, vector=v)``.
+``act(node, rng, vector=v)``; one that sets both flags (``fdm-coord``) both.
 
 The names below are imported from their modules when first used (PEP 562), so that
 ``import navigation`` (or ``from navigation.errors import NavigatorError``) costs nothing until
@@ -31,7 +31,7 @@ _WHERE = {
     "HybridNavigator": "hybrid",
     "MDPNavigator": "mdp",
     "DynaNavigator": "dyna",
-    "FDMNavigator": "fdm",
+    "FDMNavigator": "fdm", "FDMCoordNavigator": "fdm",
     "OracleNavigator": "oracle",
     "POLICY_KINDS": "policy", "PolicyNavigator": "policy",
     "RandomNavigator": "random_nav",

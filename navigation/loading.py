@@ -8,7 +8,7 @@ from navigation.base import Navigator, check_choice
 from navigation.errors import NavigatorError
 from navigation.graph import GraphNavigator
 from navigation.dyna import DynaNavigator
-from navigation.fdm import FDMNavigator
+from navigation.fdm import FDMCoordNavigator, FDMNavigator
 from navigation.mdp import MDPNavigator
 from navigation.oracle import OracleNavigator
 from navigation.policy import POLICY_KINDS, PolicyNavigator
@@ -17,7 +17,7 @@ from navigation.td import TDNavigator
 
 REGISTRY: dict[str, type[Navigator]] = {c.kind: c for c in (GraphNavigator, TDNavigator, RandomNavigator,
                                                             OracleNavigator, MDPNavigator, DynaNavigator,
-                                                            FDMNavigator)}
+                                                            FDMNavigator, FDMCoordNavigator)}
 REGISTRY.update({kind: PolicyNavigator for kind in POLICY_KINDS})  # one class, its kind per file
 """The navigators that can be saved, by the ``kind`` in their files."""
 

@@ -182,6 +182,11 @@ _built_in(name="fdm", entry_point="navigation.fdm:FDMNavigator", learns="episode
           label="fdm (actor-critic, view cells)", colour="#17becf",
           observes="the 54 panel heights, as place cells recruited from its views (its own moves)",
           budget="N moves of its own training episodes")
+_built_in(name="fdm-coord", entry_point="navigation.fdm:FDMCoordNavigator", learns="episodes",
+          reads=("node", "vector", "pose"), label="fdm-coord (+ coordinates from odometry)", colour="#aec7e8",
+          observes="the 54 panel heights as view cells, and each move's displacement and heading "
+                   "(odometry and compass, which the paper's robot lacks; never the position)",
+          budget="N moves of its own training episodes")
 _built_in(name="ppo", entry_point="navigation.policy:PolicyNavigator", learns="sb3", reads=("vector",), section="rl",
           label="PPO (SB3, 54-vector)", colour="#ff7f0e", builder=f"{_B}:build_policy", extra="rl",
           observes=_VECTOR_WORDS, budget=_SB3_WORDS)

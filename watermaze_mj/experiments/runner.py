@@ -14,7 +14,8 @@ The loop talks to a navigator through its protocol (docs/navigation.md):
 ``pose=`` the task's privileged pose for a navigator whose ``uses_pose`` is
 set: the oracle; with ``moves_left=`` the moves left in the episode for one whose
 ``uses_moves_left`` is set: the mdp navigator; with ``vector=`` the current 54-vector for one
-whose ``uses_vector`` is true: the deep-RL policies; or, for the robots one navigator drives at once,
+whose ``uses_vector`` is true: the deep-RL policies and ``fdm``; both the pose and the vector where both
+flags are set: ``fdm-coord``; or, for the robots one navigator drives at once,
 one ``act_many(nodes, rngs)`` call (with ``pose=`` an (m, 3) array, or ``moves_left=`` an (m,) array, as
 ``act`` would be given them; the deep-RL policies are asked one robot at a time), whose default is ``act``
 of each), the move, and -- while it is ``learning`` --
@@ -308,13 +309,14 @@ def _actions(task: Task, busy: dict, robots: list[int], maze: BatchedMaze, steps
 
 def _act(task: Task, state: _Robot, node: int, maze: BatchedMaze, robot: int, steps: Steps) -> int:
     nav = state.job.navigator
+    given = {}  # what its flags ask for, each by its keyword (fdm-coord reads two)
     if getattr(nav, "uses_pose", False):
-        return int(nav.act(node, state.spec.rng, pose=task.privileged(maze.pose(robot))))
-    if getattr(nav, "uses_vector", False):  # a deep-RL policy: the panel heights it observes
-        return int(nav.act(node, state.spec.rng, vector=state.vector))
-    if getattr(nav, "uses_moves_left", False):  # its clock is the episode's, not the navigator's
-        return int(nav.act(node, state.spec.rng, moves_left=steps.moves_left(robot)))
-    return int(nav.act(node, state.spec.rng))
+        given["pose"] = task.privileged(maze.pose(robot))
+    if getattr(nav, "uses_vector", False):  # the panel heights it observes (a deep-RL policy, fdm)
+        given["vector"] = state.vector
+    if getattr(nav, "uses_moves_left", False) and not given:  # its clock is the episode's, not the navigator's
+        given["moves_left"] = steps.moves_left(robot)
+    return int(nav.act(node, state.spec.rng, **given))
 
 
 def _after_move(state: _Robot, robot: int, node: int, records: EpisodeBuffers, action: int, next_node: int,
