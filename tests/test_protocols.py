@@ -3,6 +3,7 @@
 import json
 import math
 
+import numpy as np
 import pytest
 
 from watermaze_mj import Config
@@ -14,7 +15,7 @@ from watermaze_mj.pipelines.protocols import ProtocolSettings, run_protocol
 from watermaze_mj.reports.protocols import _commonest, criterion_day
 
 CFG = Config.default().replace(sofm={"rows": 6, "cols": 6, "train_samples": 600}, graph={"walk_block": 100})
-TINY = ProtocolSettings(train=400, baseline=4, after=8, window=3, probe_moves=12, days=2, trials=2)
+TINY = ProtocolSettings(train=400, baseline=4, after=8, window=3, probe_moves=12, days=2, trials=2, reversal_days=1)
 FAST = {"backends": FAST_PATH, "workers": 2, "progress": False}
 
 
@@ -66,20 +67,46 @@ def test_criterion_is_the_first_day_within_twice_the_floor():
 @pytest.mark.slow
 def test_acquisition_starts_naive_whatever_train_says(tmp_path):
     """Naive robots: --train plays no part; every navigator makes every trial from the day's release
-    points."""
-    st = ProtocolSettings(train=400, days=2, trials=4)
+    points, then its probe trials with the platform gone, then the reversal days at the opposite place."""
+    st = ProtocolSettings(train=400, days=2, trials=4, reversal_days=1, probe_moves=20)
     a = run_protocol(CFG, "acquisition", tmp_path / "a", seeds=1, settings=st, **{**FAST, "workers": 1})
-    b = run_protocol(CFG, "acquisition", tmp_path / "b", seeds=1, settings=ProtocolSettings(train=0, days=2, trials=4),
+    b = run_protocol(CFG, "acquisition", tmp_path / "b", seeds=1,
+                     settings=ProtocolSettings(train=0, days=2, trials=4, reversal_days=1, probe_moves=20),
                      **{**FAST, "workers": 1})
     assert json.dumps(a["summary"]) == json.dumps(b["summary"])
-    recs = json.loads((tmp_path / "a" / "seed-0" / "acquisition.json").read_text())["records"]
-    assert [r["navigator"] for r in recs][::8] == ["graph", "td", "mdp", "random", "oracle"]
-    order = release_order(CFG, 0, days=2, trials=4)
+    result = json.loads((tmp_path / "a" / "seed-0" / "acquisition.json").read_text())
+    recs = result["records"]
+    assert [r["navigator"] for r in recs][::12] == ["graph", "td", "mdp", "random", "oracle"]
+    assert result["platforms"] == [[7.5, 6.0], [2.5, 2.0]]
+    order = release_order(CFG, 0, days=3, trials=4)  # the reversal day's order follows the acquisition's
     for r in recs:
         assert r["release"] == order[r["day"] - 1][r["trial"] - 1] and r["index"] == (r["day"] - 1) * 4 + r["trial"]
+        assert r["phase"] == ("acquisition" if r["day"] <= 2 else "reversal")
         assert 1 <= r["moves"] <= 50 and isinstance(r["strategy"], str)
+    oracle = [r["moves"] for r in recs if r["navigator"] == "oracle"]
+    assert max(oracle) < 20  # the oracle is told the new place: it finds the moved platform at once
+    probe = result["probe"]
+    assert len(probe) == 5 * 4 and {r["release"] for r in probe} == {"N", "E", "S", "W"}
+    assert all(r["moves_made"] == 20 for r in probe)  # the platform is gone: every trial runs its full length
+    assert np.mean([r["target_share"] for r in probe if r["navigator"] == "oracle"]) > 0.5  # it knows where it was
     report = (tmp_path / "a" / "report.md").read_text()
     assert "first day at criterion" in report and "Krichmar" in report
+    assert "## Probe trials after acquisition" in report and "## Reversal after the probe" in report
+    assert (tmp_path / "a" / "acquisition-probe.csv").exists()
+    run_protocol(CFG, "acquisition", tmp_path / "c", seeds=1, settings=ProtocolSettings(days=2, trials=4, reversal_days=0),
+                 **{**FAST, "workers": 1})
+    alone = json.loads((tmp_path / "c" / "seed-0" / "acquisition.json").read_text())["records"]
+    assert alone == [r for r in recs if r["phase"] == "acquisition"]  # the later phases change none of its trials
+
+
+def test_reacquisition_after_a_reversal_is_the_first_day_long_window_within_twice_the_floor():
+    from watermaze_mj.reports.protocols import reacquisition_trial
+
+    moves = [50, 50, 40, 12, 15, 20, 10, 50]
+    assert reacquisition_trial(moves, floor=10.0, window=4) == 4  # trials 4-7 average 14.25 <= 20
+    assert reacquisition_trial(moves, floor=10.0, window=2) == 4  # (12 + 15) / 2
+    assert reacquisition_trial(moves, floor=5.0, window=4) is None
+    assert reacquisition_trial([10, 10], floor=10.0, window=4) is None  # fewer trials than the window
 
 
 def test_a_method_built_from_a_training_run_is_refused_for_naive_robots(tmp_path, capsys):

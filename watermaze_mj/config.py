@@ -557,6 +557,8 @@ class ProtocolSettings:
     days: Annotated[int, _episodes("dmp: days (a new platform each); acquisition: days")] = 8
     trials: Annotated[int, _episodes("dmp, acquisition: trials per day", 2,
                                      "savings compare the first and the last")] = 4
+    reversal_days: Annotated[int, _episodes("acquisition: days after its probe trials with the platform in the "
+                                            "opposite quadrant", 0)] = 4
     methods: Annotated[tuple[str, ...], Spec("registered methods run beside the protocol's own navigators, "
                                              "each after train samples (watermaze_mj/methods.py)")] = ()
 
@@ -585,6 +587,8 @@ class Grid:
         0.0, 0.9, 1.0)
     policies: Annotated[tuple[str, ...], Spec("TD's test policies", choices=TD_TEST_POLICIES, min_len=1)] = (
         "greedy-ties", "softmax")
+    reversal_days: Annotated[int, _episodes("acquisition: days after its probe trials with the platform in the "
+                                            "opposite quadrant", 0)] = 4
     methods: Annotated[tuple[str, ...], Spec("registered methods run beside the readings, at the defaults "
                                              "(watermaze_mj/methods.py)")] = ()
     worlds: Annotated[tuple[str, ...], Spec("world readings, each a study of the default reading in that world "

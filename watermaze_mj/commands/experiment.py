@@ -50,11 +50,14 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--window", type=pos_int, default=None, metavar="E", help="reversal: re-acquisition window")
     p.add_argument("--criterion", type=finite, default=None, metavar="X",
                    help=f"reversal: re-acquired within X times the pre-move mean (default {d.criterion})")
-    p.add_argument("--probe-moves", type=pos_int, default=None, metavar="M", help="probe: moves per trial")
+    p.add_argument("--probe-moves", type=pos_int, default=None, metavar="M", help="probe, and acquisition's probe trials: moves per trial")
     p.add_argument("--days", type=pos_int, default=None, metavar="D",
                    help="dmp: days (a new platform each); acquisition: days (default 8)")
     p.add_argument("--trials", type=pos_int, default=None, metavar="T",
                    help="dmp, acquisition: trials per day (>= 2; default 4)")
+    p.add_argument("--reversal-days", type=nonneg_int, default=None, metavar="R",
+                   help=f"acquisition: days after its probe trials with the platform in the opposite quadrant "
+                        f"(default {d.reversal_days})")
     p.add_argument("--methods", type=methods_arg, default=None, metavar="LIST",
                    help="registered methods (or module:Class, docs/extending.md) to run beside the protocol's own "
                         "navigators, each after --train samples; sensitivity: beside the readings, at every size")
@@ -98,7 +101,7 @@ def cmd_experiment(args) -> None:
     print((out / "report.md").read_text())
 
 
-PROTOCOL_FLAGS = ("train", "baseline", "after", "window", "criterion", "probe_moves", "days", "trials")
+PROTOCOL_FLAGS = ("train", "baseline", "after", "window", "criterion", "probe_moves", "days", "trials", "reversal_days")
 
 
 def _sensitivity(args) -> None:

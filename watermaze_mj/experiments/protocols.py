@@ -42,7 +42,12 @@ Then, with the platform of the config at first:
     it, the four in an order shuffled afresh each day (as labs do; more than
     four trials a day take further shuffled rounds). Per trial: moves, path
     length, simulated seconds and the search strategy (the ``pathfinder``
-    rules, analysis/pathfinder.py).
+    rules, analysis/pathfinder.py). Then, as labs do after acquisition, probe
+    trials (learning off, the platform removed, one ``probe_moves``-move trial
+    from each release point: time in its quadrant, crossings, distance) and
+    ``reversal_days`` days of the same trials with the platform in the
+    opposite quadrant (``(W - x, D - y)``; learning on, the oracle told the
+    new place).
 
 Seeds of the protocols: key ``(PROTOCOL, p, ...)`` of ``watermaze_mj/seeds.py``
 (``p`` = 0 reversal, 1 probe, 2 dmp, 3 acquisition: its ``PLACES`` stream orders the release points); every navigator of a seed meets the same
@@ -302,28 +307,65 @@ ACQUISITION_MEASURES = ("moves", "success", "path_length", "latency_s", "strateg
 """What the acquisition records of each trial (analysis/metrics.py, the ``pathfinder`` rules' strategy)."""
 
 
+PROBE_INDEX = 10_000
+"""Acquisition: the index of its first probe trial's decision stream (after every trial of the days)."""
+
+
 def _acquisition(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td, added: dict):
     n = graph.n_nodes
     mdp = MDPNavigator(n, horizon=cfg.episode.max_moves, alpha=cfg.graph.alpha)
     navs = {"graph": graph, "td": td, "mdp": mdp, "random": RandomNavigator(n), "oracle": oracle_navigator(cfg),
             **_new(added, ("graph", "td", "mdp", "random", "oracle"))}
+    where = release_points(cfg)
+    order = release_order(cfg, run.seed, st.days + st.reversal_days, st.trials)
+    records, episodes = _trial_days(cfg, st, run, navs, order[:st.days], 0, "acquisition")
+    # probe trials: the platform removed, one trial from each release point, learning off
+    for nav in navs.values():
+        nav.learning = False
+    removed = cfg.replace(platform={"radius": 1e-6, "detection": "centre"})  # no reach left
+    trials = run.phase(removed, navs, range(PROBE_INDEX, PROBE_INDEX + len(where)), streams=range(len(navs)),
+                       starts=list(where.values()), cap=st.probe_moves)
+    pl = cfg.platform
+    probe = []
+    for name, eps in trials.items():
+        episodes[f"{_slug(name)}-probe"] = eps
+        for point, ep in zip(where, eps):
+            m = episode_metrics(ep, cfg, goal=(pl.x, pl.y, pl.radius))
+            probe.append({"navigator": name, "release": point, "moves_made": len(ep.actions),
+                          **{k: m[k] for k in ("target_share", "crossings", "proximity", "strategy")}})
+    # reversal: the platform in the opposite quadrant, trials as before, learning on; the oracle knows the new place
+    moved = cfg.replace(platform={"x": cfg.room.width - pl.x, "y": cfg.room.depth - pl.y})
+    if st.reversal_days:
+        navs["oracle"] = oracle_navigator(moved)
+        more, eps = _trial_days(moved, st, run, navs, order[st.days:], st.days, "reversal")
+        records += more
+        for name, e in eps.items():
+            episodes[f"{_slug(name)}-reversal"] = e
+    rank = {name: k for k, name in enumerate(navs)}
+    records.sort(key=lambda r: rank[r["navigator"]])
+    return {"records": records, "probe": probe, "release_points": {k: list(v) for k, v in where.items()},
+            "platforms": [[pl.x, pl.y], [moved.platform.x, moved.platform.y]]}, episodes
+
+
+def _trial_days(cfg: Config, st: ProtocolSettings, run: _Runner, navs: dict, days: list, first: int, phase: str):
+    """Days of trials from the release points (``days``: each day's points), learning on; day ``first + 1``
+    onwards: (records, {name: [Episode]})."""
     for nav in navs.values():
         nav.learning = True
     where = release_points(cfg)
     episodes: dict[str, list] = {name: [] for name in navs}
     records = []
-    for d, day in enumerate(release_order(cfg, run.seed, st.days, st.trials)):
+    for d, day in enumerate(days, start=first):
         trials = run.phase(cfg, navs, range(d * st.trials, (d + 1) * st.trials), streams=range(len(navs)),
                            starts=[where[k] for k in day])
         for name, eps in trials.items():
             episodes[name] += eps
             for t, (point, ep) in enumerate(zip(day, eps)):
                 m = episode_metrics(ep, cfg, rules="pathfinder")
-                records.append({"navigator": name, "day": d + 1, "trial": t + 1, "index": d * st.trials + t + 1,
-                                "release": point, **{k: m[k] for k in ACQUISITION_MEASURES}})
-    order = {name: k for k, name in enumerate(navs)}
-    records.sort(key=lambda r: order[r["navigator"]])
-    return {"records": records, "release_points": {k: list(v) for k, v in where.items()}}, episodes
+                records.append({"navigator": name, "phase": phase, "day": d + 1, "trial": t + 1,
+                                "index": d * st.trials + t + 1, "release": point,
+                                **{k: m[k] for k in ACQUISITION_MEASURES}})
+    return records, episodes
 
 
 def _new(added: dict, own: tuple[str, ...]) -> dict:

@@ -52,10 +52,13 @@ def run_seed(name: str, cfg: dict, seed: int, backends: Backends, settings: dict
 # --------------------------------------------------------------------------- the run
 
 
-def _settings(settings: ProtocolSettings) -> dict:
-    """The settings as recorded (``methods`` only where some are added, so that a run without them keeps the
-    fingerprint it had before the field existed)."""
+def _settings(settings: ProtocolSettings, name: str) -> dict:
+    """The settings as recorded for protocol ``name`` (``methods`` only where some are added, ``reversal_days``
+    only for the acquisition, whose setting it is: a run without them keeps the fingerprint it had before the
+    fields existed)."""
     d = asdict(settings)
+    if name != "acquisition":
+        del d["reversal_days"]
     if not d["methods"]:
         del d["methods"]
     else:
@@ -65,7 +68,7 @@ def _settings(settings: ProtocolSettings) -> dict:
 
 def derived(name: str) -> tuple[str, ...]:
     """What protocol ``name`` writes into its folder (``--restart`` removes these)."""
-    return ("seed-*", f"{name}.csv", f"{name}.png", "reacquisition.csv", "report.md", "run.json")
+    return ("seed-*", f"{name}.csv", f"{name}.png", f"{name}-probe.csv", "reacquisition.csv", "report.md", "run.json")
 
 
 @holds_lock
@@ -80,7 +83,7 @@ def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = [seed + k for k in range(seeds)]
-    run_fp = claim(out, {"command": f"experiment {name}", "seeds": seed_list, "settings": _settings(settings),
+    run_fp = claim(out, {"command": f"experiment {name}", "seeds": seed_list, "settings": _settings(settings, name),
                          "backends": {"sim": backends.sim, "camera": backends.camera}, "config": to_dict(cfg),
                          "formats": {"protocol": PROTOCOL_VERSION}}, derived(name), restart)
     tree = tree_state(out)
@@ -91,7 +94,7 @@ def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 
         fp = digest([run_fp, f"{name}-{s}"])
         tasks.append(PipelineTask(f"{name}-{s}", f"{__name__}:run_seed", path,
                                   {"name": name, "cfg": to_dict(cfg), "seed": s, "backends": backends,
-                                   "settings": _settings(settings), "folder": str(out / f"seed-{s}"), "out": path,
+                                   "settings": _settings(settings, name), "folder": str(out / f"seed-{s}"), "out": path,
                                    "fingerprint": fp}, fingerprint=fp))
     run_tasks(tasks, executor=executor, workers=workers, desc=f"{name}: seeds", progress=progress)
     results = [json.loads(Path(t.out).read_text()) for t in tasks]

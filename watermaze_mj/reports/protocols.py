@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import io
+from .. import methods as registry
 from .intervals import difference_p, format_p, interval, t_half_width
 
 
@@ -242,15 +243,33 @@ def _commonest(labels: list[str]) -> tuple[str, float]:
     return " / ".join(label for label, k in counts if k == top), top / len(labels)
 
 
+def reacquisition_trial(moves, floor: float, window: int, factor: float = CRITERION) -> int | None:
+    """After a reversal: the first trial t (from 1) such that trials t .. t + window - 1 average at most
+    ``factor`` x ``floor`` moves (the acquisition's criterion over one day's worth of trials); None if none."""
+    m = np.asarray(moves, float)
+    if len(m) < window:
+        return None
+    ok = np.flatnonzero(np.convolve(m, np.ones(window) / window, mode="valid") <= factor * floor)
+    return int(ok[0]) + 1 if len(ok) else None
+
+
+def _paired(a: np.ndarray, b: np.ndarray) -> tuple[tuple, float | None]:
+    """The mean difference a - b with its 95 % interval across seeds, and the paired t-test's p (None
+    where it cannot be had: fewer than two seeds)."""
+    d = np.asarray(a, float) - np.asarray(b, float)
+    return interval(d), (difference_p(d) if len(d) >= 2 else None)
+
+
 def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
     rows = [{"seed": r["seed"], **rec} for r in results for rec in r["records"]]
     _write_csv(out / "acquisition.csv", rows)
     navs = list(dict.fromkeys(rec["navigator"] for rec in rows))
     n_trials = st.days * st.trials
 
-    def per_seed(n):  # (seeds, trials) moves, in trial order
-        return np.array([[rec["moves"] for rec in sorted((x for x in r["records"] if x["navigator"] == n),
-                                                           key=lambda x: x["index"])] for r in results], float)
+    def per_seed(n, phase="acquisition"):  # (seeds, trials) moves, in trial order
+        return np.array([[rec["moves"] for rec in sorted((x for x in r["records"] if x["navigator"] == n and
+                                                           x.get("phase", "acquisition") == phase),
+                                                          key=lambda x: x["index"])] for r in results], float)
 
     moves = {n: per_seed(n) for n in navs}
     days = {n: m.reshape(len(results), st.days, st.trials).mean(axis=2) for n, m in moves.items()}  # (seeds, days)
@@ -269,26 +288,34 @@ def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
         first = [rec["strategy"] for rec in rows if rec["navigator"] == n and rec["day"] == 1]
         last = [rec["strategy"] for rec in rows if rec["navigator"] == n and rec["day"] == st.days]
         strategies[n] = (*_commonest(first), *_commonest(last))
-    colours = {"graph": "#1f77b4", "td": "#d62728", "mdp": "#9467bd", "random": "#7f7f7f", "oracle": "#2ca02c"}
+    probe = _acquisition_probe(results, out, navs)
+    reversal = _acquisition_reversal(results, st, navs, days, per_seed, max_moves) if st.reversal_days else {}
+    for n in navs:
+        summary[n]["probe"] = probe.get(n)
+        summary[n]["reversal"] = reversal.get(n)
 
     def draw(ax):
-        x = np.arange(1, n_trials + 1)
         for n in navs:
-            m = moves[n]
+            m = moves[n] if not reversal else np.hstack([moves[n], reversal[n]["moves"]])
+            x = np.arange(1, m.shape[1] + 1)
             mean = m.mean(axis=0)
-            ax.plot(x, mean, color=colours.get(n), label=n, lw=1.2)
+            ax.plot(x, mean, color=registry.colour(n), label=n, lw=1.2)
             if len(m) > 1:
                 half = t_half_width(m)
                 ax.fill_between(x, np.clip(mean - half, 0, max_moves), np.clip(mean + half, 0, max_moves),
-                                color=colours.get(n), alpha=0.15)
+                                color=registry.colour(n), alpha=0.12)
         ax.axhline(CRITERION * floor, color="black", ls=":", lw=1, label=f"{CRITERION:g} x the oracle")
-        for d in range(1, st.days):
+        for d in range(1, st.days + st.reversal_days):
             ax.axvline(d * st.trials + 0.5, color="0.85", lw=0.8, zorder=0)
-        ax.set_xlabel(f"trial ({st.days} days of {st.trials})")
+        if st.reversal_days:
+            ax.axvline(n_trials + 0.5, color="black", ls="--", lw=1, zorder=0)
+            ax.text(n_trials + 1, max_moves + 0.5, "probe, then the platform moved", fontsize=7, va="bottom")
+        ax.set_xlabel(f"trial ({st.days} days of {st.trials}" +
+                      (f", then {st.reversal_days} of reversal)" if st.reversal_days else ")"))
         ax.set_ylabel(f"moves to the platform (failure: {max_moves})")
-        ax.set_ylim(0, max_moves + 2)
+        ax.set_ylim(0, max_moves + 4)
         ax.set_title(f"Acquisition by naive robots ({len(results)} seeds)")
-        ax.legend(fontsize=7, ncol=3)
+        ax.legend(fontsize=7, ncol=3, loc="lower left")
 
     _plot(out / "acquisition.png", draw)
     lines = [f"{len(results)} seeds; naive robots: each seed's SOFM trained first from random poses, every "
@@ -297,7 +324,8 @@ def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
              "on; each day's trials start at the four release points (the middle of the N, E, S, W walls, 1 m "
              "from the wall, facing it) in a shuffled order. Day means over the day's trials; 95 % t-intervals "
              f"across seeds. At criterion: a day whose mean is within {CRITERION:g} x the oracle's "
-             f"({CRITERION * floor:.1f} moves; the oracle knows its pose: {floor:.1f}).", "",
+             f"({CRITERION * floor:.1f} moves; the oracle knows its pose: {floor:.1f}). Then probe trials and "
+             + (f"{_days(st.reversal_days)} of reversal (below)." if st.reversal_days else "no reversal days."), "",
              "![acquisition](acquisition.png)", "",
              "| navigator | trial 1 | " + " | ".join(f"day {d + 1}" for d in range(st.days)) +
              " | first day at criterion | seeds at criterion by the last day |",
@@ -313,9 +341,88 @@ def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
     for n in navs:
         f, fs, l, ls = strategies[n]
         lines.append(f"| {n} | {f} ({100 * fs:.0f} %) | {l} ({100 * ls:.0f} %) |")
+    lines += _probe_lines(probe, navs, st, results)
+    if reversal:
+        lines += _reversal_lines(reversal, navs, st, results)
     lines += ["", "Anchors (cited, not measured here; other rooms and other units):", ""] + [f"- {a}" for a in ANCHORS]
-    lines += ["", "Files: `acquisition.csv` (every trial: day, release point, moves, path length, seconds, strategy), "
+    lines += ["", "Files: `acquisition.csv` (every trial: phase, day, release point, moves, path length, seconds, "
+              "strategy), `acquisition-probe.csv` (every probe trial: quadrant time, crossings, distance), "
               "`seed-S/trajectories-*.csv`."]
     _report(out, "Acquisition by naive robots", lines)
+    for n in navs:
+        if summary[n]["reversal"] is not None:
+            summary[n]["reversal"] = {k: v for k, v in summary[n]["reversal"].items() if k != "moves"}
     return summary
 
+
+def _acquisition_probe(results: list[dict], out: Path, navs: list[str]) -> dict:
+    """Probe trials after acquisition: per navigator the seeds' mean quadrant time, crossings and distance,
+    and the quadrant time paired with the random policy's."""
+    rows = [{"seed": r["seed"], **rec} for r in results for rec in r.get("probe", [])]
+    if not rows:
+        return {}
+    _write_csv(out / "acquisition-probe.csv", rows)
+    per = {n: {k: np.array([np.mean([x[k] for x in r["probe"] if x["navigator"] == n]) for r in results])
+               for k in ("target_share", "crossings", "proximity")} for n in navs}
+    out_ = {}
+    for n in navs:
+        d, p = _paired(per[n]["target_share"], per["random"]["target_share"]) if "random" in per else (None, None)
+        out_[n] = {"target_share": interval(per[n]["target_share"], 0, 1), "minus_random": d, "p": p,
+                   "crossings": interval(per[n]["crossings"], 0), "proximity": interval(per[n]["proximity"], 0)}
+    return out_
+
+
+def _probe_lines(probe: dict, navs: list[str], st, results) -> list[str]:
+    if not probe:
+        return []
+    lines = ["", "## Probe trials after acquisition", "",
+             f"Learning off, the platform removed; one {st.probe_moves}-move trial from each release point. Time in "
+             "the former platform's quadrant (chance 25 %), paired over seeds with the random policy's "
+             "(two-sided t-test); crossings of the platform's area; mean distance to it.", "",
+             "| navigator | time in its quadrant | - random | p | crossings | distance, m |", "|---|---|---|---|---|---|"]
+    for n in navs:
+        s = probe[n]
+        p = "" if s["p"] is None or n == "random" else format_p(s["p"])
+        d = "" if s["minus_random"] is None or n == "random" else _fmt(s["minus_random"], "+.1%")
+        lines.append(f"| {n} | {_fmt(s['target_share'], '.1%')} | {d} | {p} | {_fmt(s['crossings'])} | "
+                     f"{_fmt(s['proximity'])} |")
+    return lines
+
+
+def _acquisition_reversal(results: list[dict], st, navs: list[str], days: dict, per_seed, max_moves: int) -> dict:
+    """Reversal after acquisition: day means, the first reversal day against the last day of acquisition
+    (paired), and the trial of re-acquisition (:func:`reacquisition_trial`) against the oracle's new floor."""
+    moves = {n: per_seed(n, "reversal") for n in navs}
+    rdays = {n: m.reshape(len(results), st.reversal_days, st.trials).mean(axis=2) for n, m in moves.items()}
+    floor = float(moves["oracle"].mean()) if "oracle" in moves else float("nan")
+    out = {}
+    for n in navs:
+        trials = [reacquisition_trial(row, floor, st.trials) for row in moves[n]]
+        cost, p = _paired(rdays[n][:, 0], days[n][:, -1])
+        out[n] = {"moves": moves[n], "days": [interval(rdays[n][:, d], 0, max_moves) for d in range(st.reversal_days)],
+                  "first_day_minus_last_acquisition_day": cost, "p": p, "floor": floor,
+                  "reacquisition_trial": reacquisition_trial(moves[n].mean(axis=0), floor, st.trials),
+                  "seeds_reacquired": sum(t is not None for t in trials),
+                  "seed_reacquisition_trials": interval([t for t in trials if t is not None], 1)}
+    return out
+
+
+def _reversal_lines(rev: dict, navs: list[str], st, results) -> list[str]:
+    floor = next(iter(rev.values()))["floor"]
+    lines = ["", "## Reversal after the probe", "",
+             f"The platform in the opposite quadrant for {_days(st.reversal_days)} of the same trials, learning on (the "
+             f"oracle told the new place: {floor:.1f} moves). Re-acquired: the first reversal trial from which "
+             f"{st.trials} trials average within {CRITERION:g} x the oracle's ({CRITERION * floor:.1f} moves); the "
+             "cost of the move: the first reversal day minus the last day of acquisition, paired over seeds.", "",
+             "| navigator | " + " | ".join(f"reversal day {d + 1}" for d in range(st.reversal_days)) +
+             " | day 1 - last acquisition day | p | re-acquired at trial (mean curve) | seeds re-acquired |",
+             "|---|" + "---|" * st.reversal_days + "---|---|---|---|"]
+    for n in navs:
+        s = rev[n]
+        t = "not within " + f"{st.reversal_days * st.trials} trials" if s["reacquisition_trial"] is None else \
+            str(s["reacquisition_trial"])
+        p = "" if s["p"] is None else format_p(s["p"])
+        lines.append(f"| {n} | " + " | ".join(_fmt(v, ".1f") for v in s["days"]) +
+                     f" | {_fmt(s['first_day_minus_last_acquisition_day'], '+.1f')} | {p} | {t} | "
+                     f"{s['seeds_reacquired']} of {len(results)} |")
+    return lines
