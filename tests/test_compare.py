@@ -55,3 +55,33 @@ def test_markdown_counts_and_the_command_line(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         main([str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "--seed", "7"])
     assert exc.value.code == 2
+
+
+def _acq_csv(path, rows, header=("seed", "navigator", "phase", "day", "trial", "moves")):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(",".join(header) + "\n" + "".join(",".join(map(str, r)) + "\n" for r in rows))
+    return path
+
+
+def test_an_acquisition_is_compared_per_navigator_seed_by_seed_against_the_others_range(tmp_path, capsys):
+    # A: seed 0, two days of two trials, one reversal day; B: seeds 0-2
+    a = _acq_csv(tmp_path / "a" / "acquisition.csv",
+                 [(0, "graph", "acquisition", 1, 1, 40), (0, "graph", "acquisition", 1, 2, 30),
+                  (0, "graph", "acquisition", 2, 1, 20), (0, "graph", "acquisition", 2, 2, 10),
+                  (0, "graph", "reversal", 3, 1, 50), (0, "graph", "reversal", 3, 2, 44)])
+    _acq_csv(tmp_path / "a" / "acquisition-probe.csv", [(0, "graph", 0.5), (0, "graph", 0.3)],
+             header=("seed", "navigator", "target_share"))
+    b = _acq_csv(tmp_path / "b" / "acquisition.csv",
+                 [(s, "graph", "acquisition", d, t, m) for s, m in ((0, 30), (1, 20), (2, 40)) for d in (1, 2) for t in (1, 2)])
+    assert main([str(a), str(b), "--labels", "physics", "fast", "--out", str(tmp_path / "c.md")]) == 0
+    text = (tmp_path / "c.md").read_text()
+    assert "| graph | all acquisition trials | 25.0 | 30.0 | 30.0 [5.2, 54.8] | 20.0 to 40.0 | 1 of 1 |" in text
+    assert "| graph | last day of acquisition | 15.0 | 30.0 | 30.0 [5.2, 54.8] | 20.0 to 40.0 | 0 of 1 |" in text
+    assert "| graph | reversal trials | 47.0 | n/a | n/a [n/a, n/a] | n/a to n/a | - |" in text  # B has none
+    assert "| graph | probe: time in the quadrant | 40.0 % |" in text
+    assert "1 of 2 of physics's seed values lie within fast's range of seeds." in text
+    bad = tmp_path / "fig6.csv"
+    bad.write_text("method,training_size\ngraph,0\n")
+    with pytest.raises(SystemExit) as exc:
+        main([str(a), str(bad)])
+    assert exc.value.code == 2 and "b: " in capsys.readouterr().err  # one line naming which file is not one

@@ -9,6 +9,13 @@ test episodes, B's for the same seed and whether the two intervals overlap, and 
 seeds with the 95 % t-interval over them and whether A's mean lies inside it. The two runs share the
 seed's test starts but not their maps or data when their paths differ, so "inside B's seeds" is the
 fairer question. Written as a markdown table with a summary line.
+
+Given two ``acquisition.csv`` (``watermaze experiment acquisition``; e.g. physics + rendered on two seeds
+against the fast path's ten), it compares the acquisition instead: per navigator, the mean moves of all
+acquisition trials, of the last day and of the reversal trials, and (from ``acquisition-probe.csv`` beside
+them) the probe's time in the former platform's quadrant; each as A's value per seed, B's on the same
+seeds, and B's mean over all its seeds with its 95 % t-interval and its range of seeds; "typical" when
+A's seed lies within B's range of seeds.
 """
 
 from __future__ import annotations
@@ -18,8 +25,13 @@ import math
 import sys
 from pathlib import Path
 
+import csv
+
+import numpy as np
+
 from .. import io
 from .fig6 import aggregate, read_fig6_csv
+from .intervals import interval
 
 
 def _num(v: float | None) -> float:
@@ -77,15 +89,96 @@ def markdown(rows: list[dict], labels: tuple[str, str] = ("A", "B"), seed: int =
     return "\n".join(lines) + "\n"
 
 
+ACQUISITION_MEASURES = (("all acquisition trials", "acquisition", None), ("last day of acquisition", "acquisition", "last"),
+                        ("reversal trials", "reversal", None), ("probe: time in the quadrant", "probe", None))
+"""What the acquisition comparison sets side by side: (name, phase, which days)."""
+
+
+def _read_csv(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def acquisition_values(folder_csv: Path) -> dict:
+    """``{(navigator, measure): {seed: value}}`` of an acquisition run (its ``acquisition.csv``, and the
+    ``acquisition-probe.csv`` beside it where present)."""
+    rows = _read_csv(folder_csv)
+    if not rows or not {"navigator", "day", "moves", "seed"} <= set(rows[0]):
+        raise ValueError("not an acquisition.csv: it needs the columns seed, navigator, day, moves")
+    probe_csv = Path(folder_csv).with_name("acquisition-probe.csv")
+    probe = _read_csv(probe_csv) if probe_csv.exists() else []
+    last = max(int(r["day"]) for r in rows if r.get("phase", "acquisition") == "acquisition")
+    out: dict = {}
+    for name, phase, days in ACQUISITION_MEASURES:
+        source = probe if phase == "probe" else [r for r in rows if r.get("phase", "acquisition") == phase and
+                                                 (days is None or int(r["day"]) == last)]
+        key = "target_share" if phase == "probe" else "moves"
+        groups: dict = {}
+        for r in source:
+            groups.setdefault((r["navigator"], name), {}).setdefault(int(r["seed"]), []).append(float(r[key]))
+        for k, per in groups.items():
+            out[k] = {seed: float(np.mean(v)) for seed, v in per.items()}
+    return out
+
+
+def compare_acquisition(a: dict, b: dict) -> list[dict]:
+    """One dict per (navigator, measure) of ``a`` (:func:`acquisition_values`): A's seeds and values, B's on
+    those seeds, B's interval over all its seeds and its range, and how many of A's seeds lie in that range."""
+    out = []
+    for (nav, measure), per in a.items():
+        other = b.get((nav, measure), {})
+        values = list(other.values())
+        lo, hi = (min(values), max(values)) if values else (math.nan, math.nan)
+        seeds = sorted(per)
+        out.append({"navigator": nav, "measure": measure, "seeds": seeds, "a": [per[s] for s in seeds],
+                    "b_same": [other.get(s, math.nan) for s in seeds], "b": interval(values), "b_min": lo, "b_max": hi,
+                    "typical": sum(lo <= per[s] <= hi for s in seeds) if values else None})
+    return out
+
+
+def acquisition_markdown(rows: list[dict], labels: tuple[str, str] = ("A", "B")) -> str:
+    """The acquisition comparison as a markdown table and a summary line."""
+    a, b = labels
+    n_b = max((r["b"][3] for r in rows), default=0)
+    pct = lambda r: r["measure"].startswith("probe")  # noqa: E731  (shares as percentages)
+    f = lambda r, v: "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else (  # noqa: E731
+        f"{100 * v:.1f} %" if pct(r) else f"{v:.1f}")
+    seeds = rows[0]["seeds"] if rows else []
+    lines = [f"| navigator | measure | {a}, seeds {', '.join(map(str, seeds))} | {b}, the same seeds | "
+             f"{b}, {n_b} seeds [95 % CI] | {b}'s range of seeds | {a}'s seeds in it |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        m, lo, hi, _ = r["b"]
+        typical = "-" if r["typical"] is None else f"{r['typical']} of {len(r['seeds'])}"
+        lines.append(f"| {r['navigator']} | {r['measure']} | {' / '.join(f(r, v) for v in r['a'])} | "
+                     f"{' / '.join(f(r, v) for v in r['b_same'])} | {f(r, m)} [{f(r, lo)}, {f(r, hi)}] | "
+                     f"{f(r, r['b_min'])} to {f(r, r['b_max'])} | {typical} |")
+    judged = [r for r in rows if r["typical"] is not None]
+    lines += ["", f"{len(rows)} values; {sum(r['typical'] for r in judged)} of {sum(len(r['seeds']) for r in judged)} "
+                  f"of {a}'s seed values lie within {b}'s range of seeds."]
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m watermaze_mj.reports.compare", description=__doc__.splitlines()[0])
-    p.add_argument("a", type=Path, help="fig6.csv of the run to judge")
-    p.add_argument("b", type=Path, help="fig6.csv to judge it against")
-    p.add_argument("--seed", type=int, default=0, help="A's seed to compare (default 0)")
+    p.add_argument("a", type=Path, help="fig6.csv (or acquisition.csv) of the run to judge")
+    p.add_argument("b", type=Path, help="fig6.csv (or acquisition.csv) to judge it against")
+    p.add_argument("--seed", type=int, default=0, help="A's seed to compare (default 0; fig6.csv only)")
     p.add_argument("--labels", nargs=2, default=("A", "B"), metavar=("A", "B"))
     p.add_argument("--out", type=Path, help="write the table here (default: print only)")
     args = p.parse_args(argv)
     rows = {}
+    if args.a.name == "acquisition.csv":
+        for name in ("a", "b"):
+            path = getattr(args, name)
+            try:
+                rows[name] = acquisition_values(path)
+            except (OSError, KeyError, ValueError) as exc:
+                p.error(f"{name}: {path} is not a readable acquisition.csv ({exc.__class__.__name__}: {exc})")
+        text = acquisition_markdown(compare_acquisition(rows["a"], rows["b"]), tuple(args.labels))
+        print(text, end="")
+        if args.out:
+            io.write_text(args.out, text)
+        return 0
     for name in ("a", "b"):
         path = getattr(args, name)
         try:
