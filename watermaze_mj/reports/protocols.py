@@ -303,7 +303,7 @@ def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
             if len(m) > 1:
                 half = t_half_width(m)
                 ax.fill_between(x, np.clip(mean - half, 0, max_moves), np.clip(mean + half, 0, max_moves),
-                                color=registry.colour(n), alpha=0.12)
+                                color=registry.colour(n), alpha=0.08)
         ax.axhline(CRITERION * floor, color="black", ls=":", lw=1, label=f"{CRITERION:g} x the oracle")
         for d in range(1, st.days + st.reversal_days):
             ax.axvline(d * st.trials + 0.5, color="0.85", lw=0.8, zorder=0)
@@ -315,7 +315,7 @@ def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
         ax.set_ylabel(f"moves to the platform (failure: {max_moves})")
         ax.set_ylim(0, max_moves + 4)
         ax.set_title(f"Acquisition by naive robots ({len(results)} seeds)")
-        ax.legend(fontsize=7, ncol=3, loc="lower left")
+        ax.legend(fontsize=7, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.16))
 
     _plot(out / "acquisition.png", draw)
     lines = [f"{len(results)} seeds; naive robots: each seed's SOFM trained first from random poses, every "
