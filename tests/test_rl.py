@@ -174,3 +174,54 @@ def test_reproduce_runs_the_deep_rl_methods_beside_the_others(tmp_path):
     for algo in ("ppo", "dqn", "ppo-node"):
         nav = load_navigator(tmp_path / "seed-0" / algo / f"{algo}-160.npz")
         assert nav.provenance["rl"]["steps"] == 160 and nav.provenance["rl"]["algo"] == algo
+
+
+def _chain_trials(nav, rng, trials, good=2):
+    """Trials on a hand-built two-node chain: from node 0, action ``good`` reaches the platform (reward 1),
+    any other leads to node 1, from which every action returns to node 0; at most 6 moves a trial."""
+    moves = []
+    for _ in range(trials):
+        nav.reset()
+        node, made = 0, 0
+        while True:
+            a = nav.act(node, rng, vector=np.full(54, 60.0 if node else 0.0))
+            made += 1
+            nxt = -1 if (node == 0 and a == good) else (1 - node if node == 0 else 0)
+            nav.observe(node, a, nxt, 1.0 if nxt == -1 else (-1.0 if made == 6 else 0.0))
+            if nxt == -1 or made == 6:
+                nav.end_episode(nxt == -1)
+                break
+            node = nxt
+        moves.append(made)
+    return moves
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", rl.ONLINE)
+def test_online_ppo_learns_from_its_own_trials_on_a_chain_and_repeats_with_the_seed(som, algo):
+    cfg = CFG.replace(rl={"ppo": {"n_steps": 32, "batch_size": 16, "epochs": 4, "learning_rate": 0.003}})
+    runs = []
+    for _ in range(2):
+        nav = rl.OnlinePPO(cfg, algo, som, seed=3)
+        moves = _chain_trials(nav, np.random.default_rng(0), 150)
+        runs.append((moves, nav.updates))
+    moves, updates = runs[0]
+    assert runs[0] == runs[1]  # seeded: the same trials, the same updates
+    assert updates == sum(moves) // 32  # one PPO update per full rollout of n_steps moves
+    assert np.mean(moves[-30:]) < np.mean(moves[:30]) - 0.5  # it has learned the chain's good action
+    probs, _ = nav._policy(nav._obs(0, np.zeros(54)))
+    assert probs.argmax() == 2 and probs[2] > 0.5
+    nav.learning = False
+    assert nav.act(0, np.random.default_rng(1), vector=np.zeros(54)) == 2  # greedy with learning off
+    with pytest.raises(Exception, match="not saved"):
+        nav.save("x.npz")
+
+
+def test_of_the_deep_rl_methods_only_ppo_learns_in_a_protocol_of_naive_robots(som):
+    from watermaze_mj.experiments.protocols import check_naive_methods
+
+    check_naive_methods(("ppo", "ppo-node", "dyna"))
+    with pytest.raises(InputError, match="method 'dqn' learns 'sb3'.*ppo, ppo-node"):
+        check_naive_methods(("ppo", "dqn"))
+    with pytest.raises(InputError, match="cannot learn from its own trials"):
+        rl.OnlinePPO(CFG, "dqn", som, seed=0)

@@ -72,7 +72,7 @@ from ..maze import Backends, BatchedMaze
 from ..task import Task, random_start
 from .maps import train_sofm
 from .navigators import Sources, fresh, navigator
-from .rl import train_rl
+from .rl import ONLINE, OnlinePPO, train_rl
 from .runner import EpisodeSpec, Job, run
 from .training import collect_transitions, graph_of, oracle_navigator, robots_for, td_navigator, train_td
 
@@ -90,7 +90,7 @@ def protocol_episodes(name: str, cfg: Config, st: ProtocolSettings, seed: int, b
     """One seed of protocol ``name``: (the result that ``seed-S/NAME.json`` records, per navigator and
     episode; ``{slug: [Episode]}``, the episodes of each navigator and phase, one trajectory CSV each)."""
     som, graph, td, tr = _prepare(cfg, seed, backends, 0 if name in NAIVE else st.train)
-    added = _naive_added(st, som, seed) if starts_naive(name, st) else _added(cfg, st, seed, backends, som, tr, td)
+    added = _naive_added(cfg, st, som, seed) if starts_naive(name, st) else _added(cfg, st, seed, backends, som, tr, td)
     graph.update = "episode"  # a learning graph plans on a fixed map during a trial
     runner = _Runner(cfg, som, backends, seed, PROTOCOLS.index(name))
     try:
@@ -133,23 +133,24 @@ def starts_naive(name: str, st: ProtocolSettings) -> bool:
 
 
 def check_naive_methods(methods) -> None:
-    """A protocol of naive robots runs each added method as a new navigator of its class; methods built
-    from others' products (the hybrid, of TD's run and the transitions) or trained by Stable-Baselines3
-    have none: a one-line error naming the first."""
+    """A protocol of naive robots runs each added method as a new navigator of its class, and the PPO
+    agents as PPO learning from their own trials (experiments/rl.py ``OnlinePPO``); methods built from
+    others' products (the hybrid, of TD's run and the transitions) and DQN have none: a one-line error
+    naming the first."""
     for ref in methods:
         m = registry.get(ref)
-        if m.learns in ("td", "sb3"):
+        if m.learns == "td" or (m.learns == "sb3" and m.name not in ONLINE):
             raise InputError(f"method {m.name!r} learns {m.learns!r} (it is built from a training run, not from "
                              "its own trials); a protocol of naive robots takes methods that learn from "
-                             "'nothing', 'transitions' or 'episodes'")
+                             f"'nothing', 'transitions' or 'episodes', and of the deep-RL ones {', '.join(ONLINE)}")
 
 
-def _naive_added(st: ProtocolSettings, som, seed: int) -> dict:
+def _naive_added(cfg: Config, st: ProtocolSettings, som, seed: int) -> dict:
     """The navigators of ``st.methods`` with no memory, for a protocol of naive robots: each a new one of
-    its class (experiments/navigators.py ``fresh``)."""
+    its class (experiments/navigators.py ``fresh``), a PPO agent an :class:`~.rl.OnlinePPO`."""
     check_naive_methods(st.methods)
     methods = [registry.get(ref) for ref in st.methods]
-    return {m.name: fresh(m, som, seed) for m in methods}
+    return {m.name: OnlinePPO(cfg, m.name, som, seed) if m.learns == "sb3" else fresh(m, som, seed) for m in methods}
 
 
 class _Runner:

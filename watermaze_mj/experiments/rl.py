@@ -43,6 +43,8 @@ from gymnasium.vector import AutoresetMode
 from tqdm import tqdm
 
 from navigation import PolicyNavigator
+from navigation.base import GOAL, N_ACTIONS, Navigator, check_node, check_rng
+from navigation.errors import NavigatorError
 from perception.sofm import SOFM
 
 from .. import methods as registry
@@ -73,6 +75,8 @@ class SB3(NamedTuple):
     DQN: type
     BaseCallback: type
     VecEnv: type
+    DummyVecEnv: type
+    Logger: type
 
 
 @functools.cache
@@ -85,11 +89,12 @@ def require_sb3() -> SB3:
         import torch  # the [rl] extra, here only (module docstring)
         from stable_baselines3 import DQN, PPO
         from stable_baselines3.common.callbacks import BaseCallback
-        from stable_baselines3.common.vec_env import VecEnv
+        from stable_baselines3.common.logger import Logger
+        from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
     except ImportError:
         raise InputError("the deep-RL methods need Stable-Baselines3 and torch: pip install 'watermaze-mj[rl]'") \
             from None
-    return SB3(torch, PPO, DQN, BaseCallback, VecEnv)
+    return SB3(torch, PPO, DQN, BaseCallback, VecEnv, DummyVecEnv, Logger)
 
 
 def check_algo(algo: str) -> str:
@@ -426,3 +431,133 @@ def train_rl(cfg: Config, som: SOFM | None, algo: str, steps: int, seed: int, ba
     if missing:
         raise RuntimeError(f"{algo} training stopped before the checkpoints {missing}")
     return dict(sorted(snaps.items()))
+
+
+ONLINE = ("ppo", "ppo-node")
+"""The deep-RL methods that can learn from the trials they make (:class:`OnlinePPO`): the PPO agents.
+DQN is not one: its replay and target network are made for SB3's own loop, not a trial protocol."""
+
+
+class _Spaces:
+    """The observation and action spaces alone: what SB3 reads of an environment to build a model that
+    :class:`OnlinePPO` feeds itself (nothing steps it)."""
+
+    def __init__(self, observation_space):
+        import gymnasium
+
+        class SpacesOnly(gymnasium.Env):
+            def __init__(self):
+                self.observation_space, self.action_space = observation_space, spaces.Discrete(N_ACTIONS)
+
+            def reset(self, *, seed=None, options=None):
+                raise RuntimeError("OnlinePPO's environment holds the spaces only; the runner steps the robot")
+
+            def step(self, action):
+                raise RuntimeError("OnlinePPO's environment holds the spaces only; the runner steps the robot")
+
+        self.env = SpacesOnly
+
+
+class OnlinePPO(Navigator):
+    """PPO (Stable-Baselines3, the ``[rl.ppo]`` settings) learning from the trials it makes, for the
+    protocols of naive robots (``experiment acquisition --methods ppo``): a navigator of the runner's
+    protocol whose ``act`` samples SB3's policy and whose ``observe`` fills SB3's rollout buffer, as
+    SB3's own ``collect_rollouts`` does, and whose buffer, once it holds ``n_steps`` moves (one robot:
+    256, about six trials), is learned from by SB3's ``PPO.train`` (``n_epochs`` passes of minibatches
+    of ``batch_size``). The action is drawn from the policy's probabilities with the runner's ``rng``
+    (learning on; greedy with learning off, as the trained policies are tested). The advantage of a
+    rollout's last move bootstraps on the value of the next view; where a trial ended there, on none:
+    a trial's end at its cap is taken as terminal, since the runner gives a navigator no view after
+    its last move (SB3's own loop would add gamma V of that view to the timeout's reward). Not saved:
+    it lives for one protocol run."""
+
+    learns = "sb3"
+
+    def __init__(self, cfg: Config, algo: str, som: SOFM, seed: int) -> None:
+        super().__init__(som.n_nodes)
+        if algo not in ONLINE:
+            raise InputError(f"method {algo!r} cannot learn from its own trials; of the deep-RL methods "
+                             f"only {', '.join(ONLINE)} can")
+        sb3 = require_sb3()
+        self.torch = sb3.torch
+        self.torch.set_num_threads(1)
+        self.kind, self.observation = algo, OBSERVATION[algo]
+        self.scale = float(cfg.cameras.height_px)
+        env = sb3.DummyVecEnv([_Spaces(observation_space_of(cfg, self.observation, som)).env])
+        self.model = make_model(cfg, algo, env, seed)
+        self.model.set_logger(sb3.Logger(None, []))
+        _speed_settings(self.model)
+        self.updates = 0
+        self._step: tuple | None = None  # (obs, action, value, log_prob) of the move awaiting observe
+        self._starts = True  # the next move is the first of an episode
+        self._train_pending = False
+
+    @property
+    def uses_vector(self) -> bool:
+        return self.observation == "normalised"
+
+    def _obs(self, node: int, vector) -> np.ndarray:
+        if self.observation == "node":
+            return np.array([node], np.int64)
+        if vector is None:
+            raise NavigatorError(f"{self.kind} observes the panel heights: act(node, rng, vector=...)")
+        return (np.asarray(vector, np.float32).reshape(1, -1) / self.scale).astype(np.float32)
+
+    def _policy(self, obs: np.ndarray):
+        """(action probabilities (5,), the value tensor) of the policy at ``obs``."""
+        policy = self.model.policy
+        with self.torch.no_grad():
+            t = policy.obs_to_tensor(obs)[0]
+            probs = policy.get_distribution(t).distribution.probs[0].cpu().numpy().astype(np.float64)
+            return probs, policy.predict_values(t)
+
+    def act(self, node: int, rng: np.random.Generator, vector=None) -> int:
+        check_node(node, self.n_nodes)
+        check_rng(rng)
+        obs = self._obs(node, vector)
+        probs, value = self._policy(obs)
+        if self._train_pending and self.learning:
+            self._train(value, done=False)  # the rollout's last move bootstraps on this view's value
+        if not self.learning:
+            return int(np.argmax(probs))
+        action = int(np.searchsorted(np.cumsum(probs), rng.random() * probs.sum(), side="right").clip(0, N_ACTIONS - 1))
+        log_prob = self.torch.tensor([float(np.log(max(probs[action], 1e-30)))])
+        self._step = (obs, action, value, log_prob)
+        return action
+
+    def _learn(self, node: int, action: int, next_node: int, reward: float) -> None:
+        if self._step is None:
+            raise NavigatorError("observe before act: OnlinePPO learns from the move it chose")
+        obs, chosen, value, log_prob = self._step
+        self._step = None
+        buffer = self.model.rollout_buffer
+        buffer.add(obs, np.array([[chosen]]), np.array([reward], np.float32), np.array([self._starts]), value, log_prob)
+        self._starts = next_node == GOAL
+        if buffer.full:
+            if next_node == GOAL:
+                self._train(None, done=True)
+            else:
+                self._train_pending = True
+
+    def end_episode(self, success: bool) -> None:
+        self._step = None
+        self._starts = True
+        if self._train_pending and self.learning:
+            self._train(None, done=True)
+
+    def reset(self) -> None:
+        self._step = None
+
+    def _train(self, last_value, done: bool) -> None:
+        buffer = self.model.rollout_buffer
+        if last_value is None:
+            last_value = self.torch.zeros(1)
+        buffer.compute_returns_and_advantage(last_values=last_value, dones=np.array([done]))
+        self.model._current_progress_remaining = 1.0
+        self.model.train()
+        buffer.reset()
+        self.updates += 1
+        self._train_pending = False
+
+    def save(self, path: str, provenance: dict | None = None) -> None:
+        raise NavigatorError(f"an online {self.kind} navigator lives for one protocol run and is not saved")

@@ -17,9 +17,11 @@ from dataclasses import asdict
 from pathlib import Path
 
 from .. import io
+from .. import methods as registry
 from ..analysis.episodes import write_episodes_csv
 from ..config import Config, ProtocolSettings, check_choice, from_dict, to_dict
 from ..experiments.protocols import PROTOCOLS, check_naive_methods, protocol_episodes, starts_naive
+from ..experiments.rl import require_sb3
 from ..fingerprint import digest, of_file
 from ..infra.executor import Task as PipelineTask, run_tasks
 from ..infra.runfolder import claim, holds_lock
@@ -80,6 +82,8 @@ def run_protocol(cfg: Config, name: str, out: Path, seeds: int = 5, seed: int = 
     check_protocol(name)
     if starts_naive(name, settings):
         check_naive_methods(settings.methods)  # before anything is made
+    if any(registry.get(ref).extra == "rl" for ref in settings.methods):
+        require_sb3()  # a one-line error where the [rl] extra is missing, before anything is made
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = [seed + k for k in range(seeds)]
