@@ -166,25 +166,21 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--labels", nargs=2, default=("A", "B"), metavar=("A", "B"))
     p.add_argument("--out", type=Path, help="write the table here (default: print only)")
     args = p.parse_args(argv)
+    acquisition = args.a.name == "acquisition.csv"
+    read, kind = (acquisition_values, "acquisition.csv") if acquisition else (read_fig6_csv, "fig6.csv")
     rows = {}
-    if args.a.name == "acquisition.csv":
-        for name in ("a", "b"):
-            path = getattr(args, name)
-            try:
-                rows[name] = acquisition_values(path)
-            except (OSError, KeyError, ValueError) as exc:
-                p.error(f"{name}: {path} is not a readable acquisition.csv ({exc.__class__.__name__}: {exc})")
+    for name in ("a", "b"):
+        path = getattr(args, name)
+        try:
+            rows[name] = read(path)
+        except (OSError, KeyError, ValueError) as exc:
+            p.error(f"{name}: {path} is not a readable {kind} ({exc.__class__.__name__}: {exc})")
+    if acquisition:
         text = acquisition_markdown(compare_acquisition(rows["a"], rows["b"]), tuple(args.labels))
         print(text, end="")
         if args.out:
             io.write_text(args.out, text)
         return 0
-    for name in ("a", "b"):
-        path = getattr(args, name)
-        try:
-            rows[name] = read_fig6_csv(path)
-        except (OSError, KeyError, ValueError) as exc:
-            p.error(f"{name}: {path} is not a readable fig6.csv ({exc.__class__.__name__}: {exc})")
     table = compare(rows["a"], rows["b"], args.seed)
     if not table:
         p.error(f"--seed: {args.a} has no rows of seed {args.seed}")
