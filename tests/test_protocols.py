@@ -92,6 +92,8 @@ def test_acquisition_starts_naive_whatever_train_says(tmp_path):
     report = (tmp_path / "a" / "report.md").read_text()
     assert "first day at criterion" in report and "Krichmar" in report
     assert "## Probe trials after acquisition" in report and "## Reversal after the probe" in report
+    assert report.count("| p vs random |") == 2 and "McNemar" in report
+    assert a["summary"]["oracle"]["reversal"]["seeds_reacquired"] == 1  # the oracle, told the new place, is back at once
     assert (tmp_path / "a" / "acquisition-probe.csv").exists()
     run_protocol(CFG, "acquisition", tmp_path / "c", seeds=1, settings=ProtocolSettings(days=2, trials=4, reversal_days=0),
                  **{**FAST, "workers": 1})

@@ -63,3 +63,14 @@ def test_p_values_are_written_to_three_decimals_and_small_ones_as_a_bound():
 
     assert [format_p(p) for p in (0.9871, 0.05, 0.0012, 0.00099, 0.0)] == ["0.987", "0.050", "0.001", "< 0.001",
                                                                           "< 0.001"]
+
+
+def test_mcnemars_exact_test_counts_only_the_seeds_where_the_two_differ():
+    from watermaze_mj.reports.intervals import paired_count_p
+
+    # 8 seeds reached by a alone, 1 by b alone, 1 by both: binomial(8 of 9, 1/2), two-sided = 2 * 10/512
+    a = [True] * 9 + [False]
+    b = [False] * 8 + [True, True]
+    assert paired_count_p(a, b) == pytest.approx(2 * (1 + 9) / 2 ** 9)
+    assert paired_count_p([True, False], [True, False]) is None  # no seed where they differ
+    assert paired_count_p([True], [False]) == pytest.approx(1.0)  # one discordant seed tells nothing

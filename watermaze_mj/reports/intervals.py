@@ -58,6 +58,17 @@ def _moments(d) -> tuple[int, float, float]:
     return len(d), float(d.mean()), float(d.std(ddof=1))
 
 
+def paired_count_p(a, b) -> float | None:
+    """Two-sided p of McNemar's exact test: per seed, whether method a (``a``) and method b (``b``) each
+    reached a criterion, the same seeds for both; the binomial test of the discordant seeds (a's alone
+    against b's alone) at one half. None where no seed is discordant (nothing to test)."""
+    a, b = np.asarray(a, bool), np.asarray(b, bool)
+    only_a, only_b = int((a & ~b).sum()), int((b & ~a).sum())
+    if only_a + only_b == 0:
+        return None
+    return float(_stats().binomtest(only_a, only_a + only_b, 0.5).pvalue)
+
+
 def difference_p(d) -> float:
     """Two-sided p-value of the paired t-test of mean 0 (no difference). Differences that do not vary:
     0 when their mean is not 0, else 1."""

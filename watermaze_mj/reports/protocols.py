@@ -10,7 +10,7 @@ import numpy as np
 
 from .. import io
 from .. import methods as registry
-from .intervals import difference_p, format_p, interval, t_half_width
+from .intervals import difference_p, format_p, interval, paired_count_p, t_half_width
 
 
 def _fmt(t, spec: str = ".2f") -> str:
@@ -280,6 +280,7 @@ def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
         seed_days = [criterion_day(row, floor) for row in days[n]]
         summary[n] = {"days": day_iv, "criterion_day": criterion_day([iv[0] for iv in day_iv], floor),
                       "seeds_at_criterion": sum(d is not None for d in seed_days),
+                      "reached": [d is not None for d in seed_days],
                       "seed_criterion_days": interval([d for d in seed_days if d is not None], 1, st.days),
                       "first_trial": interval(moves[n][:, 0], 0, max_moves),
                       "last_day": day_iv[-1]}
@@ -288,6 +289,9 @@ def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
         first = [rec["strategy"] for rec in rows if rec["navigator"] == n and rec["day"] == 1]
         last = [rec["strategy"] for rec in rows if rec["navigator"] == n and rec["day"] == st.days]
         strategies[n] = (*_commonest(first), *_commonest(last))
+    for n in navs:  # McNemar's exact test of the seeds at criterion, paired with the random policy's
+        summary[n]["p_reached_vs_random"] = (paired_count_p(summary[n]["reached"], summary["random"]["reached"])
+                                             if "random" in summary and n != "random" else None)
     probe = _acquisition_probe(results, out, navs)
     reversal = _acquisition_reversal(results, st, navs, days, per_seed, max_moves) if st.reversal_days else {}
     for n in navs:
@@ -324,18 +328,19 @@ def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
              "on; each day's trials start at the four release points (the middle of the N, E, S, W walls, 1 m "
              "from the wall, facing it) in a shuffled order. Day means over the day's trials; 95 % t-intervals "
              f"across seeds. At criterion: a day whose mean is within {CRITERION:g} x the oracle's "
-             f"({CRITERION * floor:.1f} moves; the oracle knows its pose: {floor:.1f}). Then probe trials and "
+             f"({CRITERION * floor:.1f} moves; the oracle knows its pose: {floor:.1f}); the seeds at criterion "
+             "against the random policy's by McNemar's exact test (paired by seed). Then probe trials and "
              + (f"{_days(st.reversal_days)} of reversal (below)." if st.reversal_days else "no reversal days."), "",
              "![acquisition](acquisition.png)", "",
              "| navigator | trial 1 | " + " | ".join(f"day {d + 1}" for d in range(st.days)) +
-             " | first day at criterion | seeds at criterion by the last day |",
-             "|---|---|" + "---|" * st.days + "---|---|"]
+             " | first day at criterion | seeds at criterion by the last day | p vs random |",
+             "|---|---|" + "---|" * st.days + "---|---|---|"]
     for n in navs:
         s = summary[n]
         day = "not within " + f"{st.days} days" if s["criterion_day"] is None else \
             f"day {s['criterion_day']} (trials {(s['criterion_day'] - 1) * st.trials + 1}-{s['criterion_day'] * st.trials})"
         lines.append(f"| {n} | {_fmt(s['first_trial'], '.1f')} | " + " | ".join(_fmt(v, ".1f") for v in s["days"])
-                     + f" | {day} | {s['seeds_at_criterion']} of {len(results)} |")
+                     + f" | {day} | {s['seeds_at_criterion']} of {len(results)} | {_p(s['p_reached_vs_random'])} |")
     lines += ["", "Search strategies (the pathfinder rules), the most common on the first and on the last day:", "",
               "| navigator | day 1 | last day |", "|---|---|---|"]
     for n in navs:
@@ -353,6 +358,10 @@ def _acquisition(results: list[dict], out: Path, st, max_moves: int) -> dict:
         if summary[n]["reversal"] is not None:
             summary[n]["reversal"] = {k: v for k, v in summary[n]["reversal"].items() if k != "moves"}
     return summary
+
+
+def _p(p: float | None) -> str:
+    return "" if p is None else format_p(p)
 
 
 def _acquisition_probe(results: list[dict], out: Path, navs: list[str]) -> dict:
@@ -396,6 +405,7 @@ def _acquisition_reversal(results: list[dict], st, navs: list[str], days: dict, 
     rdays = {n: m.reshape(len(results), st.reversal_days, st.trials).mean(axis=2) for n, m in moves.items()}
     floor = float(moves["oracle"].mean()) if "oracle" in moves else float("nan")
     out = {}
+    back = {n: [reacquisition_trial(row, floor, st.trials) is not None for row in moves[n]] for n in navs}
     for n in navs:
         trials = [reacquisition_trial(row, floor, st.trials) for row in moves[n]]
         cost, p = _paired(rdays[n][:, 0], days[n][:, -1])
@@ -403,6 +413,8 @@ def _acquisition_reversal(results: list[dict], st, navs: list[str], days: dict, 
                   "first_day_minus_last_acquisition_day": cost, "p": p, "floor": floor,
                   "reacquisition_trial": reacquisition_trial(moves[n].mean(axis=0), floor, st.trials),
                   "seeds_reacquired": sum(t is not None for t in trials),
+                  "p_reacquired_vs_random": (paired_count_p(back[n], back["random"])
+                                             if "random" in back and n != "random" else None),
                   "seed_reacquisition_trials": interval([t for t in trials if t is not None], 1)}
     return out
 
@@ -413,10 +425,11 @@ def _reversal_lines(rev: dict, navs: list[str], st, results) -> list[str]:
              f"The platform in the opposite quadrant for {_days(st.reversal_days)} of the same trials, learning on (the "
              f"oracle told the new place: {floor:.1f} moves). Re-acquired: the first reversal trial from which "
              f"{st.trials} trials average within {CRITERION:g} x the oracle's ({CRITERION * floor:.1f} moves); the "
-             "cost of the move: the first reversal day minus the last day of acquisition, paired over seeds.", "",
+             "cost of the move: the first reversal day minus the last day of acquisition, paired over seeds; the "
+             "seeds re-acquired against the random policy's by McNemar's exact test.", "",
              "| navigator | " + " | ".join(f"reversal day {d + 1}" for d in range(st.reversal_days)) +
-             " | day 1 - last acquisition day | p | re-acquired at trial (mean curve) | seeds re-acquired |",
-             "|---|" + "---|" * st.reversal_days + "---|---|---|---|"]
+             " | day 1 - last acquisition day | p | re-acquired at trial (mean curve) | seeds re-acquired | p vs random |",
+             "|---|" + "---|" * st.reversal_days + "---|---|---|---|---|"]
     for n in navs:
         s = rev[n]
         t = "not within " + f"{st.reversal_days * st.trials} trials" if s["reacquisition_trial"] is None else \
@@ -424,5 +437,5 @@ def _reversal_lines(rev: dict, navs: list[str], st, results) -> list[str]:
         p = "" if s["p"] is None else format_p(s["p"])
         lines.append(f"| {n} | " + " | ".join(_fmt(v, ".1f") for v in s["days"]) +
                      f" | {_fmt(s['first_day_minus_last_acquisition_day'], '+.1f')} | {p} | {t} | "
-                     f"{s['seeds_reacquired']} of {len(results)} |")
+                     f"{s['seeds_reacquired']} of {len(results)} | {_p(s['p_reacquired_vs_random'])} |")
     return lines
