@@ -27,6 +27,33 @@ def test_reacquisition_is_the_first_window_back_under_the_criterion():
     assert reacquisition([5], 10.0, 3, 1.2) is None
 
 
+def test_the_reversal_report_shows_re_acquisition_only_below_randoms_pre_move_mean(tmp_path):
+    """A navigator no better than random before the move meets the relative criterion at once: its
+    episodes to re-acquire are bracketed in report.md, not shown as re-learning; one whose pre-move
+    mean is below random's in every seed (paired t-test) keeps its number."""
+    from watermaze_mj.reports.protocols import write_protocol_outputs
+
+    def recs(name, moves):
+        return [{"navigator": name, "phase": ph, "episode": i + 1, "moves": m}
+                for ph in ("before", "after") for i, m in enumerate(moves)]
+
+    results = []
+    for seed, (learner, flat) in enumerate([(14.0, 39.0), (16.0, 41.0), (15.0, 38.0)]):
+        pre = {"td": learner, "graph (old + new)": flat, "random": flat + 0.5 * (-1) ** seed}
+        results.append({"seed": seed, "platforms": [[7.5, 6.0], [2.5, 2.0]], "pre_move_mean": pre,
+                        "episodes_to_reacquire": {"td": 2 + seed, "graph (old + new)": 1, "random": 1},
+                        "records": recs("td", [50] * 4) + recs("graph (old + new)", [40] * 4) + recs("random", [40] * 4)})
+    st = ProtocolSettings(baseline=4, after=4, window=2)
+    summary = write_protocol_outputs("reversal", results, tmp_path, st)
+    assert summary["td"]["learned"] and not summary["graph (old + new)"]["learned"]
+    assert summary["td"]["pre_minus_random"][0] == pytest.approx((14 + 16 + 15) / 3 - (39.5 + 40.5 + 38.5) / 3)
+    rows = {line.split(" | ")[0].strip("| "): line for line in (tmp_path / "report.md").read_text().splitlines()
+            if line.startswith("| ") and "---" not in line}
+    assert " | 3.00 [" in rows["td"] and "(" not in rows["td"].split(" | ")[4]
+    assert "(1.00 [1.00, 1.00]: not below random before the move)" in rows["graph (old + new)"]
+    assert "(1.00 [1.00, 1.00]: the reference)" in rows["random"]
+
+
 def test_probe_starts_are_wall_middles_facing_the_centre():
     s = probe_starts(Config.default())
     m = Config.default().start.wall_margin
@@ -148,7 +175,9 @@ def test_each_protocol_runs_and_repeats_exactly(tmp_path, name):
             assert r["moves_made"] == 12  # the platform is gone: every trial runs its full length
     if name == "reversal":
         assert ra["platforms"] == [[7.5, 6.0], [2.5, 2.0]]
-        assert len([r for r in ra["records"] if r["phase"] == "after"]) == 3 * 8
+        # TD, the graph twice and the random policy, the reference its pre-move mean is held to
+        assert [r["navigator"] for r in ra["records"] if r["phase"] == "after"][::8] == \
+            ["td", "graph (old + new)", "graph (new only)", "random"]
 
 
 def test_bad_settings_are_one_line_with_exit_code_2(tmp_path, capsys):

@@ -12,12 +12,16 @@ Then, with the platform of the config at first:
     moves to the opposite quadrant (``(W - x, D - y)``) for ``after``
     episodes of three navigators: TD (learning on), the graph with its old
     transitions plus those of its own new episodes, and a graph rebuilt from
-    its new episodes only. A learning graph adds an episode's transitions
+    its new episodes only; the random policy runs beside them as the
+    reference. A learning graph adds an episode's transitions
     when the episode ends (``update="episode"``: it plans on a fixed map
     during a trial). Re-acquisition: the first episode ``e`` after the
     move such that episodes ``e .. e + window - 1`` average at most
     ``criterion`` (1.2) times the navigator's pre-move mean (the rebuilt
-    graph is held to the old graph's).
+    graph is held to the old graph's). The criterion is relative: a
+    navigator no better than random before the move meets it at once (the
+    random policy does), so the report says whose pre-move mean is below
+    random's.
 ``probe``
     the platform is removed (its detection radius becomes 1 um: no move ends
     on it) and each navigator (graph, TD, learning off, and random) makes
@@ -194,8 +198,9 @@ class _Runner:
 def _reversal(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td, added: dict):
     pl, room = cfg.platform, cfg.room
     moved = cfg.replace(platform={"x": room.width - pl.x, "y": room.depth - pl.y})
-    extra = _new(added, ("td", "graph (old + new)", "graph (new only)"))
-    navs = {"td": td, "graph (old + new)": graph, **extra}
+    extra = _new(added, ("td", "graph (old + new)", "graph (new only)", "random"))
+    rand = RandomNavigator(graph.n_nodes)
+    navs = {"td": td, "graph (old + new)": graph, "random": rand, **extra}
     records, episodes, pre = [], {}, {}
     for nav in navs.values():
         nav.learning = True
@@ -206,7 +211,7 @@ def _reversal(cfg: Config, st: ProtocolSettings, run: _Runner, graph, td, added:
         episodes[_slug(name) + "-before"] = eps
     rebuilt = GraphNavigator(graph.n_nodes, cfg.graph.normalisation, alpha=cfg.graph.alpha)
     rebuilt.update = "episode"
-    navs = {"td": td, "graph (old + new)": graph, "graph (new only)": rebuilt, **extra}  # streams 10, 11, 12, ...
+    navs = {"td": td, "graph (old + new)": graph, "graph (new only)": rebuilt, "random": rand, **extra}  # streams 10, 11, ...
     pre["graph (new only)"] = pre["graph (old + new)"]
     after = run.phase(moved, navs, range(st.baseline, st.baseline + st.after), streams=[10 + k for k in range(len(navs))])
     reacquired = {}

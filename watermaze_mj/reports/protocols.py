@@ -59,7 +59,7 @@ def _report(out: Path, title: str, lines: list[str]) -> None:
 def _reversal(results: list[dict], out: Path, st, max_moves: int) -> dict:
     rows = [{"seed": r["seed"], **rec} for r in results for rec in r["records"]]
     _write_csv(out / "reversal.csv", rows)
-    order = ["td", "graph (old + new)", "graph (new only)"]
+    order = ["td", "graph (old + new)", "graph (new only)", "random"]
     navs = sorted(results[0]["episodes_to_reacquire"], key=lambda n: order.index(n) if n in order else len(order))
     reacq = [{"seed": r["seed"], "navigator": n, "pre_move_mean": r["pre_move_mean"][n],
               "episodes_to_reacquire": r["episodes_to_reacquire"][n]} for r in results for n in navs]
@@ -69,9 +69,15 @@ def _reversal(results: list[dict], out: Path, st, max_moves: int) -> dict:
         e = [r["episodes_to_reacquire"][n] for r in results]
         summary[n] = {"episodes_to_reacquire": interval(e, 1, st.after), "not_reacquired": sum(x is None for x in e),
                       "pre_move_mean": interval([r["pre_move_mean"][n] for r in results], 0, max_moves)}
+    pre = {n: np.array([r["pre_move_mean"][n] for r in results], float) for n in navs}
+    for n in navs:  # the criterion is relative to the pre-move mean: it means something only below random's
+        if "random" in pre and n != "random":
+            diff, p = _paired(pre[n], pre["random"])
+            summary[n].update(pre_minus_random=diff, p_pre_vs_random=p,
+                              learned=bool(p is not None and p < 0.05 and diff[0] < 0))
     after = {n: np.array([[rec["moves"] for rec in r["records"] if rec["navigator"] == n and rec["phase"] == "after"]
                           for r in results], float) for n in navs}
-    colours = {"td": "#d62728", "graph (old + new)": "#1f77b4", "graph (new only)": "#17becf"}
+    colours = {"td": "#d62728", "graph (old + new)": "#1f77b4", "graph (new only)": "#17becf", "random": "#7f7f7f"}
 
     def draw(ax):
         w = st.window
@@ -96,13 +102,21 @@ def _reversal(results: list[dict], out: Path, st, max_moves: int) -> dict:
     lines = [f"{len(results)} seeds; navigators trained on {st.train:,} samples; platform at ({p0[0]:g}, {p0[1]:g}), "
              f"then {st.baseline} episodes (learning on), then moved to ({p1[0]:g}, {p1[1]:g}) for {st.after} "
              f"episodes. Re-acquired: the first episode after which {st.window} episodes average at most "
-             f"{st.criterion} x the pre-move mean (dotted lines).", "", "![reversal](reversal.png)", "",
-             "| navigator | pre-move mean moves [95 % CI] | episodes to re-acquire [95 % CI] | seeds not re-acquired |",
-             "|---|---|---|---|"]
+             f"{st.criterion} x the pre-move mean (dotted lines). The criterion is relative: a navigator no better "
+             "than the random policy before the move meets it at once, as the random policy does; where a "
+             "navigator's pre-move mean is not below random's (paired over seeds, two-sided t-test, p < 0.05), "
+             "its episodes to re-acquire are in brackets: they do not show re-learning.", "", "![reversal](reversal.png)", "",
+             "| navigator | pre-move mean moves [95 % CI] | pre-move - random | p | episodes to re-acquire [95 % CI] "
+             "| seeds not re-acquired |",
+             "|---|---|---|---|---|---|"]
     for n in navs:
         s = summary[n]
-        lines.append(f"| {n} | {_fmt(s['pre_move_mean'])} | {_fmt(s['episodes_to_reacquire'])} | "
-                     f"{s['not_reacquired']} of {len(results)} |")
+        vs = (f"{_fmt(s['pre_minus_random'], '+.2f')} | {_p(s['p_pre_vs_random'])}" if "pre_minus_random" in s
+              else " | ")
+        episodes = _fmt(s["episodes_to_reacquire"])
+        if not s.get("learned", False):
+            episodes = f"({episodes}: {'the reference' if n == 'random' else 'not below random before the move'})"
+        lines.append(f"| {n} | {_fmt(s['pre_move_mean'])} | {vs} | {episodes} | {s['not_reacquired']} of {len(results)} |")
     lines += ["", "The rebuilt graph is held to the old graph's pre-move mean. Seeds that never re-acquire within "
               f"{st.after} episodes are left out of the interval and counted in the last column.",
               "", "Files: `reversal.csv` (every episode), `reacquisition.csv`, `seed-S/trajectories-*.csv`."]
