@@ -1,11 +1,14 @@
 """The task executor: dependencies between tasks, on every executor, and bad task lists."""
 
 import json
+import os
+import sys
 import time
 from pathlib import Path
 
 import pytest
 
+from watermaze_mj.infra import pool
 from watermaze_mj.infra.executor import Task, run_tasks
 from watermaze_mj.io import write_json
 
@@ -79,3 +82,46 @@ def test_a_failed_task_ends_the_running_ones_at_once(tmp_path):
         time.sleep(0.05)  # to exit on a loaded machine; the 60 s task is what must not be waited for
     assert mp.active_children() == [] and time.perf_counter() - t0 < 30
     assert not Path(slow).exists()
+
+
+BLAS_PROBE = """
+import json, sys
+import numpy
+from threadpoolctl import threadpool_info
+from watermaze_mj.infra.pool import blas_threads_here
+limited = blas_threads_here(int(sys.argv[1]))
+import scipy.linalg, scipy.spatial  # BLAS libraries loaded afterwards read the variables it set
+print(json.dumps({"limited": limited, "threads": sorted({i["num_threads"] for i in threadpool_info()
+                                                         if i["user_api"] == "blas"})}))
+"""
+
+
+@pytest.mark.parametrize("user", [None, "2"])
+def test_blas_threads_are_the_runs_cores_and_one_in_its_processes_unless_the_user_chose(user):
+    """Runs side by side (a sweep, one process per seed) each with a BLAS thread per core fight over the
+    cores (benchmarks/bench_blas_threads.py): the run's one thread here (its --workers 1), one in the
+    processes it starts, unless OPENBLAS_NUM_THREADS (or OMP_/MKL_) is set, which then stands."""
+    import subprocess
+
+    env = {k: v for k, v in os.environ.items() if k not in pool.BLAS_THREAD_VARIABLES}
+    if user is not None:
+        env["OPENBLAS_NUM_THREADS"] = user
+    r = subprocess.run([sys.executable, "-c", BLAS_PROBE, "1"], env=env, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    got = json.loads(r.stdout)
+    assert got == ({"limited": True, "threads": [1]} if user is None else {"limited": False, "threads": [2]})
+
+
+def test_a_command_sets_its_workers_blas_threads_before_it_runs_and_help_sets_none(monkeypatch, tmp_path):
+    from watermaze_mj import cli
+    from watermaze_mj.infra import pool as pool_module
+
+    calls = []
+    monkeypatch.setattr(cli, "blas_threads_here", lambda n: calls.append(n) or True)
+    assert cli.main([]) == 2 and calls == []  # no command: the help, nothing set
+    assert cli.main(["experiment", "maze", "--out", str(tmp_path)]) == 2 and calls == []  # refused by the parser
+    missing = tmp_path / "missing.toml"  # a command: set before it runs (here, to fail at its config)
+    for extra, want in ((["--workers", "3"], 3), ([], pool_module.default_workers())):
+        assert cli.main(["reproduce", "--config", str(missing), *extra, "--out", str(tmp_path / "x")]) == 2
+        assert calls.pop() == want
+    assert cli.main(["demo", "--config", str(missing), "--out", str(tmp_path / "d")]) == 2 and calls == [1]

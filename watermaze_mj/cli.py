@@ -35,6 +35,7 @@ from watermaze_common.checks import QUOTE_CHARS, listed, shown
 from ._gl import GLError
 from .commands import COMMANDS, UsageError, common_arguments
 from .errors import ClusterError, InputError, SimulationError
+from .infra.pool import blas_threads_here, default_workers
 
 EXIT_USAGE = 2
 EXIT_TERMINATED = 128 + signal.SIGTERM
@@ -156,6 +157,9 @@ def _main(argv: Sequence[str] | None) -> int:
         if args.command is None:
             parser.print_help()
             return EXIT_USAGE
+        # the run's cores, and runs side by side do not fight over them (infra/pool.py)
+        workers = getattr(args, "workers", 1)
+        blas_threads_here(default_workers() if workers is None else workers)
         COMMANDS[args.command][1](args)
     except (InputError, NavigatorError, PerceptionError) as exc:
         _say(exc)

@@ -44,6 +44,24 @@ def one_blas_thread_per_worker() -> dict[str, str]:
     return {name: os.environ[name] for name in BLAS_THREAD_VARIABLES}
 
 
+def blas_threads_here(threads: int) -> bool:
+    """``threads`` BLAS threads in this process (through threadpoolctl: numpy's OpenBLAS has started
+    its threads by now) and one in each process it starts, unless the user chose (a variable of
+    :data:`BLAS_THREAD_VARIABLES` set). Returns whether it set them. The command line calls it with the
+    cores a run is given (``--workers``, default all; one for a command without it): the driver works
+    while its pool is idle (the maps, Table I), the pool's processes one thread each. OpenBLAS's default
+    of a thread per core in every process is what a sweep by hand (one process per seed) must not get:
+    two quick runs side by side with ``--workers 1`` took 1.7-2.5 x as long with it, and a run alone
+    the same (0.99 x; ``benchmarks/bench_blas_threads.py``, docs/speed.md)."""
+    if any(name in os.environ for name in BLAS_THREAD_VARIABLES):
+        return False
+    one_blas_thread_per_worker()
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(max(1, int(threads)), user_api="blas")
+    return True
+
+
 def default_workers() -> int:
     """All cores."""
     return os.cpu_count() or 1
