@@ -74,3 +74,36 @@ def test_unusable_files_say_why_in_one_line(tmp_path):
 def test_unknown_camera_lists_the_choices():
     with pytest.raises(ValueError, match="unknown camera 'pinhole'; choose from 'rendered', 'analytic'"):
         sampling.vectors_of(Config.default(), np.zeros((1, 3)), camera="pinhole")
+
+
+@pytest.mark.parametrize("seed", [0, 1, 7, 2**32 - 1, 2**32 + 5, 2**70 + 3])
+def test_many_generators_at_once_are_numpys_seed_sequences_bit_for_bit(seed):
+    """seeds.generators hashes the keys' words for all of them at once; each generator's state and draws
+    are those of default_rng(SeedSequence(seed, spawn_key=key)), whatever the seed's words (one, two,
+    three), the index's place in the key, 0 and the largest 32-bit index, and past it (one by one)."""
+    from watermaze_mj import seeds
+
+    idx = [0, 1, 2, 5, 999, 2**32 - 1, 2**32, 2**40 + 1]
+    for key in ((2, None, 0), (3, 0, 1, 2, None), (None,), (0, None, 1)):
+        fast = seeds.generators(seed, *[idx if k is None else k for k in key])
+        assert len(fast) == len(idx)
+        for i, g in zip(idx, fast):
+            ref = seeds.generator(seed, *[i if k is None else k for k in key])
+            assert g.bit_generator.state == ref.bit_generator.state
+            assert np.array_equal(g.random(3), ref.random(3)) and g.integers(1 << 40) == ref.integers(1 << 40)
+    assert seeds.generators(seed, 2, [], 0) == []
+    with pytest.raises(ValueError, match="exactly one element"):
+        seeds.generators(seed, 2, 3)
+
+
+def test_test_jobs_start_and_decide_as_test_start_and_test_decisions():
+    from watermaze_mj import Config
+    from watermaze_mj.experiments.training import test_decisions, test_jobs, test_start
+    from navigation import RandomNavigator
+
+    cfg = Config.default()
+    jobs = test_jobs(cfg, None, RandomNavigator(4), 3, 10, 14)
+    for i, job in zip(range(10, 14), jobs):
+        spec = next(iter(job.episodes))
+        assert spec.start == test_start(cfg, 3, i)
+        assert spec.rng.bit_generator.state == test_decisions(3, i).bit_generator.state

@@ -467,9 +467,13 @@ def oracle_navigator(cfg: Config) -> OracleNavigator:
 
 
 def test_jobs(cfg: Config, som: SOFM | None, nav, seed: int, lo: int, hi: int, **hooks) -> list[Job]:
-    """Test episodes ``lo .. hi - 1`` of ``nav`` as jobs of one episode each."""
-    return [one_episode(nav, test_start(cfg, seed, i), test_decisions(seed, i), som, cfg.episode.max_moves, **hooks)
-            for i in range(lo, hi)]
+    """Test episodes ``lo .. hi - 1`` of ``nav`` as jobs of one episode each (the starts and decisions of
+    :func:`test_start` and :func:`test_decisions`, their generators made at once: seeds.generators)."""
+    episodes = range(lo, hi)
+    starts = seeds.generators(seed, seeds.TEST, episodes, seeds.STARTS)
+    decisions = seeds.generators(seed, seeds.TEST, episodes, seeds.DECISIONS)
+    return [one_episode(nav, random_start(cfg, s), d, som, cfg.episode.max_moves, **hooks)
+            for s, d in zip(starts, decisions)]
 
 
 def _test_task(ctx: MazeContext, seed: int, lo: int, hi: int) -> list[Episode]:
