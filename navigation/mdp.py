@@ -161,8 +161,10 @@ class MDPNavigator(Navigator):
         q = self.table[k, nodes]  # (m, 5)
         near = q <= q.min(axis=1, keepdims=True) + TIE
         out = near.argmax(axis=1).astype(np.int64)  # the one action where there is no tie
-        for i in np.flatnonzero(near.sum(axis=1) > 1).tolist():
-            out[i] = _least(q[i], check_rng(rngs[i]))
+        ties = np.flatnonzero(near.sum(axis=1) > 1)
+        for i, row in zip(ties.tolist(), near[ties].tolist()):  # _least's draw, from the same near row
+            best = [a for a, b in enumerate(row) if b]
+            out[i] = best[int(check_rng(rngs[i]).integers(len(best)))]
         return out
 
     # persistence
