@@ -79,11 +79,12 @@ def _check_positive(name: str, value: float, allow_zero: bool = False) -> float:
 def greedy_action(values: np.ndarray, rng: np.random.Generator) -> int:
     """Index of the largest of ``values`` (5,), ties broken uniformly with ``rng``
     (``flatnonzero(values == values.max())[rng.integers(size)]``, on Python floats: five values cost
-    less so than through numpy's calls)."""
+    less so than through numpy's calls). One best action is returned without the call: numpy's
+    ``integers(1)`` draws nothing (tests/test_navigation.py), and it costs 3 us."""
     v = values.tolist()
     top = max(v)
     best = [i for i, x in enumerate(v) if x == top]
-    return best[int(rng.integers(len(best)))]
+    return best[0] if len(best) == 1 else best[int(rng.integers(len(best)))]
 
 
 def softmax_action(values: np.ndarray, temperature: float, rng: np.random.Generator) -> int:
