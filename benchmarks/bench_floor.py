@@ -9,7 +9,9 @@ temporary folder, timed by the wall clock, and its robot-moves counted from what
 
 - test moves: ``moves_made`` of every ``results/*.json`` (each evaluation records its own);
 - random walks: the transitions of each ``seed-*/transitions.npz``;
-- TD training: ``max(sizes)`` moves for each ``seed-*/td*/done.json`` (one per seed and lambda).
+- TD training: ``max(sizes)`` moves for each ``seed-*/td*/done.json`` (one per seed and lambda);
+
+and the same in each ``world-*/`` folder (the sensitivity study's world readings, runs of their own).
 
 The kernels' cost per robot-move is one kinematic move (``KinematicMoves.move``), the analytic camera's
 54-vectors (``AnalyticCamera.vectors``) and the SOFM's best-matching unit (``SOFM.winner``) of 2000
@@ -99,12 +101,13 @@ def robot_moves(out: Path) -> dict[str, int]:
     settings = json.loads((out / "settings.json").read_text())["settings"]
     sizes = settings.get("scale", settings.get("grid", {})).get("sizes") or [0]
     top = max(sizes)
-    tests = sum(json.loads(p.read_text())["moves_made"] for p in (out / "results").glob("*.json"))
+    folders = [out, *sorted(out.glob("world-*"))]  # the sensitivity study's world readings: runs of their own
+    tests = sum(json.loads(p.read_text())["moves_made"] for f in folders for p in (f / "results").glob("*.json"))
     walks = 0
-    for p in out.glob("seed-*/transitions.npz"):
+    for p in (p for f in folders for p in f.glob("seed-*/transitions.npz")):
         with np.load(p, allow_pickle=False) as z:
             walks += len(z["actions"])
-    td = top * len(list(out.glob("seed-*/td*/done.json")))
+    td = top * sum(len(list(f.glob("seed-*/td*/done.json"))) for f in folders)
     return {"tests": tests, "walks": walks, "td": td, "total": tests + walks + td}
 
 

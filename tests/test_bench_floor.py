@@ -25,3 +25,22 @@ def test_the_floor_section_replaces_its_old_self_and_keeps_the_rest(tmp_path):
     floor.write_section(path, f"{floor.SECTION}\n\nthird\n")
     assert path.read_text() == f"# Benchmarks\n\n| stage |\n\n{floor.SECTION}\n\nthird\n"
     assert _module("bench_table").FLOOR_SECTION == floor.SECTION  # the stage table keeps the section it rewrites around
+
+
+def test_robot_moves_count_the_tests_walks_and_td_of_the_run_and_of_its_world_readings(tmp_path):
+    import json
+
+    import numpy as np
+
+    floor = _module("bench_floor")
+    (tmp_path / "settings.json").write_text(json.dumps({"settings": {"grid": {"sizes": [0, 40, 300]}}}))
+    for folder, tests, walk, tds in ((tmp_path, [120, 80], 30, 3), (tmp_path / "world-body", [50], 20, 1)):
+        (folder / "results").mkdir(parents=True)
+        for i, m in enumerate(tests):
+            (folder / "results" / f"p{i}.json").write_text(json.dumps({"moves_made": m}))
+        (folder / "seed-0").mkdir()
+        np.savez(folder / "seed-0" / "transitions.npz", actions=np.zeros(walk, np.int64))
+        for k in range(tds):
+            (folder / "seed-0" / f"td-lambda={k}").mkdir()
+            (folder / "seed-0" / f"td-lambda={k}" / "done.json").write_text("{}")
+    assert floor.robot_moves(tmp_path) == {"tests": 250, "walks": 50, "td": 4 * 300, "total": 1500}
