@@ -21,11 +21,10 @@ A's seed lies within B's range of seeds.
 from __future__ import annotations
 
 import argparse
+import csv
 import math
 import sys
 from pathlib import Path
-
-import csv
 
 import numpy as np
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from .. import io
 from .. import methods as registry
+from ..experiments.protocols import reacquisition
 from .intervals import difference_p, format_p, interval, paired_count_p, t_half_width
 
 
@@ -220,7 +221,7 @@ def _dmp(results: list[dict], out: Path, st, max_moves: int) -> dict:
              f" | savings [95 % CI] | trial 1 - trial 2, last {_days(late)} | p |", "|---|" + "---|" * (st.trials + 3)]
     for n in navs:
         s = summary[n]
-        p = "" if s["p_trial2_shorter"] is None else format_p(s["p_trial2_shorter"])
+        p = _p(s["p_trial2_shorter"])
         lines.append(f"| {n} | " + " | ".join(f"{v[0]:.1f}" for v in s["trial_means"]) + f" | {_fmt(s['savings'])} | "
                      f"{_fmt(s['trial1_minus_trial2_late'])} | {p} |")
     lines += ["", "Files: `dmp.csv` (every trial with its day's platform), `seed-S/trajectories-*.csv`."]
@@ -259,12 +260,9 @@ def _commonest(labels: list[str]) -> tuple[str, float]:
 
 def reacquisition_trial(moves, floor: float, window: int, factor: float = CRITERION) -> int | None:
     """After a reversal: the first trial t (from 1) such that trials t .. t + window - 1 average at most
-    ``factor`` x ``floor`` moves (the acquisition's criterion over one day's worth of trials); None if none."""
-    m = np.asarray(moves, float)
-    if len(m) < window:
-        return None
-    ok = np.flatnonzero(np.convolve(m, np.ones(window) / window, mode="valid") <= factor * floor)
-    return int(ok[0]) + 1 if len(ok) else None
+    ``factor`` x ``floor`` moves (the acquisition's criterion over one day's worth of trials); None if none.
+    The trained reversal's rule (experiments/protocols.py ``reacquisition``), held to the oracle's floor."""
+    return reacquisition(moves, floor, window, factor)
 
 
 def _paired(a: np.ndarray, b: np.ndarray) -> tuple[tuple, float | None]:
@@ -405,7 +403,7 @@ def _probe_lines(probe: dict, navs: list[str], st, results) -> list[str]:
              "| navigator | time in its quadrant | - random | p | crossings | distance, m |", "|---|---|---|---|---|---|"]
     for n in navs:
         s = probe[n]
-        p = "" if s["p"] is None or n == "random" else format_p(s["p"])
+        p = "" if n == "random" else _p(s["p"])
         d = "" if s["minus_random"] is None or n == "random" else _fmt(s["minus_random"], "+.1%")
         lines.append(f"| {n} | {_fmt(s['target_share'], '.1%')} | {d} | {p} | {_fmt(s['crossings'])} | "
                      f"{_fmt(s['proximity'])} |")
@@ -419,17 +417,17 @@ def _acquisition_reversal(results: list[dict], st, navs: list[str], days: dict, 
     rdays = {n: m.reshape(len(results), st.reversal_days, st.trials).mean(axis=2) for n, m in moves.items()}
     floor = float(moves["oracle"].mean()) if "oracle" in moves else float("nan")
     out = {}
-    back = {n: [reacquisition_trial(row, floor, st.trials) is not None for row in moves[n]] for n in navs}
+    trials = {n: [reacquisition_trial(row, floor, st.trials) for row in moves[n]] for n in navs}  # per seed
+    back = {n: [t is not None for t in trials[n]] for n in navs}
     for n in navs:
-        trials = [reacquisition_trial(row, floor, st.trials) for row in moves[n]]
         cost, p = _paired(rdays[n][:, 0], days[n][:, -1])
         out[n] = {"moves": moves[n], "days": [interval(rdays[n][:, d], 0, max_moves) for d in range(st.reversal_days)],
                   "first_day_minus_last_acquisition_day": cost, "p": p, "floor": floor,
                   "reacquisition_trial": reacquisition_trial(moves[n].mean(axis=0), floor, st.trials),
-                  "seeds_reacquired": sum(t is not None for t in trials),
+                  "seeds_reacquired": sum(back[n]),
                   "p_reacquired_vs_random": (paired_count_p(back[n], back["random"])
                                              if "random" in back and n != "random" else None),
-                  "seed_reacquisition_trials": interval([t for t in trials if t is not None], 1)}
+                  "seed_reacquisition_trials": interval([t for t in trials[n] if t is not None], 1)}
     return out
 
 
@@ -448,8 +446,7 @@ def _reversal_lines(rev: dict, navs: list[str], st, results) -> list[str]:
         s = rev[n]
         t = "not within " + f"{st.reversal_days * st.trials} trials" if s["reacquisition_trial"] is None else \
             str(s["reacquisition_trial"])
-        p = "" if s["p"] is None else format_p(s["p"])
         lines.append(f"| {n} | " + " | ".join(_fmt(v, ".1f") for v in s["days"]) +
-                     f" | {_fmt(s['first_day_minus_last_acquisition_day'], '+.1f')} | {p} | {t} | "
+                     f" | {_fmt(s['first_day_minus_last_acquisition_day'], '+.1f')} | {_p(s['p'])} | {t} | "
                      f"{s['seeds_reacquired']} of {len(results)} | {_p(s['p_reacquired_vs_random'])} |")
     return lines
