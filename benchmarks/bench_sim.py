@@ -18,7 +18,12 @@ state (restored with ``mj_copyData``, outside the timings):
   same state (the physics alone, no Python per step); and, for comparison, the median of single
   ``mj_step`` calls times the steps;
 - the stricter limit: the same call with the model's sensors disabled (``mjDSBL_SENSOR``): the physics
-  without the range finder's 19 rays, which a move needs at its drive loops only.
+  without the range finder's 19 rays, which a move needs at its drive loops only; the wheel commands
+  stay those of the start state (the robot at rest after its last move);
+- the move's own physics steps: its blocks' commands (``WheelRobot.blocks``) held for their steps, the
+  sensors disabled, in one compiled call (``event_loops.replay``): the physics of the move itself, the
+  robot turning and driving, without the law, the bounds or the readings. Issue 23's target: a move
+  <= 1.4 x this.
 
 A stage's time is the mean over the samples (the median over rounds); its ratio is ours / limit in the
 same run, so machine load cancels out. "plain" moves are those without avoidance or the platform (the
@@ -35,6 +40,7 @@ import mujoco
 import numpy as np
 
 from watermaze_mj import WaterMaze
+from watermaze_mj.robot import event_loops
 from watermaze_mj.robot.physics import SENSORS_OFF
 
 CLOCKS = ("wall", "cpu")
@@ -85,7 +91,7 @@ def measure_moves(moves: int = 300, rounds: int = 7, seed: int = 0) -> dict:
 
     steps = np.zeros(moves, int)
     ref_steps = np.zeros(moves, int)
-    names = ("events", "eager", "per_step", "locomotion", "limit", "limit_bare", "limit_per_step")
+    names = ("events", "eager", "per_step", "locomotion", "limit", "limit_bare", "limit_own", "limit_per_step")
     per_round = {(k, clock): np.zeros((rounds, moves)) for k in names for clock in CLOCKS}
     outs = {}
 
@@ -97,6 +103,18 @@ def measure_moves(moves: int = 300, rounds: int = 7, seed: int = 0) -> dict:
     def locomotion(acts):
         robot.event_driven = True
         loco.move(robots, acts)
+
+    traces = []  # each sample's blocks under the event-driven controller (its own commands)
+    for j in range(moves):
+        restore(j)
+        robot.blocks = []
+        robot.move(actions[j])
+        traces.append(np.array(robot.blocks, np.float64).reshape(-1, 5))
+        robot.blocks = None
+    ptrs = event_loops.pointers(model, data)
+
+    def own(j):
+        event_loops.replay(ptrs, data.ctrl, robot._I, traces[j])
 
     for r in range(rounds):
         for j in range(moves):
@@ -110,10 +128,13 @@ def measure_moves(moves: int = 300, rounds: int = 7, seed: int = 0) -> dict:
             steps[j], ref_steps[j] = outs[True, True].steps, outs[False, True].steps
             assert outs[True, False].steps == steps[j]  # lazy sensors: the same move
             n = int(steps[j])
-            for name in (("limit", "limit_bare") if (r + j) % 2 == 0 else ("limit_bare", "limit")):
+            assert int(traces[j][-1, 0]) == n  # the blocks hold every step of the move
+            limits = ("limit", "limit_bare", "limit_own")
+            for name in (limits if (r + j) % 2 == 0 else limits[::-1]):
                 restore(j)
-                model.opt.disableflags = flags | (SENSORS_OFF if name == "limit_bare" else 0)
-                for clock, t in zip(CLOCKS, _timed(lambda: mujoco.mj_step(model, data, nstep=n))):
+                model.opt.disableflags = flags | (SENSORS_OFF if name != "limit" else 0)
+                fn = (lambda: own(j)) if name == "limit_own" else (lambda: mujoco.mj_step(model, data, nstep=n))
+                for clock, t in zip(CLOCKS, _timed(fn)):
                     per_round[name, clock][r, j] = t
                 model.opt.disableflags = flags
         restore(0)
@@ -170,12 +191,16 @@ def table_rows(moves: int = 300, rounds: int = 7, frames: int = 200, clock: str 
     steps = float(np.mean(mv["steps"][mv["kinds"] == "plain"]))
     limit = "its physics steps in one mj_step(nstep) call"
     bare = "its physics steps in one mj_step(nstep) call, the model's sensors disabled"
+    own = "its physics steps with its own commands, the sensors disabled (event_loops.replay)"
     return [
         {"stage": f"one physics move, plain (turn + 0.5 m, {steps:.0f} steps): WheelRobot.move",
          "ours_s": mv["events_plain", clock], "limit_s": mv["limit_plain", clock], "limit": limit, "target": 1.2},
-        {"stage": "one physics move, plain: WheelRobot.move against the physics without sensors",
+        {"stage": "one physics move, plain: WheelRobot.move against its own physics steps without sensors",
+         "ours_s": mv["events_plain", clock], "limit_s": mv["limit_own_plain", clock], "limit": own,
+         "target": 1.4},  # issue 23's target
+        {"stage": "one physics move, plain: WheelRobot.move against the physics at rest without sensors",
          "ours_s": mv["events_plain", clock], "limit_s": mv["limit_bare_plain", clock], "limit": bare,
-         "target": None},  # for comparison: the issue's limit is mj_step as the model defines it
+         "target": None},  # for comparison: the commands of the start state (the robot at rest)
         {"stage": "one physics move, plain: the same, sensors in every step (before)",
          "ours_s": mv["eager_plain", clock], "limit_s": mv["limit_plain", clock], "limit": limit,
          "target": None},
@@ -208,8 +233,9 @@ def main() -> None:
             lim, lim1 = mv["limit" + sfx, clock], mv["limit_per_step" + sfx, clock]
             print(f"    {clock} clock: the limit, one mj_step(nstep) call: {lim * 1e3:.3f} ms "
                   f"({lim / steps * 1e6:.1f} us a step; single mj_step calls x steps: {lim1 * 1e3:.3f} ms)")
-            bare = mv["limit_bare" + sfx, clock]
-            print(f"    {clock} clock: the same call with the sensors disabled: {bare * 1e3:.3f} ms")
+            bare, mine = mv["limit_bare" + sfx, clock], mv["limit_own" + sfx, clock]
+            print(f"    {clock} clock: the same call with the sensors disabled: {bare * 1e3:.3f} ms; the move's "
+                  f"own commands, sensors disabled: {mine * 1e3:.3f} ms (the move {mv['events' + sfx, clock] / mine:.2f} x)")
             for name, key in (("event-driven WheelRobot.move", "events"),
                               ("  the same, sensors in every step", "eager"),
                               ("per-step WheelRobot.move (before)", "per_step"),

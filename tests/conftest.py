@@ -27,7 +27,7 @@ def compile_kernels(part: str) -> None:
     """Call numba kernels once with the argument types the code gives them, so that each is compiled
     into its on-disk cache (``cache=True``) or loaded from it: ``part`` "camera" the analytic camera's
     and perception's run-length labelling and few-vector SOFM winners, "drive" the kinematic drive's, range
-    finders' and wall runs' and TD's episode replay."""
+    finders' and wall runs', the physics controller's loops and TD's episode replay."""
     import numpy as np
 
     from watermaze_mj import Config
@@ -58,6 +58,10 @@ def compile_kernels(part: str) -> None:
         x, y, h = (np.ascontiguousarray(poses[:, i]) for i in range(3))
         moves.ranges(x, y, h)
         moves.ranges_fast(x, y, h)
+        maze = WaterMaze(seed=0, camera="analytic")  # the physics controller's compiled loops (event_loops.py)
+        maze.reset(pose=(9.0, 4.0, 0.0), observe=False)
+        maze.move(2)  # towards the east wall: the turn, the drive, the brake and an avoidance
+        maze.close()
         from navigation.td import TDNavigator  # TD's compiled episode replay
 
         TDNavigator(2)._replay([(0, 1, 0.0), (1, 2, 1.0)])

@@ -43,17 +43,12 @@ def test_avoidance_at_incidences_10_to_80_degrees(maze, wall):
             maze.reset(pose=pose, observe=False)
             closest = [dist(*maze.pose[:2])]
             robot = maze.batch.locomotion.controllers[0]  # the physics controller of the maze's robot
-            step = robot._step
-
-            def watched(out, periods=1, step=step):
-                step(out, periods)
-                closest.append(dist(*maze.pose[:2]))
-
-            robot._step = watched
+            robot.blocks = []  # where the robot was at the end of each block
             try:
                 res = maze.move(2)
             finally:
-                robot._step = step
+                blocks, robot.blocks = robot.blocks, None
+            closest += [dist(x, y) for _, x, y, _, _ in blocks]
             assert res.avoided, (wall, incidence, side)
             assert min(closest) >= 0.35, (wall, incidence, side, min(closest))
             # the heading's angle from the wall line, positive = pointing away from the wall

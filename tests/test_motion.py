@@ -100,14 +100,6 @@ def test_turns_end_within_a_fifth_of_a_degree_and_drives_within_a_centimetre(maz
 def test_event_driven_moves_follow_the_per_step_ones(maze, robot):
     """Same start, same action: the event-driven move ends where the per-step one does (within 2 mm and
     0.3 deg), with the same outcome, in about the same simulated time, in far fewer loops."""
-    calls = {"loops": 0}
-    step = robot._step
-
-    def counted_step(out, periods=1):
-        calls["loops"] += 1
-        step(out, periods)
-
-    robot._step = counted_step
     loops = {True: 0, False: 0}
     sim = {True: 0.0, False: 0.0}
     try:
@@ -117,16 +109,17 @@ def test_event_driven_moves_follow_the_per_step_ones(maze, robot):
                 for ev in (False, True):
                     robot.event_driven = ev
                     maze.reset(pose=pose, observe=False)
-                    calls["loops"] = 0
+                    robot.blocks = []  # the loops, one row a block
                     res[ev] = maze.move(action)
-                    loops[ev] += calls["loops"]
+                    loops[ev] += len(robot.blocks)
+                    assert robot.blocks[-1][0] * maze.model.opt.timestep == pytest.approx(res[ev].sim_time)
                     sim[ev] += res[ev].sim_time
                 a, b = res[True], res[False]
                 assert (a.avoided, a.on_platform, a.timed_out) == (b.avoided, b.on_platform, b.timed_out)
                 assert math.hypot(a.pose[0] - b.pose[0], a.pose[1] - b.pose[1]) < 0.002
                 assert abs(math.degrees(wrap(a.pose[2] - b.pose[2]))) < 0.3
     finally:
-        del robot._step
+        robot.blocks = None
     print(f"loops per move: event-driven {loops[True] / 200:.1f}, per-step {loops[False] / 200:.1f}; "
           f"simulated time {sim[True] / 200:.3f} s vs {sim[False] / 200:.3f} s")
     assert loops[True] < 0.5 * loops[False]
@@ -220,3 +213,40 @@ def test_lazy_sensors_leave_every_move_the_same_bit_for_bit(maze, robot):
         events["avoided"] += a[3]
         events["platform"] += a[4]
     assert events["avoided"] >= 10 and events["platform"] >= 1, events
+
+
+def test_the_blocks_of_a_move_hold_its_every_step_and_command(maze, robot):
+    """The compiled loops' record of a move (``WheelRobot.blocks``: each block's steps and held wheel
+    commands), replayed from the move's start state with nothing else (``event_loops.replay``: no law, no
+    readings), ends in the very state the move ended in, bit for bit: 80 random-walk moves with avoidance and
+    the platform among them. So the benchmark's limit of a move (benchmarks/bench_sim.py) is the move's own
+    physics, and the loops step MuJoCo nowhere else."""
+    import mujoco
+
+    from watermaze_mj.robot import event_loops
+
+    rng = np.random.default_rng(12)
+    model, data = maze.model, maze.data
+    start = mujoco.MjData(model)
+    ptrs = event_loops.pointers(model, data)
+    kinds = {"avoided": 0, "platform": 0}
+    maze.reset(pose=(8.6, 6.6, 0.3), observe=False)  # near the corner, 1.2 m from the platform's centre
+    for i, a in enumerate(rng.integers(0, 5, 80).tolist()):
+        mujoco.mj_copyData(start, model, data)
+        robot.blocks = []
+        out = robot.move(a)
+        blocks, robot.blocks = np.array(robot.blocks).reshape(-1, 5), None
+        end = (data.qpos.copy(), data.qvel.copy(), data.time)
+        assert blocks[-1, 0] == out.steps and np.all(np.diff(blocks[:, 0]) > 0)
+        mujoco.mj_copyData(data, model, start)
+        event_loops.replay(ptrs, data.ctrl, robot._I, blocks)
+        np.testing.assert_array_equal(data.qpos, end[0])
+        np.testing.assert_array_equal(data.qvel, end[1])
+        assert data.time == end[2]
+        kinds["avoided"] += out.avoided
+        kinds["platform"] += out.on_platform
+        if out.on_platform or i % 10 == 9:  # again from 1.2-1.6 m below the platform, heading for it
+            maze.reset(pose=(rng.uniform(7.2, 7.8), rng.uniform(4.4, 4.8), rng.uniform(1.2, 1.9)), observe=False)
+        else:
+            mujoco.mj_forward(model, data)
+    assert kinds["avoided"] > 0 and kinds["platform"] > 0, kinds

@@ -39,22 +39,18 @@ def _detections(maze, starts, actions, event_driven):
     """Where each move's controller first found the robot on the platform ((x, y) or None)."""
     robot = maze.batch.locomotion.controllers[0]
     robot.event_driven = event_driven
-    step, found = robot._step, []
-
-    def watched_step(out, periods=1):
-        step(out, periods)
-        if found[-1] is None and robot.on_platform():
-            found[-1] = robot.pose[:2]
-
-    robot._step = watched_step
+    found = []
+    reach2 = maze.config.platform.reach ** 2
     try:
         for start, action in zip(starts, actions):
             maze.reset(pose=start, observe=False)
-            found.append(None)
+            robot.blocks = []  # where the robot was at the end of each block
             res = maze.move(action)
+            on = [(x, y) for _, x, y, _, _ in robot.blocks if (x - PX) ** 2 + (y - PY) ** 2 <= reach2]
+            found.append(on[0] if on else None)
             assert res.on_platform == (found[-1] is not None)
     finally:
-        del robot._step
+        robot.blocks = None
         robot.event_driven = True
     return found
 

@@ -37,15 +37,23 @@ such that:
 Lazy sensors (the default with the event-driven controller;
 ``WheelRobot.lazy_sensors = False`` computes them in every physics step, as
 MuJoCo does by default). The range finder's 19 rays cost about half of a
-physics step, and the event-driven loops read them only at a drive loop's
-start. So during a move the model's sensors are disabled
-(``mjDSBL_SENSOR``; they are outputs only, the physics is the same) and the
-drive loop computes them with ``mj_sensorPos`` from the kinematics the last
-physics step left in ``data``: those of the state before its integration,
-which is what that step's own sensor stage computed. The readings, and so
-every move, are the same bit for bit (``tests/test_motion.py``); the flag is
-restored when the move ends, so ``mj_forward`` and the cameras see the model
-as it was.
+physics step, and the event-driven loops read only the forward half of them,
+only at a drive loop's start. So during a move the model's sensors are
+disabled (``mjDSBL_SENSOR``; they are outputs only, the physics is the same)
+and the drive loop casts the forward rays itself (``mj_ray`` from each laser
+site along its z axis, as MuJoCo's sensor stage does) from the kinematics the
+last physics step left in ``data``: those of the state before its
+integration, which is what that step's own sensor stage computed. The
+readings, and so every move, are the same bit for bit (``tests/test_motion.py``);
+the flag is restored when the move ends, so ``mj_forward`` (which
+:class:`PhysicsLocomotion` calls after each move) and the cameras see the
+model as it was.
+
+The event-driven loops are compiled (``event_loops.py``: numba kernels that
+call MuJoCo's ``mj_step`` and ``mj_ray`` through its C API, one call a turn and
+one a drive), the per-step controller stays Python. ``WheelRobot.blocks``, a
+list, records each block's steps, end position and held commands under
+either (what the tests watch between blocks).
 
 The command held is the law at the block's middle, the state there predicted
 from the present speeds (the mean of what the per-step loop would command over
@@ -69,6 +77,7 @@ import numpy as np
 
 from ..config import Config
 from ..world import quat_of_yaw, yaw_of_quat
+from . import event_loops
 from .common import Moves, SimulationError
 from .walls import avoidance_heading, estimate_walls, wrap
 
@@ -138,6 +147,24 @@ class WheelRobot:
         fan = self.ray_angles[self._fwd]
         gap = float(np.max(np.diff(fan))) / 2 if len(fan) > 1 else math.pi / 2
         self._wall_shrink = 1.0 / math.cos(min(gap + math.radians(3.0), math.radians(80.0)))
+        # the compiled loops (event_loops.py): MuJoCo's functions and structs, the flags, the settings
+        self._ptrs = event_loops.pointers(model, data)
+        sites = [int(model.sensor(f"laser_{i:02d}").objid[0]) for i in range(n)][self._fwd]
+        self._rays = np.array([[s, int(model.site_bodyid[s])] for s in sites], np.int64).reshape(-1, 2)
+        self._P, self._I = event_loops.settings(
+            dict(max_rate=mc.turn_rate, alpha2=2 * mc.drive_accel / self.half_track, period=self._period,
+                 share=BLOCK_SHARE, r=self.wheel_radius, b=self.half_track, turn_tolerance=TURN_TOLERANCE,
+                 still_rate=STILL_RATE, speed_margin=SPEED_MARGIN, px=cfg.platform.x, py=cfg.platform.y,
+                 r2=self.platform_r2, radius=math.sqrt(self.platform_r2), avoid=mc.avoid_distance,
+                 stop_at=mc.avoid_distance - 0.02, speed=mc.drive_speed, accel2=2 * mc.drive_accel,
+                 shrink=self._wall_shrink, wall_margin=WALL_MARGIN, drive_tolerance=DRIVE_TOLERANCE,
+                 decel=2 * mc.drive_accel),
+            dict(left=self._ctrl_l, right=self._ctrl_r, max_block=self._max_block, max_steps=self._max_steps,
+                 every=mc.control_every))
+        self.blocks: list[tuple[int, float, float, float, float]] | None = None
+        """None, or a list to which each block is appended as (the move's steps at its end, x and y there, the
+        left and right wheel commands held in it): what the tests watch between blocks."""
+        self._no_trace = np.zeros((0, 5))
 
     # ------------------------------------------------------------------ read-outs
     @property
@@ -204,6 +231,10 @@ class WheelRobot:
         k = self.cfg.motion.control_every * max(periods, 1)
         mujoco.mj_step(self.model, self.data, nstep=k)
         out.steps += k
+        if self.blocks is not None:
+            ctrl = self.data.ctrl
+            self.blocks.append((out.steps, float(self._q[0]), float(self._q[1]), float(ctrl[self._ctrl_l]),
+                                float(ctrl[self._ctrl_r])))
 
     def _speed(self) -> float:
         v = self._v
@@ -220,17 +251,6 @@ class WheelRobot:
         try:
             return self._move(action)
         finally:
-            opt.disableflags = flags
-
-    def _sense(self) -> None:
-        """Fresh sensor readings under lazy sensors: ``mj_sensorPos`` on the kinematics the last physics step
-        left (the state before its integration, as that step's own sensor stage would have seen it); a no-op
-        when the sensors run in every step."""
-        opt = self.model.opt
-        flags = opt.disableflags
-        if flags & SENSORS_OFF:
-            opt.disableflags = flags & ~SENSORS_OFF
-            mujoco.mj_sensorPos(self.model, self.data)
             opt.disableflags = flags
 
     def _move(self, action: int) -> MoveOutcome:
@@ -264,10 +284,10 @@ class WheelRobot:
     def drive(self, distance: float, out: MoveOutcome) -> None:
         """Drive ``distance`` m straight ahead, stopping for walls and the platform."""
         if self.event_driven:
-            self._drive_events(distance, out)
+            self._drive_events(distance, out)  # the drive and the brake
         else:
             self._drive_per_step(distance, out)
-        self._brake(out)
+            self._brake(out)
         if out.avoided and not out.on_platform:
             self._avoid(out)
 
@@ -301,136 +321,46 @@ class WheelRobot:
             self._command(v, omega)
             self._step(out)
 
-    # ------------------------------------------------------------------ event-driven loops
+    # ------------------------------------------------------------------ event-driven loops (compiled)
+    def _trace(self) -> np.ndarray:
+        """The kernels' trace buffer: rows for every block a primitive can take, or none when not watched."""
+        if self.blocks is None:
+            return self._no_trace
+        return np.zeros((self._max_steps // self.cfg.motion.control_every + 2, 5))
+
     def _turn_to_events(self, target: float, out: MoveOutcome) -> None:
-        """:meth:`turn_to` in blocks: the per-step loop's law, held while the target is out of reach."""
-        mc = self.cfg.motion
-        alpha2 = 2 * mc.drive_accel / self.half_track  # 2 x rad/s^2 at the wheels' planned acceleration
-        max_rate, period, max_block, max_steps = mc.turn_rate, self._period, self._max_block, self._max_steps
-        share, every = BLOCK_SHARE, mc.control_every
-        r, b = self.wheel_radius, self.half_track
-        q, vel, ctrl, il, ir = self._q, self._v, self.data.ctrl, self._ctrl_l, self._ctrl_r
-        sqrt, atan2, pi, tau = math.sqrt, math.atan2, math.pi, 2 * math.pi
-        while True:
-            _, _, _, w, x, y, z = q.tolist()
-            err = (target - atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)) + pi) % tau - pi
-            a, rate_now = abs(err), float(vel[5])
-            if a < TURN_TOLERANCE and abs(rate_now) < STILL_RATE:
-                break
-            if out.steps >= max_steps:
-                out.timed_out = True
-                break
-            rate = min(max_rate, sqrt(alpha2 * a), 25.0 * a)
-            # a share of the time the turn still needs at its present rate, in control periods
-            n = min(max_block, int(share * a / ((max(abs(rate_now), rate) + SPEED_MARGIN) * period)),
-                    (max_steps - out.steps) // every)
-            if n > 1:  # the law at the block's middle: the mean of what the per-step loop would command
-                toward = rate_now if err > 0 else -rate_now
-                mid = max(a - 0.5 * (toward + rate) * 0.5 * (n - 1) * period, 0.0)
-                rate = min(max_rate, sqrt(alpha2 * mid), 25.0 * mid)
-            wr = (rate if err > 0 else -rate) * b / r  # _command(0, +-rate), the same floats
-            ctrl[il], ctrl[ir] = -wr, wr
-            self._step(out, n)
-        self._command(0.0, 0.0)
+        """:meth:`turn_to` in blocks: the per-step loop's law, held while the target is out of reach
+        (event_loops.turn)."""
+        trace = self._trace()
+        steps, timed_out, rows = event_loops.turn(self._ptrs, self._q, self._v, self.data.ctrl, self._P,
+                                                  self._I, float(target), out.steps, trace)
+        self._traced(out, trace, rows)
+        out.steps = int(steps)
+        out.timed_out |= bool(timed_out)
 
     def _drive_events(self, distance: float, out: MoveOutcome) -> None:
-        """The drive's loop in blocks: the per-step loop's law, held while no event can occur (the module
-        docstring)."""
-        mc = self.cfg.motion
-        q, vel, ctrl, il, ir = self._q, self._v, self.data.ctrl, self._ctrl_l, self._ctrl_r
-        fwd = self._ranges_fwd
-        x0, y0, h0 = float(q[0]), float(q[1]), self._heading()
-        ux, uy = math.cos(h0), math.sin(h0)
-        px, py = self.platform_xy
-        r2, radius = self.platform_r2, math.sqrt(self.platform_r2)
-        avoid, stop_at = mc.avoid_distance, mc.avoid_distance - 0.02
-        speed, accel2 = mc.drive_speed, 2 * mc.drive_accel
-        period, max_block, max_steps, shrink = self._period, self._max_block, self._max_steps, self._wall_shrink
-        share, every = BLOCK_SHARE, mc.control_every
-        r, b = self.wheel_radius, self.half_track
-        closing, last = 1.0, (math.nan, math.inf)  # how fast the wall reading falls per metre driven, measured
-        sqrt, atan2, pi, tau, inf = math.sqrt, math.atan2, math.pi, 2 * math.pi, math.inf
-        while True:
-            x, y, _, w, qx, qy, qz = q.tolist()
-            dx, dy = x - x0, y - y0
-            remaining = distance - (dx * ux + dy * uy)
-            ex, ey = x - px, y - py
-            d2 = ex * ex + ey * ey
-            if d2 <= r2:
-                out.on_platform = True
-                break
-            self._sense()
-            rl = fwd.tolist()
-            wall = min(rl)
-            if wall < 0:  # some ray hit nothing
-                wall = min([d for d in rl if d >= 0], default=inf)
-            if wall < avoid:
-                out.avoided = True
-                break
-            if remaining < DRIVE_TOLERANCE:
-                break
-            if out.steps >= max_steps:
-                out.timed_out = True
-                break
-            room = max(min(remaining, wall - stop_at), 0.0)
-            v = min(speed, sqrt(accel2 * room), 20.0 * remaining + 0.02)
-            along, (last_along, last_wall) = distance - remaining, last
-            if along > last_along + 0.005 and wall != inf and last_wall != inf:
-                closing = min(max((last_wall - wall) / (along - last_along), 0.0), shrink)
-            last = (along, wall)
-            steps = out.steps
-            vx, vy = vel[0], vel[1]
-            now = sqrt(vx * vx + vy * vy)
-            reach = (max(now, v) + SPEED_MARGIN) * period  # the most the robot can travel in one period
-            # periods before an event could occur (the platform's edge; a wall at the avoidance distance), and
-            # a share of the time the drive still needs
-            n = min(max_block, int(share * room / reach),
-                    int(min(sqrt(d2) - radius, (wall - avoid - WALL_MARGIN) / shrink) / reach),
-                    (max_steps - steps) // every)
-            if n > 1:  # the law at the block's middle: the mean of what the per-step loop would command
-                half = 0.5 * (n - 1) * period
-                ahead = 0.5 * (now + v) * half  # metres to the block's middle
-                rem_mid = remaining - ahead
-                wall_mid = wall - closing * ahead  # until measured, as if the wall were straight ahead
-                room = max(min(rem_mid, wall_mid - stop_at), 0.0)
-                v = min(speed, sqrt(accel2 * room), 20.0 * rem_mid + 0.02)
-            heading = atan2(2 * (w * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
-            across = -dx * uy + dy * ux
-            if n > 1:  # the heading hold's law at the block's middle too
-                heading += float(vel[5]) * half
-                across += (-vx * uy + vy * ux) * half
-            omega = 8.0 * ((h0 - heading + pi) % tau - pi) - 20.0 * across
-            ctrl[il], ctrl[ir] = (v - omega * b) / r, (v + omega * b) / r
-            self._step(out, n)
+        """:meth:`drive` in blocks, and the brake: the per-step loops' laws, held while no
+        event can occur (the module docstring; event_loops.drive)."""
+        trace = self._trace()
+        steps, on, avoided, timed_out, rows = event_loops.drive(
+            self._ptrs, bool(self.model.opt.disableflags & SENSORS_OFF), self._q, self._v, self.data.ctrl,
+            self._ranges_fwd, self._rays, self.data.site_xpos, self.data.site_xmat, self._P, self._I,
+            float(distance), out.steps, trace)
+        self._traced(out, trace, rows)
+        out.steps = int(steps)
+        out.on_platform |= bool(on)
+        out.avoided |= bool(avoided)
+        out.timed_out |= bool(timed_out)
+
+    def _traced(self, out: MoveOutcome, trace: np.ndarray, rows: int) -> None:
+        if self.blocks is not None:
+            self.blocks.extend((int(row[0]), *row[1:]) for row in trace[:rows].tolist())
 
     def _brake(self, out: MoveOutcome) -> None:
         """Stop the wheels and wait until the chassis is still."""
         self._command(0.0, 0.0)
-        if self.event_driven:
-            self._brake_events(out)
-            return
         while self._speed() > 0.005 and out.steps < self._max_steps:
             self._step(out)
-            if self.on_platform():
-                out.on_platform = True
-
-    def _brake_events(self, out: MoveOutcome) -> None:
-        """:meth:`_brake` in blocks: a share of the time to stop at twice the planned deceleration (the wheels
-        brake at about that), ending before the platform's edge could be reached."""
-        mc = self.cfg.motion
-        q, vel, period = self._q, self._v, self._period
-        px, py = self.platform_xy
-        radius = math.sqrt(self.platform_r2)
-        decel, max_block, every = 2 * mc.drive_accel, self._max_block, mc.control_every
-        while out.steps < self._max_steps:
-            vx, vy = vel[0], vel[1]
-            now = math.sqrt(vx * vx + vy * vy)
-            if now <= 0.005:
-                break
-            reach = (now + SPEED_MARGIN) * period
-            n = min(max_block, int(BLOCK_SHARE * now / decel / period),
-                    int((math.hypot(q[0] - px, q[1] - py) - radius) / reach), (self._max_steps - out.steps) // every)
-            self._step(out, n)
             if self.on_platform():
                 out.on_platform = True
 
