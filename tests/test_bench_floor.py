@@ -44,3 +44,24 @@ def test_robot_moves_count_the_tests_walks_and_td_of_the_run_and_of_its_world_re
             (folder / "seed-0" / f"td-lambda={k}").mkdir()
             (folder / "seed-0" / f"td-lambda={k}" / "done.json").write_text("{}")
     assert floor.robot_moves(tmp_path) == {"tests": 250, "walks": 50, "td": 4 * 300, "total": 1500}
+
+
+def test_the_real_paths_floor_counts_the_rendered_poses_and_refuses_a_fast_run(tmp_path, monkeypatch, capsys):
+    """benchmarks/real_floor.py: the poses rendered without a move are the rows of the run's cached
+    rendered vectors (the analytic ones are not rendered); a run on the fast path is refused by name."""
+    import json
+    import sys
+
+    import numpy as np
+    import pytest
+
+    real = _module("real_floor")
+    (tmp_path / "cache").mkdir()
+    np.savez(tmp_path / "cache" / "vectors-rendered-300-0.npz", poses=np.zeros((300, 3)), vectors=np.zeros((300, 54)))
+    np.savez(tmp_path / "cache" / "vectors-rendered-40-1.npz", poses=np.zeros((40, 3)), vectors=np.zeros((40, 54)))
+    np.savez(tmp_path / "cache" / "vectors-analytic-500-0.npz", poses=np.zeros((500, 3)), vectors=np.zeros((500, 54)))
+    assert real.rendered_poses(tmp_path) == 340
+    (tmp_path / "run.json").write_text(json.dumps({"sim": "kinematic", "camera": "analytic", "timings_s": {}}))
+    monkeypatch.setattr(sys, "argv", ["real_floor.py", str(tmp_path)])
+    with pytest.raises(SystemExit, match="sim='kinematic' camera='analytic'; it needs the real path"):
+        real.main()
