@@ -179,9 +179,9 @@ def test_the_random_policy_reaches_the_platform_as_under_the_per_step_controller
 
 @pytest.mark.slow
 def test_lazy_sensors_leave_every_move_the_same_bit_for_bit(maze, robot):
-    """The event-driven controller with the sensors computed only where the drive loop reads them
-    (``mj_sensorPos`` on the last step's kinematics; the default) and with the sensors in every physics
-    step: 400 random-walk moves from the same start, with walls (avoidance) and the platform on the way,
+    """The event-driven controller with the sensors computed only where the drive loop reads them (the
+    forward rays cast with ``mj_ray`` on the last step's kinematics; the default) and with the sensors in
+    every physics step: 400 random-walk moves from the same start, with walls (avoidance) and the platform on the way,
     give the same state, sensor readings, outcome and step count after every move; the model's flags are
     as before after each move."""
     rng = np.random.default_rng(5)
