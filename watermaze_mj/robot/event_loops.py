@@ -131,21 +131,22 @@ def _cast_ray(typingctx, fn, m, d, pnt, vec, body):
 
 
 _kernel = numba.njit(cache=True, nogil=True)
+_inline = numba.njit(cache=True, nogil=True, inline="always")  # typed at each call site, no module of its own
 
 
-@_kernel
+@_inline
 def _min(a, b):
     """Python's ``min(a, b)``: ``a`` unless ``b`` is smaller."""
     return b if b < a else a
 
 
-@_kernel
+@_inline
 def _max(a, b):
     """Python's ``max(a, b)``: ``a`` unless ``b`` is larger."""
     return b if b > a else a
 
 
-@_kernel
+@_inline
 def _step(ptrs, I, n, steps, q, ctrl, trace, nt):
     """``n`` control periods (at least one) of held command; returns (steps, trace rows)."""
     k = I[_EVERY] * _max(n, 1)
@@ -173,13 +174,14 @@ def replay(ptrs, ctrl, I, trace):
 
 
 @_kernel
-def _turn(ptrs, q, vel, ctrl, P, I, target, steps, trace, nt):
-    """Turn in place to heading ``target`` (rad); returns (steps, timed out, trace rows)."""
+def turn(ptrs, q, vel, ctrl, P, I, target, steps, trace):
+    """:meth:`WheelRobot.turn_to <watermaze_mj.robot.physics.WheelRobot.turn_to>`: turn in place to heading
+    ``target`` (rad) from ``steps`` steps into the move; returns (steps, timed out, trace rows)."""
     max_rate, alpha2, period, share = P[_MAX_RATE], P[_ALPHA2], P[_PERIOD], P[_SHARE]
     r, b, margin = P[_R], P[_B], P[_MARGIN]
     max_block, max_steps, every, il, ir_ = I[_MAX_BLOCK], I[_MAX_STEPS], I[_EVERY], I[_LEFT], I[_RIGHT]
     pi, tau = math.pi, 2 * math.pi
-    timed_out = False
+    timed_out, nt = False, 0
     while True:
         w, x, y, z = q[3], q[4], q[5], q[6]
         err = (target - math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)) + pi) % tau - pi
@@ -204,9 +206,10 @@ def _turn(ptrs, q, vel, ctrl, P, I, target, steps, trace, nt):
 
 
 @_kernel
-def _drive(ptrs, lazy, q, vel, ctrl, fwd, rays, xpos, xmat, P, I, distance, steps, trace, nt):
-    """Drive ``distance`` straight ahead, stopping for walls and the platform, then brake until still;
-    returns (steps, on the platform, avoided, timed out, trace rows)."""
+def drive(ptrs, lazy, q, vel, ctrl, fwd, rays, xpos, xmat, P, I, distance, steps, trace):
+    """:meth:`WheelRobot.drive <watermaze_mj.robot.physics.WheelRobot.drive>` up to the avoidance turn: drive
+    ``distance`` straight ahead from ``steps`` steps into the move, stopping for walls and the platform, then
+    brake until still; returns (steps, on the platform, avoided, timed out, trace rows)."""
     px, py, r2, radius = P[_PX], P[_PY], P[_R2], P[_RADIUS]
     avoid, stop_at, speed, accel2 = P[_AVOID], P[_STOP_AT], P[_SPEED], P[_ACCEL2]
     period, share, shrink, margin, wall_margin = P[_PERIOD], P[_SHARE], P[_SHRINK], P[_MARGIN], P[_WALL_MARGIN]
@@ -215,6 +218,7 @@ def _drive(ptrs, lazy, q, vel, ctrl, fwd, rays, xpos, xmat, P, I, distance, step
     vec = np.empty(3)
     pi, tau, inf = math.pi, 2 * math.pi, math.inf
     on = avoided = timed_out = False
+    nt = 0
     w, qx, qy, qz = q[3], q[4], q[5], q[6]
     x0, y0, h0 = q[0], q[1], math.atan2(2 * (w * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
     ux, uy = math.cos(h0), math.sin(h0)
@@ -296,20 +300,6 @@ def _drive(ptrs, lazy, q, vel, ctrl, fwd, rays, xpos, xmat, P, I, distance, step
         if ex * ex + ey * ey <= r2:
             on = True
     return steps, on, avoided, timed_out, nt
-
-
-@_kernel
-def turn(ptrs, q, vel, ctrl, P, I, target, steps, trace):
-    """:meth:`WheelRobot.turn_to <watermaze_mj.robot.physics.WheelRobot.turn_to>`: (steps, timed out, trace
-    rows)."""
-    return _turn(ptrs, q, vel, ctrl, P, I, target, steps, trace, 0)
-
-
-@_kernel
-def drive(ptrs, lazy, q, vel, ctrl, fwd, rays, xpos, xmat, P, I, distance, steps, trace):
-    """:meth:`WheelRobot.drive <watermaze_mj.robot.physics.WheelRobot.drive>` up to the avoidance turn: the
-    drive and the brake; (steps, on the platform, avoided, timed out, trace rows)."""
-    return _drive(ptrs, lazy, q, vel, ctrl, fwd, rays, xpos, xmat, P, I, distance, steps, trace, 0)
 
 
 def settings(P: dict, I: dict) -> tuple[np.ndarray, np.ndarray]:
