@@ -250,3 +250,27 @@ def test_the_blocks_of_a_move_hold_its_every_step_and_command(maze, robot):
         else:
             mujoco.mj_forward(model, data)
     assert kinds["avoided"] > 0 and kinds["platform"] > 0, kinds
+
+
+def test_the_forward_rays_cast_one_at_a_time_give_the_moves_cast_at_once(maze, robot):
+    """The lazy sensors' forward rays: all from the lasers' one point in one ``mj_multiRay`` call (the
+    default model's fan) or one ``mj_ray`` a laser (a fan whose lasers lie apart): 120 random-walk moves
+    with walls on the way give the same states and readings either way, bit for bit."""
+    rng = np.random.default_rng(9)
+    actions = rng.integers(0, 5, 120).tolist()
+    assert robot._rays[:, 2].all()  # the default fan: one point
+    runs = {}
+    try:
+        for one_point in (1, 0):
+            robot._rays[:, 2] = one_point
+            maze.reset(pose=(8.8, 1.4, -0.6), observe=False)
+            rows, avoided = [], 0
+            for a in actions:
+                res = maze.move(a)
+                avoided += res.avoided
+                rows.append(np.concatenate([maze.data.qpos, maze.data.qvel, maze.data.sensordata]))
+            runs[one_point] = np.array(rows)
+            assert avoided >= 5
+    finally:
+        robot._rays[:, 2] = 1
+    np.testing.assert_array_equal(runs[1], runs[0])

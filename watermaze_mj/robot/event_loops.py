@@ -6,7 +6,7 @@ controller (the default) turns, drives and brakes in blocks of held command
 about 37 blocks; in Python their laws, bounds and calls cost about 0.3 ms a
 move beside its 1.4 ms of physics (benchmarks/bench_sim.py, docs/speed.md).
 Here the same loops run as one compiled call per turn and one per drive,
-calling MuJoCo's own ``mj_step`` and ``mj_ray`` from ``libmujoco`` (the
+calling MuJoCo's own ``mj_step`` and ray casts from ``libmujoco`` (the
 library the ``mujoco`` package loads, so the very functions its bindings call)
 on the ``mjModel``/``mjData`` the bindings hold (their ``_address``).
 
@@ -25,12 +25,14 @@ the quotient lies within an ulp of an integer).
 What the kernels read and write: numpy views of ``data`` (the free joint's
 pose ``q`` (7,) and velocity ``v`` (6,), ``ctrl``, the forward half of the
 range finder's readings, the sites' positions and frames); ``rays``, the
-forward lasers' (site, body) ids; ``lazy``, whether the model's sensors are
-off, in which case the drive casts the forward rays itself (``mj_ray`` from
-the site along its z axis, any geom group, static geoms included, the site's
-own body excluded: the range finder's reading as MuJoCo's sensor stage
-computes it, bit for bit, ``tests/test_motion.py``) and writes them where the
-sensor stage would; ``ptrs`` = (``mj_step``, ``mj_ray``, model, data) as
+forward lasers' (site, body, all at one point) ids; ``lazy``, whether the
+model's sensors are off, in which case the drive casts the forward rays
+itself (along each site's z axis, any geom group, static geoms included, the
+sites' body excluded: the range finder's reading as MuJoCo's sensor stage
+computes it, bit for bit, ``tests/test_motion.py``), all in one
+``mj_multiRay`` call where the lasers share one point (the model's fan), else
+one ``mj_ray`` a laser, and writes them where the sensor stage would;
+``ptrs`` = (``mj_step``, ``mj_ray``, model, data, ``mj_multiRay``) as
 addresses; ``P`` and ``I``, the controller's float and integer settings
 (:data:`P_FIELDS`, :data:`I_FIELDS`). A kernel returns the steps taken and
 its outcome; with ``trace`` of shape (k, 5) and k > 0 it also writes a row
@@ -87,11 +89,13 @@ def _library() -> ctypes.CDLL:
 _LIB = _library()
 STEP = ctypes.cast(_LIB.mj_step, ctypes.c_void_p).value
 RAY = ctypes.cast(_LIB.mj_ray, ctypes.c_void_p).value
+MULTI_RAY = ctypes.cast(_LIB.mj_multiRay, ctypes.c_void_p).value
+MAXVAL = float(mujoco.mjMAXVAL)  # mj_multiRay's cutoff: none
 
 
 def pointers(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    """``ptrs`` of the kernels: (``mj_step``, ``mj_ray``, model, data) as int64 addresses."""
-    return np.array([STEP, RAY, model._address, data._address], np.int64)
+    """``ptrs`` of the kernels: (``mj_step``, ``mj_ray``, model, data, ``mj_multiRay``) as int64 addresses."""
+    return np.array([STEP, RAY, model._address, data._address, MULTI_RAY], np.int64)
 
 
 @intrinsic
@@ -126,6 +130,29 @@ def _cast_ray(typingctx, fn, m, d, pnt, vec, body):
                                 builder.inttoptr(args[3], f8p), builder.inttoptr(args[4], f8p),
                                 ir.Constant(i8p, None), ir.Constant(i32, 1), builder.trunc(args[5], i32),
                                 ir.Constant(i32p, None), ir.Constant(f8p, None)])
+
+    return sig, codegen
+
+
+@intrinsic
+def _cast_rays(typingctx, fn, m, d, pnt, vec, body, dist, nray):
+    """``mj_multiRay(m, d, pnt, vec, NULL, 1, body, NULL, dist, NULL, nray, mjMAXVAL)`` at address ``fn``:
+    ``nray`` rays from one point at once (``vec`` and ``dist`` addresses of 3 x nray and nray doubles), each
+    distance as :func:`_cast_ray` gives it (the same bit for bit, ``tests/test_motion.py``)."""
+    sig = types.void(types.int64, types.int64, types.int64, types.int64, types.int64, types.int64, types.int64,
+                     types.int64)
+
+    def codegen(context, builder, signature, args):
+        i8p, f8, i32 = ir.IntType(8).as_pointer(), ir.DoubleType(), ir.IntType(32)
+        f8p, i32p = f8.as_pointer(), i32.as_pointer()
+        fnty = ir.FunctionType(ir.VoidType(), [i8p, i8p, f8p, f8p, i8p, i32, i32, i32p, f8p, f8p, i32, f8])
+        f = builder.inttoptr(args[0], fnty.as_pointer())
+        builder.call(f, [builder.inttoptr(args[1], i8p), builder.inttoptr(args[2], i8p),
+                         builder.inttoptr(args[3], f8p), builder.inttoptr(args[4], f8p), ir.Constant(i8p, None),
+                         ir.Constant(i32, 1), builder.trunc(args[5], i32), ir.Constant(i32p, None),
+                         builder.inttoptr(args[6], f8p), ir.Constant(f8p, None), builder.trunc(args[7], i32),
+                         ir.Constant(f8, MAXVAL)])
+        return context.get_dummy_value()
 
     return sig, codegen
 
@@ -215,7 +242,9 @@ def drive(ptrs, lazy, q, vel, ctrl, fwd, rays, xpos, xmat, P, I, distance, steps
     period, share, shrink, margin, wall_margin = P[_PERIOD], P[_SHARE], P[_SHRINK], P[_MARGIN], P[_WALL_MARGIN]
     r, b = P[_R], P[_B]
     max_block, max_steps, every, il, ir_ = I[_MAX_BLOCK], I[_MAX_STEPS], I[_EVERY], I[_LEFT], I[_RIGHT]
-    vec = np.empty(3)
+    k = fwd.shape[0]
+    vec = np.empty(3 * k)  # the rays' directions, one after the other
+    one_point = rays.shape[0] > 0 and rays[0, 2] != 0  # every forward laser at one point of one body
     pi, tau, inf = math.pi, 2 * math.pi, math.inf
     on = avoided = timed_out = False
     nt = 0
@@ -233,11 +262,16 @@ def drive(ptrs, lazy, q, vel, ctrl, fwd, rays, xpos, xmat, P, I, distance, steps
             on = True
             break
         if lazy:  # lazy sensors: the forward readings from the last step's kinematics
-            for i in range(fwd.shape[0]):
+            for i in range(k):
                 site = rays[i, 0]
-                vec[0], vec[1], vec[2] = xmat[site, 2], xmat[site, 5], xmat[site, 8]  # the site's z axis
-                fwd[i] = _cast_ray(ptrs[1], ptrs[2], ptrs[3], xpos.ctypes.data + 24 * site, vec.ctypes.data,
-                                   rays[i, 1])
+                vec[3 * i], vec[3 * i + 1], vec[3 * i + 2] = xmat[site, 2], xmat[site, 5], xmat[site, 8]  # z axis
+            if one_point:  # all at once, into the readings
+                _cast_rays(ptrs[4], ptrs[2], ptrs[3], xpos.ctypes.data + 24 * rays[0, 0], vec.ctypes.data,
+                           rays[0, 1], fwd.ctypes.data, k)
+            else:
+                for i in range(k):
+                    fwd[i] = _cast_ray(ptrs[1], ptrs[2], ptrs[3], xpos.ctypes.data + 24 * rays[i, 0],
+                                       vec.ctypes.data + 24 * i, rays[i, 1])
         wall = fwd[0]
         for i in range(1, fwd.shape[0]):
             wall = _min(wall, fwd[i])

@@ -40,8 +40,9 @@ MuJoCo does by default). The range finder's 19 rays cost about half of a
 physics step, and the event-driven loops read only the forward half of them,
 only at a drive loop's start. So during a move the model's sensors are
 disabled (``mjDSBL_SENSOR``; they are outputs only, the physics is the same)
-and the drive loop casts the forward rays itself (``mj_ray`` from each laser
-site along its z axis, as MuJoCo's sensor stage does) from the kinematics the
+and the drive loop casts the forward rays itself (from the lasers' point along
+each site's z axis, as MuJoCo's sensor stage does, in one ``mj_multiRay``
+call) from the kinematics the
 last physics step left in ``data``: those of the state before its
 integration, which is what that step's own sensor stage computed. The
 readings, and so every move, are the same bit for bit (``tests/test_motion.py``);
@@ -50,7 +51,7 @@ the flag is restored when the move ends, so ``mj_forward`` (which
 model as it was.
 
 The event-driven loops are compiled (``event_loops.py``: numba kernels that
-call MuJoCo's ``mj_step`` and ``mj_ray`` through its C API, one call a turn and
+call MuJoCo's ``mj_step`` and its ray casts through its C API, one call a turn and
 one a drive), the per-step controller stays Python. ``WheelRobot.blocks``, a
 list, records each block's steps, end position and held commands under
 either (what the tests watch between blocks).
@@ -150,7 +151,9 @@ class WheelRobot:
         # the compiled loops (event_loops.py): MuJoCo's functions and structs, the flags, the settings
         self._ptrs = event_loops.pointers(model, data)
         sites = [int(model.sensor(f"laser_{i:02d}").objid[0]) for i in range(n)][self._fwd]
-        self._rays = np.array([[s, int(model.site_bodyid[s])] for s in sites], np.int64).reshape(-1, 2)
+        one_point = len({(int(model.site_bodyid[s]), *model.site_pos[s].tolist()) for s in sites}) == 1
+        self._rays = np.array([[s, int(model.site_bodyid[s]), int(one_point)] for s in sites],
+                              np.int64).reshape(-1, 3)  # (site, body, all at one point): event_loops.drive
         self._P, self._I = event_loops.settings(
             dict(max_rate=mc.turn_rate, alpha2=2 * mc.drive_accel / self.half_track, period=self._period,
                  share=BLOCK_SHARE, r=self.wheel_radius, b=self.half_track, turn_tolerance=TURN_TOLERANCE,
