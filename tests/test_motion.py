@@ -274,3 +274,23 @@ def test_the_forward_rays_cast_one_at_a_time_give_the_moves_cast_at_once(maze, r
     finally:
         robot._rays[:, 2] = 1
     np.testing.assert_array_equal(runs[1], runs[0])
+
+
+def test_a_mujoco_whose_ray_casts_changed_their_arguments_is_refused(monkeypatch):
+    """The compiled loops call MuJoCo's ray casts by address: a release whose ``mj_multiRay`` (or
+    ``mj_ray``) takes other arguments is refused with one line naming both lists, not called wrongly."""
+    import mujoco
+
+    from watermaze_mj.robot import event_loops
+
+    class Older:  # mj_multiRay of a release before its normals
+        __doc__ = ("mj_multiRay(m: MjModel, d: MjData, pnt: float, vec: float, geomgroup: int, flg_static: bool, "
+                   "bodyexclude: int, geomid: int, dist: float, nray: int, cutoff: float) -> None\n\nIntersect ...")
+
+    monkeypatch.setattr(mujoco, "mj_multiRay", Older())
+    with pytest.raises(ImportError, match=r"mj_multiRay takes \(m, d, pnt, vec, geomgroup, flg_static, bodyexclude, "
+                                          r"geomid, dist, nray, cutoff\), the compiled physics loops .* call it with "
+                                          r"\(.*dist, normal, nray, cutoff\)"):
+        event_loops._check_signatures()
+    monkeypatch.undo()
+    event_loops._check_signatures()  # the installed MuJoCo's: as the kernels call them

@@ -53,6 +53,7 @@ import ctypes
 import glob
 import math
 import os
+import re
 
 import mujoco
 import numba
@@ -87,6 +88,25 @@ def _library() -> ctypes.CDLL:
 
 
 _LIB = _library()
+C_ARGS = {"mj_ray": ("m", "d", "pnt", "vec", "geomgroup", "flg_static", "bodyexclude", "geomid", "normal"),
+          "mj_multiRay": ("m", "d", "pnt", "vec", "geomgroup", "flg_static", "bodyexclude", "geomid", "dist", "normal",
+                          "nray", "cutoff")}
+"""The C arguments the kernels pass to the ray casts, in order (the bindings' own names): MuJoCo releases
+have added arguments to these functions, and a call by address cannot see a changed signature."""
+
+
+def _check_signatures() -> None:
+    """Refuse a MuJoCo whose ray casts take other arguments than :data:`C_ARGS` (read off the bindings'
+    docstrings, which list the C arguments in order)."""
+    for name, want in C_ARGS.items():
+        doc = (getattr(mujoco, name).__doc__ or "").split("\n", 1)[0]
+        got = tuple(re.findall(r"[(,] ?(\w+):", doc))
+        if got != want:
+            raise ImportError(f"MuJoCo {mujoco.__version__}'s {name} takes ({', '.join(got)}), the compiled physics "
+                              f"loops (watermaze_mj/robot/event_loops.py) call it with ({', '.join(want)})")
+
+
+_check_signatures()
 STEP = ctypes.cast(_LIB.mj_step, ctypes.c_void_p).value
 RAY = ctypes.cast(_LIB.mj_ray, ctypes.c_void_p).value
 MULTI_RAY = ctypes.cast(_LIB.mj_multiRay, ctypes.c_void_p).value
