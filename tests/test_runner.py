@@ -71,8 +71,9 @@ def test_fewer_robots_than_jobs_run_every_job_to_the_same_end(setup):
 
 
 def test_walks_in_lock_step_equal_walk_by_walk(setup):
-    """collect_transitions on the fast path moves every walk in lock step: the same arrays as one walk at
-    a time on a one-robot maze (three whole walks and a cut one)."""
+    """collect_transitions on the fast path moves every walk in lock step, the walks sharing one policy that
+    answers for all their robots at once: the same arrays as one walk at a time on a one-robot maze (three
+    whole walks and a cut one)."""
     cfg, som, _ = setup
     cfg = cfg.replace(graph={"walk_block": 200})
     fast = collect_transitions(cfg, som, 750, seed=5, backends=FAST)

@@ -193,16 +193,23 @@ class UniformRandom:
         return int(rng.integers(5))
 
 
-def walk_job(cfg: Config, som: SOFM | None, seed: int, walk: int, length: int) -> Job:
+def walk_policy(som: SOFM | None):
+    """The random walks' policy: stateless, so the walks of a task share one (the runner asks it for all
+    their robots of a lock step at once, each robot drawing from its own walk's generator)."""
+    if som is None:
+        return UniformRandom()
+    policy = RandomNavigator(som.n_nodes)
+    policy.learning = False
+    return policy
+
+
+def walk_job(cfg: Config, som: SOFM | None, seed: int, walk: int, length: int, policy=None) -> Job:
     """Random walk ``walk`` as a job: uniform random actions, a new random start after each
-    platform hit, ``length`` moves in all (no cap per episode). Without ``som`` no node is computed."""
+    platform hit, ``length`` moves in all (no cap per episode). Without ``som`` no node is computed.
+    ``policy``: :func:`walk_policy`'s, shared by the walks of a task (default: one of its own)."""
     starts = seeds.generator(seed, seeds.WALKS, walk, seeds.STARTS)
     actions = seeds.generator(seed, seeds.WALKS, walk, seeds.DECISIONS)
-    if som is None:
-        policy = UniformRandom()
-    else:
-        policy = RandomNavigator(som.n_nodes)
-        policy.learning = False
+    policy = walk_policy(som) if policy is None else policy
 
     def episodes() -> Iterator[EpisodeSpec]:
         while True:
@@ -223,7 +230,8 @@ def walk_arrays(job: Job, walk: int) -> dict[str, np.ndarray]:
 
 
 def _walks_task(ctx: MazeContext, seed: int, walks: list[tuple[int, int]]) -> list[dict]:
-    jobs = [walk_job(ctx.cfg, ctx.som, seed, w, length) for w, length in walks]
+    policy = walk_policy(ctx.som)
+    jobs = [walk_job(ctx.cfg, ctx.som, seed, w, length, policy) for w, length in walks]
     ctx.run(jobs)
     return [walk_arrays(job, w) for job, (w, _) in zip(jobs, walks)]
 
