@@ -27,7 +27,6 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -37,14 +36,13 @@ if str(ROOT) not in sys.path:
 from bench_floor import robot_moves  # noqa: E402
 from bench_sim import measure_moves, measure_observe  # noqa: E402
 
+from watermaze_mj.experiments.sampling import load_samples  # noqa: E402
+
 
 def rendered_poses(out: Path) -> int:
-    """The poses rendered without a move: the rows of the run's cached rendered vectors."""
-    total = 0
-    for p in sorted((out / "cache").glob("vectors-rendered-*.npz")):
-        with np.load(p, allow_pickle=False) as z:
-            total += len(z["vectors"]) if "vectors" in z.files else len(z[z.files[0]])
-    return total
+    """The poses rendered without a move: the rows of the run's cached rendered samples files (read by
+    ``sampling.load_samples``, which refuses anything else)."""
+    return sum(len(load_samples(p)[1]) for p in sorted((out / "cache").glob("vectors-rendered-*.npz")))
 
 
 def main() -> None:

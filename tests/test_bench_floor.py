@@ -55,11 +55,13 @@ def test_the_real_paths_floor_counts_the_rendered_poses_and_refuses_a_fast_run(t
     import numpy as np
     import pytest
 
+    from watermaze_mj import Config
+    from watermaze_mj.experiments.sampling import save_samples
+
     real = _module("real_floor")
     (tmp_path / "cache").mkdir()
-    np.savez(tmp_path / "cache" / "vectors-rendered-300-0.npz", poses=np.zeros((300, 3)), vectors=np.zeros((300, 54)))
-    np.savez(tmp_path / "cache" / "vectors-rendered-40-1.npz", poses=np.zeros((40, 3)), vectors=np.zeros((40, 54)))
-    np.savez(tmp_path / "cache" / "vectors-analytic-500-0.npz", poses=np.zeros((500, 3)), vectors=np.zeros((500, 54)))
+    for name, n in (("vectors-rendered-300-0", 300), ("vectors-rendered-40-1", 40), ("vectors-analytic-500-0", 500)):
+        save_samples(tmp_path / "cache" / f"{name}.npz", np.zeros((n, 3)), np.zeros((n, 54)), Config.default(), {})
     assert real.rendered_poses(tmp_path) == 340
     (tmp_path / "run.json").write_text(json.dumps({"sim": "kinematic", "camera": "analytic", "timings_s": {}}))
     monkeypatch.setattr(sys, "argv", ["real_floor.py", str(tmp_path)])

@@ -248,7 +248,7 @@ def turn(ptrs, q, vel, ctrl, P, I, target, steps, trace):
         wr = (rate if err > 0 else -rate) * b / r
         ctrl[il], ctrl[ir_] = -wr, wr
         steps, nt = _step(ptrs, I, n, steps, q, ctrl, trace, nt)
-    ctrl[il], ctrl[ir_] = (0.0 - 0.0 * b) / r, (0.0 + 0.0 * b) / r  # _command(0, 0)
+    ctrl[il], ctrl[ir_] = 0.0, 0.0  # _command(0, 0): (0 -+ 0 * b) / r
     return steps, timed_out, nt
 
 
@@ -292,14 +292,10 @@ def drive(ptrs, lazy, q, vel, ctrl, fwd, rays, xpos, xmat, P, I, distance, steps
                 for i in range(k):
                     fwd[i] = _cast_ray(ptrs[1], ptrs[2], ptrs[3], xpos.ctypes.data + 24 * rays[i, 0],
                                        vec.ctypes.data + 24 * i, rays[i, 1])
-        wall = fwd[0]
-        for i in range(1, fwd.shape[0]):
-            wall = _min(wall, fwd[i])
-        if wall < 0:  # some ray hit nothing: the nearest hit, inf for none
-            wall = inf
-            for i in range(fwd.shape[0]):
-                if fwd[i] >= 0:
-                    wall = _min(wall, fwd[i])
+        wall = inf  # the nearest hit (a ray that hit nothing reads -1), inf for none
+        for i in range(k):
+            if fwd[i] >= 0:
+                wall = _min(wall, fwd[i])
         if wall < avoid:
             avoided = True
             break
@@ -338,7 +334,7 @@ def drive(ptrs, lazy, q, vel, ctrl, fwd, rays, xpos, xmat, P, I, distance, steps
         steps, nt = _step(ptrs, I, n, steps, q, ctrl, trace, nt)
     # the brake: a share of the time to stop at twice the planned deceleration, ending before the platform's
     # edge could be reached
-    ctrl[il], ctrl[ir_] = (0.0 - 0.0 * b) / r, (0.0 + 0.0 * b) / r  # _command(0, 0)
+    ctrl[il], ctrl[ir_] = 0.0, 0.0  # _command(0, 0): (0 -+ 0 * b) / r
     decel = P[_DECEL]
     while steps < max_steps:
         vx, vy = vel[0], vel[1]

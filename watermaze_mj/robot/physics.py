@@ -42,17 +42,16 @@ only at a drive loop's start. So during a move the model's sensors are
 disabled (``mjDSBL_SENSOR``; they are outputs only, the physics is the same)
 and the drive loop casts the forward rays itself (from the lasers' point along
 each site's z axis, as MuJoCo's sensor stage does, in one ``mj_multiRay``
-call) from the kinematics the
-last physics step left in ``data``: those of the state before its
-integration, which is what that step's own sensor stage computed. The
-readings, and so every move, are the same bit for bit (``tests/test_motion.py``);
-the flag is restored when the move ends, so ``mj_forward`` (which
-:class:`PhysicsLocomotion` calls after each move) and the cameras see the
-model as it was.
+call) from the kinematics the last physics step left in ``data``: those of the
+state before its integration, which is what that step's own sensor stage
+computed. The readings, and so every move, are the same bit for bit
+(``tests/test_motion.py``); the flag is restored when the move ends, so
+``mj_forward`` (which :class:`PhysicsLocomotion` calls after each move) and the
+cameras see the model as it was.
 
 The event-driven loops are compiled (``event_loops.py``: numba kernels that
-call MuJoCo's ``mj_step`` and its ray casts through its C API, one call a turn and
-one a drive), the per-step controller stays Python. ``WheelRobot.blocks``, a
+call MuJoCo's ``mj_step`` and its ray casts through its C API, one call a turn
+and one a drive), the per-step controller stays Python. ``WheelRobot.blocks``, a
 list, records each block's steps, end position and held commands under
 either (what the tests watch between blocks).
 
