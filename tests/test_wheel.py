@@ -92,15 +92,22 @@ def test_the_wheel_installed_in_a_fresh_venv_runs_demo_gym_and_version_from_anot
     elsewhere.mkdir()
     user_cache = tmp_path / "user-cache" / "numba"
 
-    # the environment, from the wheel: the package imported from the venv, a valid first observation; the
-    # perception kernels it calls cached beside the installed modules (site-packages, writable here)
-    file_, valid = _run([python, "-c", GYM], elsewhere, env).split()
-    assert Path(file_) == purelib / "watermaze_mj" / "__init__.py" and valid == "True"
-    assert _nbi(purelib / "perception") and not _nbi(user_cache)
+    # the command from the wheel's script: the images and the CSV it says it wrote, in the folder it creates;
+    # the kernels it calls (the physics controller's) cached beside the installed modules (site-packages,
+    # writable here)
+    demo = _run([watermaze, "demo", "--episodes", "1", "--out", "demo"], elsewhere, env)
+    wrote = {elsewhere / line.removeprefix("wrote ") for line in demo.splitlines() if line.startswith("wrote ")}
+    assert wrote == set((elsewhere / "demo").iterdir()) and all(p.stat().st_size > 0 for p in wrote)
+    assert {"cameras.png", "overhead.png", "episodes.csv"} <= {p.name for p in wrote}
+    with open(elsewhere / "demo" / "episodes.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) > 1 and {r["episode"] for r in rows} == {"0"}, demo  # one episode, its moves
+    assert _nbi(purelib / "watermaze_mj" / "robot") and not _nbi(user_cache)
 
     # a read-only install: no __pycache__ can be made beside the installed modules (a file holds each name, for
     # root, who may write anywhere, and the folders lose their write bits, for everyone else). numba falls
-    # back to its user cache directory; the commands and the environment still run
+    # back to its user cache directory; the commands and the environment still run: the environment, from
+    # the wheel, imported from the venv, gives a valid first observation
     folders = [d for p in installed for d in [p, *p.rglob("*")] if d.is_dir() and d.name != "__pycache__"]
     for d in folders:
         shutil.rmtree(d / "__pycache__", ignore_errors=True)
@@ -110,19 +117,11 @@ def test_the_wheel_installed_in_a_fresh_venv_runs_demo_gym_and_version_from_anot
         for d in folders:
             d.chmod(modes[d] & ~(stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))
         version = _run([watermaze, "--version"], elsewhere, env)
-        demo = _run([watermaze, "demo", "--episodes", "1", "--out", "demo"], elsewhere, env)
         file_, valid = _run([python, "-c", GYM], elsewhere, env).split()
     finally:
         for d in folders:
             d.chmod(modes[d])
     assert version == f"watermaze-mj {watermaze_mj.__version__}\n"
-    # demo: the images and the CSV it says it wrote, in the folder it creates
-    wrote = {elsewhere / line.removeprefix("wrote ") for line in demo.splitlines() if line.startswith("wrote ")}
-    assert wrote == set((elsewhere / "demo").iterdir()) and all(p.stat().st_size > 0 for p in wrote)
-    assert {"cameras.png", "overhead.png", "episodes.csv"} <= {p.name for p in wrote}
-    with open(elsewhere / "demo" / "episodes.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
-    assert len(rows) > 1 and {r["episode"] for r in rows} == {"0"}, demo  # one episode, its moves
     assert Path(file_) == purelib / "watermaze_mj" / "__init__.py" and valid == "True"
     assert _nbi(user_cache)
     assert all((d / "__pycache__").is_file() for d in folders) and not _nbi(purelib)
