@@ -1,6 +1,7 @@
-"""Shared fixtures. MuJoCo mazes are costly to build: one per test module; a Ray cluster is costlier:
-one per test session (``make test`` keeps the tests that share costly fixtures on one xdist worker:
-``--dist loadgroup`` with ``xdist_group`` marks).
+"""Shared fixtures. MuJoCo mazes are costly to build: one per test module, as is a Ray cluster (``make
+test`` keeps the tests that share costly fixtures on one xdist worker:
+``--dist loadgroup`` with ``xdist_group`` marks), and the tests marked slow go to the workers first, so
+that no long test is left to the end of the session while the other worker has nothing to do.
 
 The numba kernels (docs/ARCHITECTURE.md, "The fast path's kernels") are compiled here once, in the
 xdist controller before it starts its workers: otherwise each worker compiles them itself (about 11 s
@@ -120,6 +121,11 @@ def pytest_configure(config):
             raise pytest.UsageError(f"compiling the numba kernels failed:\n{err}")
 
 
+def pytest_collection_modifyitems(config, items):
+    """The tests marked slow first (each worker collects the same order; xdist hands them out in it)."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+
+
 def made_once(tmp_path_factory, request, name: str, make) -> Path:
     """The folder ``name`` made by ``make(folder)`` once for the whole test session, whichever xdist
     worker asks first: it makes it under a lock in the workers' common temporary folder, the others
@@ -146,9 +152,10 @@ def maze():
     m.close()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def ray_cluster():
-    """A local two-CPU Ray, started once; its workers import the test modules from PYTHONPATH."""
+    """A local two-CPU Ray for the tests of one module, shut down after them (an idle Ray's daemons
+    take ~3 % of a core); its workers import the test modules from PYTHONPATH."""
     ray = pytest.importorskip("ray")
     path = os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")])
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,

@@ -18,6 +18,8 @@ from watermaze_mj.cli import main
 from watermaze_mj.infra import runfolder
 
 FAST = ["--sim", "kinematic", "--camera", "analytic"]
+RL = [pytest.mark.slow, pytest.mark.xdist_group("test_rl")]
+"""A command that imports torch: on the worker that has it imported (tests/test_rl.py)."""
 
 
 def _listing(folder: Path) -> dict[str, int]:
@@ -141,7 +143,7 @@ def users_map(tmp_path):
 @pytest.mark.parametrize("command", [
     ["evaluate", "--navigator", "td", "--load", "NAV"],
     ["video", "--navigator", "td", "--load", "NAV", "--episodes", "1"],
-    pytest.param(["train-rl", "--algo", "ppo-node", "--steps", "10"], marks=pytest.mark.slow)],  # imports torch
+    pytest.param(["train-rl", "--algo", "ppo-node", "--steps", "10"], marks=RL)],
     ids=["evaluate", "video", "train-rl"])
 def test_without_som_the_users_som_npz_is_refused_not_replaced(users_map, command, capsys):
     if command[0] == "train-rl":
@@ -160,8 +162,8 @@ def test_without_som_the_users_som_npz_is_refused_not_replaced(users_map, comman
 @pytest.mark.parametrize("command, name", [
     (["evaluate", "--navigator", "random"], "evaluate-random.json"),
     (["evaluate", "--navigator", "random"], "episodes-random.csv"),
-    pytest.param(["train-rl", "--algo", "ppo", "--steps", "10"], "ppo-10.npz", marks=pytest.mark.slow),
-    pytest.param(["train-rl", "--algo", "ppo", "--steps", "10"], "train-rl.json", marks=pytest.mark.slow),
+    pytest.param(["train-rl", "--algo", "ppo", "--steps", "10"], "ppo-10.npz", marks=RL),
+    pytest.param(["train-rl", "--algo", "ppo", "--steps", "10"], "train-rl.json", marks=RL),
     (["collect", "--transitions", "10"], "walks.csv"),
     (["train-td", "--moves", "10"], "training.csv")])
 def test_an_output_the_command_did_not_make_is_refused_before_anything_is_computed(tmp_path, command, name, capsys):

@@ -32,6 +32,11 @@ def _reproduce_every_method(out: Path) -> None:
               methods=registry.names(learners=True))
 
 
+RL_WORKER = pytest.mark.xdist_group("test_rl")
+"""The tests that train, read or load the deep-RL methods' policies: on the worker that has torch and SB3
+imported (tests/test_rl.py)."""
+
+
 @pytest.fixture(scope="session")
 def everything(tmp_path_factory, request):
     """One tiny reproduction of every registered learner (the deep-RL ones included), made once for
@@ -40,6 +45,7 @@ def everything(tmp_path_factory, request):
 
 
 @pytest.mark.slow
+@RL_WORKER
 def test_every_registered_method_has_a_fig6_point_a_report_row_and_a_figure_label(everything):
     out = everything
     rows = read_fig6_csv(out / "fig6.csv")
@@ -54,6 +60,7 @@ def test_every_registered_method_has_a_fig6_point_a_report_row_and_a_figure_labe
 
 
 @pytest.mark.slow
+@RL_WORKER
 @pytest.mark.parametrize("name", registry.names())
 def test_evaluate_and_video_run_every_registered_method_from_the_files_it_needs(name, everything, tmp_path, capsys):
     out = everything
@@ -210,6 +217,7 @@ def test_a_navigator_named_as_module_class_is_registered_from_its_class(tmp_path
 
 
 @pytest.mark.slow
+@RL_WORKER
 @pytest.mark.parametrize("protocol", ["reversal", "probe", "dmp"])
 def test_every_registered_learner_runs_beside_each_protocols_own_navigators(protocol, tmp_path):
     from watermaze_mj.pipelines.protocols import ProtocolSettings, run_protocol
@@ -230,6 +238,7 @@ def test_every_registered_learner_runs_beside_each_protocols_own_navigators(prot
 
 
 @pytest.mark.slow
+@RL_WORKER
 def test_every_registered_learner_runs_beside_the_sensitivity_readings(tmp_path):
     from watermaze_mj.pipelines.sensitivity import Grid, run_sensitivity
 

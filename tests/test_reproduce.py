@@ -41,15 +41,17 @@ def tiny_cfg():
 
 
 def run_tiny(out, **kw):
-    return reproduce(tiny_cfg(), TINY, out, backends=FAST, workers=2, progress=False,
-                     **{"seeds": 2, "video": False, "table1": False, **kw})
+    return reproduce(tiny_cfg(), TINY, out, backends=FAST, progress=False,
+                     **{"seeds": 2, "workers": 2, "video": False, "table1": False, **kw})
 
 
 @pytest.fixture(scope="session")
 def clean(tmp_path_factory, request):
     """The clean run, made once for the session and shared by both xdist workers (conftest.made_once),
-    so that the interrupted run and the Ray run, each compared with it, can run on different workers."""
-    return made_once(tmp_path_factory, request, "reproduce-clean", run_tiny)
+    so that the interrupted run and the Ray run, each compared with it, can run on different workers. It
+    runs its tasks in this process, the interrupted run in a pool of two and the Ray run on Ray: each
+    seed's results are the same wherever its tasks run."""
+    return made_once(tmp_path_factory, request, "reproduce-clean", lambda out: run_tiny(out, workers=1))
 
 
 def rows(path):
