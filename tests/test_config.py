@@ -301,3 +301,25 @@ def test_the_grid_defaults_are_the_studys_readings():
     g = Config.default().sensitivity
     assert g == Grid() and g.graph == tuple(GRAPH_READINGS) and g.lambdas == tuple(TD_LAMBDAS)
     assert g.policies == TD_POLICIES and g.sizes == SCALES["paper"].sizes
+
+
+def test_the_same_table_gives_the_config_built_the_first_time(monkeypatch):
+    """A config is immutable: from_dict builds the same data once (tasks rebuild theirs from the dict
+    they are sent); other data, bad data and another set of registered methods are built again."""
+    import copy
+
+    from watermaze_mj.config import deep_merge
+
+    d = Config.default().to_dict(full=True)
+    first = from_dict(d)
+    assert from_dict(copy.deepcopy(d)) is first and Config.default() == first
+    moved = from_dict(deep_merge(d, {"platform": {"x": 2.5}}))
+    assert moved.platform.x == 2.5 and first.platform.x != 2.5
+    bad = deep_merge(d, {"platform": {"radius": -1.0}})
+    for _ in range(2):  # a failure is not remembered as a config
+        with pytest.raises(ConfigError, match="platform.radius"):
+            from_dict(bad)
+    names = config_module.registry.names()
+    monkeypatch.setattr(config_module.registry, "names", lambda *a, **k: [*names, "another"])
+    again = from_dict(d)
+    assert again is not first and again == first

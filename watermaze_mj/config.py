@@ -21,6 +21,7 @@ allowed.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import re
 import typing
@@ -769,12 +770,25 @@ the last four only where they differ from their defaults."""
 
 def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Config:
     """The defaults, overlaid by the TOML at ``path`` and then by ``overrides``."""
-    data = _read_toml(DEFAULT_PATH)
+    data = _defaults_table()
     if path is not None:
         data = deep_merge(data, _read_toml(Path(path)))
     if overrides:
         data = deep_merge(data, overrides)
     return from_dict(data)
+
+
+def _defaults_table() -> dict[str, Any]:
+    """``default.toml`` as read last, read again only where the file changed (read-only: callers merge
+    over it, never into it)."""
+    st = DEFAULT_PATH.stat()
+    stamp = (st.st_mtime_ns, st.st_size)
+    if _DEFAULTS_READ.get("stamp") != stamp:
+        _DEFAULTS_READ.update(stamp=stamp, table=_read_toml(DEFAULT_PATH))
+    return _DEFAULTS_READ["table"]
+
+
+_DEFAULTS_READ: dict[str, Any] = {}
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
@@ -817,10 +831,29 @@ def deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, An
 
 
 def from_dict(data: Mapping[str, Any]) -> Config:
-    """Build and validate a :class:`Config` from nested dicts (as TOML gives)."""
-    cfg = _build(Config, data, "")
-    validate(cfg)
+    """Build and validate a :class:`Config` from nested dicts (as TOML gives).
+
+    A config is immutable, so the same data (and the same registered methods, which the protocol's
+    ``methods`` are checked against) gives the config built the first time: a task rebuilds its config
+    from the dict it was sent, and building one takes ~2.3 ms, its memo's key ~0.1 ms. Data that JSON
+    cannot hold is built each time; what fails is not remembered."""
+    try:
+        key = json.dumps([data, registry.names()], sort_keys=True, allow_nan=False)
+    except (TypeError, ValueError):
+        key = None
+    cfg = _BUILT.get(key) if key is not None else None
+    if cfg is None:
+        cfg = _build(Config, data, "")
+        validate(cfg)
+        if key is not None:
+            if len(_BUILT) >= _BUILT_MAX:
+                del _BUILT[next(iter(_BUILT))]  # the oldest
+            _BUILT[key] = cfg
     return cfg
+
+
+_BUILT: dict[str, Config] = {}
+_BUILT_MAX = 256
 
 
 _DEFAULTS = {name: getattr(Config, name) for name in OPTIONAL_SECTIONS}
