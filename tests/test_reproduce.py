@@ -140,8 +140,8 @@ def _start_and_wait(cmd, out, results: int, workers: bool) -> subprocess.Popen:
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_a_run_stopped_by_sigint_sigterm_and_sigkill_resumes_to_the_same_csv(clean, tmp_path):
     """One command-line run stopped three ways, each time after progress and before the end, then run to
-    its end; its fig6.csv is the clean run's seed-0 rows, and nothing written before the last rerun is
-    made again:
+    its end in one process (a resume need not have the cores of the run it resumes); its fig6.csv is the
+    clean run's seed-0 rows, and nothing written before the last rerun is made again:
 
     - SIGINT (Ctrl-C): a non-zero exit, whatever is on disk is whole;
     - SIGTERM (``kill PID``, a scheduler's stop): exit 143 with one line on stderr, no traceback, no leaked
@@ -179,7 +179,9 @@ def test_a_run_stopped_by_sigint_sigterm_and_sigkill_resumes_to_the_same_csv(cle
             json.loads(f.read_text())
         done = len(results)
     kept = {p.name: p.stat().st_mtime_ns for p in (out / "results").glob("*.json")}
-    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    w = cmd.index("--workers")
+    rerun = subprocess.run([*cmd[:w], "--workers", "1", *cmd[w + 2:]],  # the rest in one process: any cores resume
+                           capture_output=True, text=True, timeout=300)
     assert rerun.returncode == 0, rerun.stderr[-2000:]
     assert {n: (out / "results" / n).stat().st_mtime_ns for n in kept} == kept  # resumed: nothing made again
     assert (out / "fig6.csv").read_text().splitlines() == seed0_lines(clean / "fig6.csv")
