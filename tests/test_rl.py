@@ -225,3 +225,18 @@ def test_of_the_deep_rl_methods_only_ppo_learns_in_a_protocol_of_naive_robots(so
         check_naive_methods(("ppo", "dqn"))
     with pytest.raises(InputError, match="cannot learn from its own trials"):
         rl.OnlinePPO(CFG, "dqn", som, seed=0)
+
+
+def test_training_writes_nothing_into_the_temporary_folder(som, tmp_path, monkeypatch):
+    """SB3's ``learn`` makes an (empty) ``SB3-<date>`` folder in the temporary folder for a logger of
+    its own, one per training: the models log nowhere instead. (torch keeps one cache folder there,
+    ``torchinductor_<user>``, its own and made once.)"""
+    import tempfile
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    for algo in RL_ALGOS:
+        train_rl(CFG, som, algo, 64, seed=0, backends=FAST)
+    assert [p.name for p in tmp.iterdir() if not p.name.startswith("torchinductor_")] == []

@@ -290,8 +290,16 @@ def sb3_seed(seed: int, algo: str) -> int:
 
 
 def make_model(cfg: Config, algo: str, env: "MazeVecEnv", seed: int):
-    """The SB3 model of ``algo`` with the ``[rl]`` hyperparameters, on ``env``."""
+    """The SB3 model of ``algo`` with the ``[rl]`` hyperparameters, on ``env``, logging nowhere: SB3's
+    ``learn`` otherwise makes a logger whose folder, ``$SB3_LOGDIR`` or a new ``SB3-<date>`` folder in
+    the system's temporary folder, is made (empty) by every training."""
     sb3 = require_sb3()
+    model = _model(sb3, cfg, algo, env, seed)
+    model.set_logger(sb3.Logger(None, []))
+    return model
+
+
+def _model(sb3: "SB3", cfg: Config, algo: str, env: "MazeVecEnv", seed: int):
     arch = list(cfg.rl.net_arch)
     if algo in ("ppo", "ppo-node"):
         p = cfg.rl.ppo
@@ -485,7 +493,6 @@ class OnlinePPO(Navigator):
         self.scale = float(cfg.cameras.height_px)
         env = sb3.DummyVecEnv([_Spaces(observation_space_of(cfg, self.observation, som)).env])
         self.model = make_model(cfg, algo, env, seed)
-        self.model.set_logger(sb3.Logger(None, []))
         _speed_settings(self.model)
         self.updates = 0
         self._step: tuple | None = None  # (obs, action, value, log_prob) of the move awaiting observe
