@@ -319,7 +319,10 @@ def test_the_same_table_gives_the_config_built_the_first_time(monkeypatch):
     for _ in range(2):  # a failure is not remembered as a config
         with pytest.raises(ConfigError, match="platform.radius"):
             from_dict(bad)
-    names = config_module.registry.names()
-    monkeypatch.setattr(config_module.registry, "names", lambda *a, **k: [*names, "another"])
+    loaded = []  # the key reads the methods registered so far: building a config loads no plug-in
+    monkeypatch.setattr(config_module.registry, "load_plugins", lambda: loaded.append(True))
+    assert from_dict(deep_merge(d, {"platform": {"x": 3.0}})).platform.x == 3.0 and loaded == []
+    names = config_module.registry.names(plugins=False)
+    monkeypatch.setattr(config_module.registry, "names", lambda *a, **k: (*names, "another"))
     again = from_dict(d)
     assert again is not first and again == first
