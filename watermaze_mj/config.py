@@ -835,9 +835,8 @@ def from_dict(data: Mapping[str, Any]) -> Config:
 
     A config is immutable, so the same data (and the same methods registered so far, which the
     protocol's ``methods`` are checked against; no plug-in is loaded for the key) gives the config built
-    the first time: a task rebuilds its config
-    from the dict it was sent, and building one takes ~2.3 ms, its memo's key ~0.1 ms. Data that JSON
-    cannot hold is built each time; what fails is not remembered."""
+    the first time: a task rebuilds its config from the dict it was sent, and building one takes ~2.3 ms,
+    its memo's key ~0.1 ms. Data that JSON cannot hold is built each time; what fails is not remembered."""
     try:
         key = json.dumps([data, registry.names(plugins=False)], sort_keys=True, allow_nan=False)
     except (TypeError, ValueError):
