@@ -121,6 +121,11 @@ def pytest_configure(config):
             raise pytest.UsageError(f"compiling the numba kernels failed:\n{err}")
 
 
+RL_WORKER = pytest.mark.xdist_group("test_rl")
+"""The tests that import torch and Stable-Baselines3 (~2 s a process), or train, read or load the deep-RL
+methods' policies: all on one xdist worker, the one that trains tests/test_rl.py's agents."""
+
+
 def pytest_collection_modifyitems(config, items):
     """The tests marked slow first (each worker collects the same order; xdist hands them out in it)."""
     items.sort(key=lambda item: item.get_closest_marker("slow") is None)

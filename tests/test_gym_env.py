@@ -8,6 +8,7 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import RL_WORKER
 from gymnasium.utils.env_checker import check_env
 
 import watermaze_mj  # noqa: F401  (registers WaterMaze-v0)
@@ -107,7 +108,7 @@ def test_the_ids_work_in_a_process_that_has_not_imported_the_package():
     assert out.stdout.split() == ["(54,)", "kinematic"]
 
 
-@pytest.mark.xdist_group("test_rl")  # the worker that has torch and SB3 imported (~2 s each new)
+@RL_WORKER
 @pytest.mark.parametrize("kind", ["vector", "normalised", "images", "both", "node"])
 def test_stable_baselines3_check_env_passes_every_observation_without_warnings(kind):
     checker = pytest.importorskip("stable_baselines3.common.env_checker", reason="the [rl] extra (make test installs it)")

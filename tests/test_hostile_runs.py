@@ -13,13 +13,14 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import RL_WORKER
 
 from watermaze_mj.cli import main
 from watermaze_mj.infra import runfolder
 
 FAST = ["--sim", "kinematic", "--camera", "analytic"]
-RL = [pytest.mark.slow, pytest.mark.xdist_group("test_rl")]
-"""A command that imports torch: on the worker that has it imported (tests/test_rl.py)."""
+RL = [pytest.mark.slow, RL_WORKER]
+"""A command that imports torch (conftest.RL_WORKER)."""
 
 
 def _listing(folder: Path) -> dict[str, int]:

@@ -18,7 +18,7 @@ from watermaze_mj.maze import FAST
 from watermaze_mj.pipelines.reproduce import Scale, reproduce
 from watermaze_mj.reports.fig6 import read_fig6_csv
 
-from conftest import made_once
+from conftest import RL_WORKER, made_once
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "least_tried"
@@ -30,11 +30,6 @@ FAST_ARGS = ["--sim", "kinematic", "--camera", "analytic"]
 def _reproduce_every_method(out: Path) -> None:
     reproduce(CFG, TINY, out, backends=FAST, workers=1, video=False, table1=False, progress=False,
               methods=registry.names(learners=True))
-
-
-RL_WORKER = pytest.mark.xdist_group("test_rl")
-"""The tests that train, read or load the deep-RL methods' policies: on the worker that has torch and SB3
-imported (tests/test_rl.py)."""
 
 
 @pytest.fixture(scope="session")

@@ -6,6 +6,7 @@ import importlib.util
 
 import numpy as np
 import pytest
+from conftest import RL_WORKER
 
 if importlib.util.find_spec("stable_baselines3") is None:  # found, not imported: torch is imported by the
     # worker that runs these tests (their xdist group), not by every worker that collects them (~1.6 s each):
@@ -24,7 +25,7 @@ from watermaze_mj.experiments.training import evaluate
 from watermaze_mj.gym_env import WaterMazeEnv
 from watermaze_mj.maze import FAST
 
-pytestmark = pytest.mark.xdist_group("test_rl")  # one worker trains the module's agents, once
+pytestmark = RL_WORKER  # one worker trains the module's agents, once
 
 SMALL = {"ppo": {"envs": 2, "n_steps": 32, "batch_size": 16, "epochs": 2},
          "dqn": {"envs": 2, "learning_starts": 40, "buffer_size": 5000, "target_update_interval": 200}}

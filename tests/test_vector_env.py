@@ -6,6 +6,7 @@ Stable-Baselines3 training on the vector env through the adapter (``experiments/
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import RL_WORKER
 from gymnasium.vector import AutoresetMode
 
 import watermaze_mj  # noqa: F401  (registers WaterMaze-v0)
@@ -247,7 +248,7 @@ def test_two_identically_seeded_envs_stay_equal_across_unseeded_resets_as_sync_v
 # --------------------------------------------------------------------------- Stable-Baselines3
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("test_rl")  # the worker that has torch and SB3 imported (~5 s each new)
+@RL_WORKER
 def test_the_sb3_adapter_gives_what_sb3s_dummyvecenv_of_the_single_env_gives():
     pytest.importorskip("stable_baselines3", reason="the [rl] extra (make test installs it)")
     from stable_baselines3.common.vec_env import DummyVecEnv
@@ -285,7 +286,7 @@ def test_the_sb3_adapter_gives_what_sb3s_dummyvecenv_of_the_single_env_gives():
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("test_rl")  # the worker that has torch and SB3 imported (~5 s each new)
+@RL_WORKER
 def test_ppo_trains_on_the_native_vector_env_through_the_adapter():
     sb3 = pytest.importorskip("stable_baselines3", reason="the [rl] extra (make test installs it)")
     from stable_baselines3.common.vec_env import VecMonitor
