@@ -81,9 +81,9 @@ def compile_kernels(part: str) -> None:
 
 HEAVY_IMPORTS = ("numpy", "scipy.stats", "scipy.spatial", "numba", "mujoco", "cv2", "networkx", "gymnasium",
                  "matplotlib.pyplot", "imageio", "hypothesis", "torch", "stable_baselines3", "ray")
-"""The third-party packages the tests import that take longest to compile: ``make`` installs with
-``pip --no-compile`` (less than half the install's time: torch alone holds thousands of modules), so
-each module is compiled on its first import; once, here, rather than by both workers and the test
+"""The third-party packages the tests import that take longest to compile: ``make``'s installer compiles
+no bytecode (uv's default, pip's ``--no-compile``: torch alone holds thousands of modules), so each
+module is compiled on its first import; once, here, rather than by both workers and the test
 subprocesses at the same time."""
 PROJECT = ("watermaze_common", "perception", "navigation", "watermaze_mj")
 
