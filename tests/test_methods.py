@@ -22,7 +22,10 @@ from conftest import RL_WORKER, made_once
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "least_tried"
-CFG = Config.default().replace(sofm={"rows": 4, "cols": 4, "train_samples": 300}, graph={"walk_block": 50})
+CFG = Config.default().replace(sofm={"rows": 4, "cols": 4, "train_samples": 300}, graph={"walk_block": 50},
+                               episode={"max_moves": 12})
+"""A tiny budget: whether each method runs in each consumer is what these tests ask, not how well it does (an
+episode of at most 12 moves: the videos film one frame per move, two renders each)."""
 TINY = Scale(sizes=(0, 60), episodes=4, table1_vectors=200, table1_sizes=((3, 3),))
 FAST_ARGS = ["--sim", "kinematic", "--camera", "analytic"]
 
@@ -66,7 +69,8 @@ def test_evaluate_and_video_run_every_registered_method_from_the_files_it_needs(
              "own": ["--load", str(seed_dir / name / f"{name}-60.npz")]}
     args = [a for need in m.needs for a in files[need]]
     som = ["--som", str(seed_dir / "som.npz")] if m.reads_node else []
-    common = [*args, *som, *FAST_ARGS, "--set", "sofm.rows=4", "--set", "sofm.cols=4", "--set", "graph.walk_block=50"]
+    common = [*args, *som, *FAST_ARGS, "--set", "sofm.rows=4", "--set", "sofm.cols=4", "--set", "graph.walk_block=50",
+              "--set", "episode.max_moves=12"]
     assert main(["evaluate", "--navigator", name, "--episodes", "3", "--out", str(tmp_path), *common]) == 0
     assert (tmp_path / f"evaluate-{name}.json").exists()
     assert not (tmp_path / "som.npz").exists()  # a map is given, or the method reads none
