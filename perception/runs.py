@@ -227,6 +227,8 @@ def label_pose(images: np.ndarray, n_images: int, height: int, connectivity: int
     """
     width = images.shape[-2]
     rgb = np.ascontiguousarray(images).reshape(n_images * height, width, 3)
+    if not rgb.flags.writeable:  # read-only images copied: the kernel has one signature, compiled once
+        rgb = rgb.copy()
     words = _NO_WORDS
     if (width * 3) % 8 == 0 and rgb.ctypes.data % 8 == 0:
         words = rgb.reshape(n_images * height, width * 3).view(np.uint64)

@@ -679,6 +679,14 @@ class SOFM:
         self._W.flags.writeable = False
         self._lookup = _Lookup(self._W)
 
+    def __setstate__(self, state: dict) -> None:
+        """Unpickled (a map sent to a pool worker): the prototypes read-only again, as pickle makes every
+        array writable; else the map could be changed in place there, and the few-vector kernel
+        (``_few_winners``) would be compiled a second time, for writable prototypes."""
+        self.__dict__.update(state)
+        if getattr(self, "_W", None) is not None:
+            self._W.flags.writeable = False  # the lookup's W: the same array (pickle keeps shared references)
+
     # ---- properties -------------------------------------------------------
 
     @property

@@ -280,6 +280,8 @@ def test_perceive_accepts_non_contiguous_and_read_only_arrays():
     read_only = images.copy()
     read_only.setflags(write=False)
     np.testing.assert_array_equal(perceive(read_only), perceive(images))
+    from perception.runs import _label  # read-only images are copied: the labelling kernel has one signature
+    assert _label.signatures and all(sig[0].mutable for sig in _label.signatures)
     assert segment(load("mixed")[:, ::-1]) == segment(np.ascontiguousarray(load("mixed")[:, ::-1]))
 
 

@@ -476,3 +476,20 @@ def test_module_imports_only_numpy_and_stdlib() -> None:
             names.add(node.module if node.module == "perception.errors" else node.module.split(".")[0])
     allowed = {"numpy", "numba", "__future__", "dataclasses", "math", "os", "typing", "perception.errors", "watermaze_common"}
     assert names <= allowed, names - allowed
+
+
+def test_a_pickled_map_keeps_its_prototypes_read_only_and_its_answers():
+    """A map sent to a pool worker (pickled) cannot be changed in place there, and its few-vector kernel
+    is the one compiled for read-only prototypes (pickle makes every array writable: without
+    ``SOFM.__setstate__`` each worker would compile ``_few_winners`` again)."""
+    import pickle
+
+    som = SOFM(3, 4, seed=1).fit(np.random.default_rng(0).random((200, 5)))
+    twin = pickle.loads(pickle.dumps(som))
+    X = np.random.default_rng(1).random((3, 5))
+    assert not twin.weights.flags.writeable and twin._lookup.W is twin._W
+    with pytest.raises(ValueError, match="read-only"):
+        twin.weights[0, 0] = 1.0
+    np.testing.assert_array_equal(twin.winner(X), som.winner(X))
+    assert sofm_module._few_winners.signatures
+    assert not any(sig[1].mutable for sig in sofm_module._few_winners.signatures)
