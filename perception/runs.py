@@ -28,8 +28,8 @@ the OpenCV one-pass pipeline it replaced in ``perceive``
 (``blobs.perceive_opencv``); ``benchmarks/bench_perception.py`` measures the two
 beside ``cv2.cvtColor`` of the three images.
 
-The table costs 16 MiB and about half a second to build, once per process, on
-the first call.
+The table costs 16 MiB and about 0.1 s to build, once per process, on the first
+call.
 """
 
 from __future__ import annotations
@@ -56,12 +56,14 @@ def rgb_class_table() -> np.ndarray:
     if _TABLE is None:
         with _TABLE_LOCK:
             if _TABLE is None:
-                codes = np.arange(1 << 24, dtype=np.uint32)
-                rgb = np.empty((4096, 4096, 3), np.uint8)
-                rgb[..., 0] = (codes >> 16).reshape(4096, 4096)
-                rgb[..., 1] = ((codes >> 8) & 255).reshape(4096, 4096)
-                rgb[..., 2] = (codes & 255).reshape(4096, 4096)
-                hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
+                # every colour once, in code order (r, g, b the C-order axes), built by broadcasting: 48 MiB
+                # written once, not the 64 MiB uint32 codes and their shifted copies (0.4 s -> 0.1 s a process)
+                level = np.arange(256, dtype=np.uint8)
+                rgb = np.empty((256, 256, 256, 3), np.uint8)
+                rgb[..., 0] = level[:, None, None]
+                rgb[..., 1] = level[None, :, None]
+                rgb[..., 2] = level[None, None, :]
+                hsv = cv2.cvtColor(rgb.reshape(4096, 4096, 3), cv2.COLOR_RGB2HSV)
                 _TABLE = np.ascontiguousarray(class_flags(hsv).reshape(-1))
     return _TABLE
 
