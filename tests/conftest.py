@@ -163,7 +163,10 @@ def ray_cluster():
     take ~3 % of a core); its workers import the test modules from PYTHONPATH."""
     ray = pytest.importorskip("ray")
     path = os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")])
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
-             runtime_env={"env_vars": {**one_blas_thread_per_worker(), "PYTHONPATH": path}})
+    from watermaze_mj.infra.executor import _init_ray
+
+    with pytest.MonkeyPatch.context() as env:  # PYTHONPATH for Ray's processes alone, not this one's children
+        env.setenv("PYTHONPATH", path)
+        assert _init_ray(ray, None, 2)  # started as `--executor ray` starts a local Ray
     yield ray
     ray.shutdown()

@@ -206,11 +206,14 @@ def _init_ray(ray, address: str | None, workers: int) -> bool:
     if ray.is_initialized():
         return False
     check_ray(address)
-    kwargs = {"address": address} if address else {"num_cpus": workers}
+    # one BLAS thread in each of Ray's workers: a local Ray's processes inherit this environment, and its
+    # prestarted workers then take the first tasks (a runtime environment has Ray start other workers for
+    # it: ~0.9 s before the first task, and one worker at first); a cluster's nodes need it sent
+    blas = one_blas_thread_per_worker()
+    kwargs = {"address": address, "runtime_env": {"env_vars": blas}} if address else {"num_cpus": workers}
     try:
         with _stderr_aside() if address else contextlib.nullcontext():
-            ray.init(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True,
-                     runtime_env={"env_vars": one_blas_thread_per_worker()}, **kwargs)
+            ray.init(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True, **kwargs)
     except ConnectionError as exc:  # no GCS at the address (it may still accept TCP), or "auto" and none running
         text = " ".join(str(exc).split())[:200]
         where = f"--ray-address {address[:80]!r}" if address else "a local Ray"
