@@ -15,15 +15,15 @@ EXTRAS := '.[dev,bench,ray,rl]'
 # build of the editable package); the full install holds the base, so it marks both done.
 #
 # The venv is made without pip (ensurepip takes ~4 s) and this interpreter's pip puts uv and pip into it
-# (`pip --python`, pip >= 22.3; ~2 s); where that fails, a venv with pip, and pip installs. uv downloads
-# and unpacks the wheels in parallel and links them from its cache: the full install 11 s where pip
-# takes 40 s, the same packages at the same versions. uv reads no pip settings: it is given pip's
-# find-links (PIP_FIND_LINKS and `pip config`), where a machine keeps wheels on disk (the CPU build of
-# torch that the rl extra pins, on the development machine). Neither compiles bytecode (pip is told
-# --no-compile: torch alone holds thousands of modules): Python compiles and caches each module on its
-# first import; `make run` and `make test` let it write its caches (PY_ENV: PYTHONDONTWRITEBYTECODE
-# unset, where a machine sets it), else every process would compile what it imports, and
-# tests/conftest.py compiles what the tests import once before the workers start.
+# (`pip --python`, pip >= 22.3; ~2 s); where that fails, a venv with pip, and pip installs, as it does
+# where uv fails to. uv downloads and unpacks the wheels in parallel and links them from its cache: the
+# full install 11 s where pip takes 40 s, the same packages at the same versions. uv reads no pip
+# settings: it is given pip's find-links (PIP_FIND_LINKS and `pip config`), where a machine keeps wheels
+# on disk (the CPU build of torch that the rl extra pins, on the development machine). Neither compiles
+# bytecode (pip is told --no-compile: torch alone holds thousands of modules): Python compiles and caches
+# each module on its first import; `make run` and `make test` let it write its caches (PY_ENV:
+# PYTHONDONTWRITEBYTECODE unset, where a machine sets it), else every process would compile what it
+# imports, and tests/conftest.py compiles what the tests import once before the workers start.
 define venv
 	test -x $(PY) || { $(PYTHON) -m venv --without-pip $(VENV) && $(PYTHON) -m pip --python $(PY) install --quiet uv pip; } \
 	  || { rm -rf $(VENV) && $(PYTHON) -m venv $(VENV); }
@@ -33,7 +33,8 @@ define install
 	if test -x $(VENV)/bin/uv; then \
 	  links=""; for l in $$PIP_FIND_LINKS $$($(PY) -m pip config get global.find-links 2>/dev/null); do \
 	    links="$$links --find-links $$l"; done; \
-	  $(VENV)/bin/uv pip install --quiet --python $(PY) $$links $(1); \
+	  $(VENV)/bin/uv pip install --quiet --python $(PY) $$links $(1) \
+	    || { echo "uv could not install; pip installs instead"; $(PY) -m pip install --quiet --no-compile $(1); }; \
 	else $(PY) -m pip install --quiet --no-compile $(1); fi
 endef
 
