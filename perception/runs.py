@@ -57,7 +57,7 @@ def rgb_class_table() -> np.ndarray:
         with _TABLE_LOCK:
             if _TABLE is None:
                 # every colour once, in code order (r, g, b the C-order axes), built by broadcasting: 48 MiB
-                # written once, not the 64 MiB uint32 codes and their shifted copies (0.4 s -> 0.1 s a process)
+                # written once, not the 64 MiB uint32 codes and their shifted copies (0.2-0.5 s -> 0.1 s a process)
                 level = np.arange(256, dtype=np.uint8)
                 rgb = np.empty((256, 256, 256, 3), np.uint8)
                 rgb[..., 0] = level[:, None, None]

@@ -14,6 +14,7 @@ import pytest
 
 from watermaze_mj import Config
 from watermaze_mj.infra import runfolder
+from watermaze_mj.infra.pool import BLAS_THREAD_VARIABLES
 from watermaze_mj.maze import FAST, Backends
 from watermaze_mj.pipelines.reproduce import Scale, reproduce
 
@@ -190,8 +191,6 @@ def test_a_run_stopped_by_sigint_sigterm_and_sigkill_resumes_to_the_same_csv(cle
 
 def _blas_variables() -> dict:
     """In a Ray worker: its BLAS thread variables."""
-    from watermaze_mj.infra.pool import BLAS_THREAD_VARIABLES
-
     return {v: os.environ.get(v) for v in BLAS_THREAD_VARIABLES}
 
 
@@ -201,8 +200,6 @@ def test_ray_gives_the_same_results_as_the_local_pool(clean, tmp_path, ray_clust
     through Ray's tasks; TD's training, the tiny run's longest task, is left out), gives the clean two-seed
     local run's rows of those methods and the baselines, byte for byte: the same results on Ray, and a
     seed's results independent of how many seeds and which other methods run (each has its own streams)."""
-    from watermaze_mj.infra.pool import BLAS_THREAD_VARIABLES
-
     # a local Ray's workers inherit one BLAS thread each from the environment (infra/executor._init_ray)
     assert ray_cluster.get(ray_cluster.remote(_blas_variables).remote()) == {v: "1" for v in BLAS_THREAD_VARIABLES}
     out = tmp_path / "ray"
